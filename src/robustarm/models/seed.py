@@ -1,0 +1,58 @@
+"""The dissertation's 2-link matrices, kept literal for reproduction.
+
+Section 4.2 prints, for m = (2, 10) kg and l = (1, 1) m,
+
+    M0 = [[22 + 20 cos q2, 10 (1 + cos q2)], [10 (1 + cos q2), 10]]
+    V0 = -10 sin q2 q2' [[2, 1], [1, 0]]
+    N0 = g [12 cos q1 + 10 cos(q1 + q2), 10 cos(q1 + q2)]
+
+M0 and N0 are those of :class:`~robustarm.models.planar.PlanarArm`. V0's
+second row is not: it gives the torque ``-10 sin q2 q1' q2'`` where the
+physical centripetal torque is ``+10 sin q2 q1'^2`` (see ERRATA.md). Use this
+model to reproduce the dissertation, the planar arm for real work.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import _validate
+from .planar import STANDARD_GRAVITY
+
+
+@dataclass(frozen=True)
+class SeedTwoLinkArm:
+    """The printed M0, V0, N0 of section 4.2.
+
+    Parameters
+    ----------
+    gravity_acceleration : float
+        The ``g`` of N0, m/s^2.
+    """
+
+    gravity_acceleration: float = STANDARD_GRAVITY
+
+    def __post_init__(self) -> None:
+        g = _validate.positive_number("gravity_acceleration", self.gravity_acceleration, allow_zero=True)
+        object.__setattr__(self, "gravity_acceleration", g)
+
+    @property
+    def n_joints(self) -> int:
+        return 2
+
+    def mass_matrix(self, q: np.ndarray) -> np.ndarray:
+        q = _validate.state_vector("q", q, 2)
+        c2 = np.cos(q[1])
+        return np.array([[22.0 + 20.0 * c2, 10.0 * (1.0 + c2)], [10.0 * (1.0 + c2), 10.0]])
+
+    def coriolis(self, q: np.ndarray, qdot: np.ndarray) -> np.ndarray:
+        q = _validate.state_vector("q", q, 2)
+        qdot = _validate.state_vector("qdot", qdot, 2)
+        return -10.0 * np.sin(q[1]) * qdot[1] * np.array([[2.0, 1.0], [1.0, 0.0]])
+
+    def gravity(self, q: np.ndarray) -> np.ndarray:
+        q = _validate.state_vector("q", q, 2)
+        c12 = np.cos(q[0] + q[1])
+        return self.gravity_acceleration * np.array([12.0 * np.cos(q[0]) + 10.0 * c12, 10.0 * c12])
