@@ -1,0 +1,217 @@
+"""Closed-loop simulation of an arm under a control law, with an adaptive solver.
+
+The integrator is one of SciPy's ``OdeSolver`` classes driven step by step,
+so a run that diverges or runs away in cost stops with what it computed and a
+status, rather than hanging or filling arrays with NaN. The default, Radau
+(implicit, order 5), copes with the robust design's fast pole near -985 rad/s.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.integrate
+
+from .. import _validate
+from ..control.computed_torque import ControlLaw
+from ..models.manipulator import ArmModel, forward_dynamics, validate_arm
+from ..trajectories import Reference
+
+METHODS = {
+    "Radau": scipy.integrate.Radau,
+    "BDF": scipy.integrate.BDF,
+    "LSODA": scipy.integrate.LSODA,
+    "RK45": scipy.integrate.RK45,
+    "DOP853": scipy.integrate.DOP853,
+}
+"""Solvers by name; Radau, BDF and LSODA are stiff-capable."""
+
+SUCCESS, DIVERGED, MAX_EVALUATIONS, SOLVER_FAILED = "success", "diverged", "max_evaluations", "solver_failed"
+
+
+@dataclass(frozen=True)
+class SimulationOptions:
+    """How to integrate.
+
+    Parameters
+    ----------
+    t_final : float
+        End time, s (> 0).
+    output_dt : float
+        Sampling interval of the returned arrays, s (> 0, <= t_final).
+    rtol, atol : float
+        Solver tolerances on the state ``[q; qdot]``.
+    method : str
+        A key of :data:`METHODS`.
+    torque_limit : sequence of float or None
+        Per-joint actuator limit, N m (> 0); torques are clipped to +/- limit.
+    divergence_bound : float
+        The run stops as diverged once any ``|q|`` or ``|qdot|`` exceeds this.
+    max_rhs_evaluations : int
+        The run stops once the solver has used this many right-hand sides.
+    """
+
+    t_final: float
+    output_dt: float = 0.01
+    rtol: float = 1e-7
+    atol: float = 1e-9
+    method: str = "Radau"
+    torque_limit: tuple[float, ...] | None = None
+    divergence_bound: float = 1e6
+    max_rhs_evaluations: int = 2_000_000
+
+    def __post_init__(self) -> None:
+        t_final = _validate.positive_number("t_final", self.t_final)
+        dt = _validate.positive_number("output_dt", self.output_dt)
+        if dt > t_final:
+            raise ValueError(f"output_dt: expected a number <= t_final = {t_final:g}, got {dt!r}")
+        _validate.number_in("rtol", self.rtol, 0.0, 1.0)
+        _validate.positive_number("atol", self.atol)
+        if self.method not in METHODS:
+            raise ValueError(f"method: expected one of {sorted(METHODS)}, got {self.method!r}")
+        if self.torque_limit is not None:
+            object.__setattr__(self, "torque_limit",
+                               tuple(_validate.positive_vector("torque_limit", self.torque_limit).tolist()))
+        _validate.positive_number("divergence_bound", self.divergence_bound)
+        if isinstance(self.max_rhs_evaluations, bool) or not isinstance(self.max_rhs_evaluations, int) \
+                or self.max_rhs_evaluations < 1:
+            raise ValueError(f"max_rhs_evaluations: expected an integer >= 1, got {self.max_rhs_evaluations!r}")
+
+    def output_times(self) -> np.ndarray:
+        count = int(np.floor(self.t_final / self.output_dt + 1e-9)) + 1
+        return np.arange(count) * self.output_dt
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """A closed-loop run sampled every ``output_dt``.
+
+    Arrays have one row per sample (up to where the run stopped). ``status``
+    is ``"success"``, ``"diverged"``, ``"max_evaluations"`` or
+    ``"solver_failed"``; ``message`` says more. ``saturated`` is, per joint,
+    the fraction of samples at which the torque limit was active.
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    qdot: np.ndarray
+    q_ref: np.ndarray
+    qdot_ref: np.ndarray
+    tau: np.ndarray
+    status: str
+    message: str
+    rhs_evaluations: int
+    saturated: np.ndarray
+    options: SimulationOptions
+
+    @property
+    def ok(self) -> bool:
+        return self.status == SUCCESS
+
+    @property
+    def error(self) -> np.ndarray:
+        """Tracking error ``e = q_d - q``, rad."""
+        return self.q_ref - self.q
+
+
+class _Stop(Exception):
+    pass
+
+
+def _check_n(name: str, obj, n: int) -> None:
+    if obj.n_joints != n:
+        raise ValueError(f"{name}: expected {n} joints (the plant's), got {obj.n_joints}")
+
+
+def simulate(plant: ArmModel, law: ControlLaw, reference: Reference, q0, qdot0,
+             options: SimulationOptions) -> SimulationResult:
+    """Simulate ``plant`` driven by ``law`` tracking ``reference``.
+
+    Parameters
+    ----------
+    plant : ArmModel
+        The true arm.
+    law : ControlLaw
+        E.g. :class:`~robustarm.control.ComputedTorqueLaw` on a nominal model.
+    reference : Reference
+    q0, qdot0 : array_like, rad and rad/s
+        Initial state.
+    options : SimulationOptions
+
+    Returns
+    -------
+    SimulationResult
+        With ``status`` other than ``"success"`` if the run stopped early; a
+        :class:`RuntimeWarning` is not raised, the status is the report.
+    """
+    validate_arm("plant", plant)
+    n = plant.n_joints
+    _check_n("law", law, n)
+    _check_n("reference", reference, n)
+    q0 = _validate.state_vector("q0", q0, n)
+    qdot0 = _validate.state_vector("qdot0", qdot0, n)
+    limit = None if options.torque_limit is None else np.asarray(options.torque_limit)
+    if limit is not None and limit.shape != (n,):
+        raise ValueError(f"torque_limit: expected {n} entries, got {limit.shape[0]}")
+
+    def torque(t, y):
+        q, qdot = y[:n], y[n:]
+        tau = law.torque(t, q, qdot, *reference.evaluate(t))
+        return tau if limit is None else np.clip(tau, -limit, limit)
+
+    evaluations = 0
+
+    def rhs(t, y):
+        nonlocal evaluations
+        evaluations += 1
+        if evaluations > options.max_rhs_evaluations:
+            raise _Stop(MAX_EVALUATIONS, f"stopped after {options.max_rhs_evaluations} right-hand-side evaluations")
+        if not np.all(np.isfinite(y)) or np.max(np.abs(y)) > options.divergence_bound:
+            raise _Stop(DIVERGED, f"state left |x| <= {options.divergence_bound:g} near t = {t:.6g} s")
+        return np.concatenate([y[n:], forward_dynamics(plant, y[:n], y[n:], torque(t, y))])
+
+    t_out = options.output_times()
+    states = np.empty((len(t_out), 2 * n))
+    states[0] = np.concatenate([q0, qdot0])
+    filled, status, message = 1, SUCCESS, "reached t_final"
+    try:
+        solver = METHODS[options.method](rhs, 0.0, states[0].copy(), options.t_final,
+                                         rtol=options.rtol, atol=options.atol)
+        while solver.status == "running":
+            failure = solver.step()
+            if solver.status == "failed":
+                status, message = SOLVER_FAILED, f"{options.method} failed near t = {solver.t:.6g} s: {failure}"
+                break
+            upto = int(np.searchsorted(t_out, solver.t, side="right"))
+            if upto > filled:
+                states[filled:upto] = solver.dense_output()(t_out[filled:upto]).T
+                filled = upto
+            if not np.all(np.isfinite(solver.y)) or np.max(np.abs(solver.y)) > options.divergence_bound:
+                raise _Stop(DIVERGED, f"state left |x| <= {options.divergence_bound:g} near t = {solver.t:.6g} s")
+    except _Stop as stop:
+        status, message = stop.args
+    except (ValueError, np.linalg.LinAlgError) as exc:
+        status, message = SOLVER_FAILED, f"{type(exc).__name__}: {exc}"
+    states = states[:filled]
+    t_out = t_out[:filled]
+    finite = np.all(np.isfinite(states), axis=1) & (np.max(np.abs(states), axis=1) <= options.divergence_bound)
+    if not np.all(finite):
+        keep = int(np.argmin(finite))
+        states, t_out = states[:keep], t_out[:keep]
+    q_ref, qdot_ref, _ = reference.evaluate(t_out)
+    q_ref, qdot_ref = q_ref.reshape(len(t_out), n), qdot_ref.reshape(len(t_out), n)
+    tau = np.array([torque(t, y) for t, y in zip(t_out, states)]).reshape(len(t_out), n)
+    if limit is None or len(t_out) == 0:
+        saturated = np.zeros(n)
+    else:
+        saturated = np.mean(np.abs(tau) >= limit * (1 - 1e-12), axis=0)
+    return SimulationResult(t=t_out, q=states[:, :n], qdot=states[:, n:], q_ref=q_ref, qdot_ref=qdot_ref,
+                            tau=tau, status=status, message=message, rhs_evaluations=evaluations,
+                            saturated=saturated, options=options)
+
+
+def replace_options(options: SimulationOptions, **changes) -> SimulationOptions:
+    """``dataclasses.replace`` for options, re-validated."""
+    return dataclasses.replace(options, **changes)
