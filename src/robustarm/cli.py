@@ -1,0 +1,126 @@
+"""The ``robustarm`` command: parse, call the library, write.
+
+Exit status: 0 on success, 2 on bad input (one line on stderr), 1 when a
+simulation stopped early (its files are written, with the status) or on an
+internal failure.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from .jobs import design_scenario, design_summary, run_scenario, trajectory_columns
+from .report import figures, io
+from .report.reproduce import reproduce
+from .scenario import Scenario, load_scenario
+
+
+class _UsageError(Exception):
+    pass
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # one line, no usage dump
+        raise _UsageError(message)
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="robustarm", description="Design, certify and simulate robust controllers for robot arms.")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    design = sub.add_parser("design", help="gains and certificate of a scenario's controller")
+    design.add_argument("scenario", type=Path)
+    design.add_argument("--json", action="store_true", help="print one JSON object")
+    simulate = sub.add_parser("simulate", help="simulate a scenario; write trajectory.csv, metrics.json, figures")
+    simulate.add_argument("scenario", type=Path)
+    simulate.add_argument("--out", type=Path, required=True)
+    repro = sub.add_parser("reproduce", help="reproduce the dissertation: report.html, results.json, figures")
+    repro.add_argument("--out", type=Path, required=True)
+    return parser
+
+
+def _progress(text: str) -> None:
+    print(f"robustarm: {text}", file=sys.stderr, flush=True)
+
+
+def _print_design(summary: dict) -> None:
+    np.set_printoptions(precision=6, suppress=False, linewidth=120)
+    print("P =\n" + str(np.asarray(summary["P"])))
+    print("K =\n" + str(np.asarray(summary["K"])))
+    print("closed-loop poles: " + ", ".join(f"{re:.6g}{im:+.6g}j" for re, im in summary["closed_loop_poles"]))
+    print(f"epsilon1 = {summary['epsilon1']:.6g}, epsilon2 = {summary['epsilon2']:.6g}, r = {summary['r']:.6g}"
+          + (f"  (chosen by rule: {', '.join(summary['chosen_by_rule'])})" if summary["chosen_by_rule"] else ""))
+    print(f"alpha2' = {summary['alpha2_prime']:.6g}, ||T_xw||inf = {summary['hinf_norm']:.6g}")
+    print("certificate:")
+    for key, value in summary["certificate"].items():
+        print(f"  {key:26s} {value:.6g}" if isinstance(value, float) else f"  {key:26s} {value}")
+
+
+def _cmd_design(args) -> int:
+    scenario = load_scenario(args.scenario)
+    summary = design_summary(design_scenario(scenario))
+    if args.json:
+        print(io.dumps(summary | {"provenance": io.provenance({"scenario": str(args.scenario)})}), end="")
+    else:
+        _print_design(summary)
+    return 0
+
+
+def _cmd_simulate(args) -> int:
+    scenario: Scenario = load_scenario(args.scenario)
+    run = run_scenario(scenario)
+    header, columns = trajectory_columns(run.result)
+    metrics = {"metrics": run.metrics.as_dict(), "design": design_summary(run.design),
+               "rhs_evaluations": run.result.rhs_evaluations,
+               "provenance": io.provenance({"scenario": str(args.scenario), "data": scenario.data})}
+    with io.atomic_output(args.out) as out:
+        out.write_text("trajectory.csv", io.csv_text(header, columns))
+        out.write_text("metrics.json", io.dumps(metrics))
+        if len(run.result.t) > 1:
+            out.path("joint_angles.png").write_bytes(figures.png_bytes(figures.tracking_figure(run.result)))
+            out.path("errors.png").write_bytes(figures.png_bytes(figures.error_figure(run.result)))
+            out.path("torques.png").write_bytes(figures.png_bytes(figures.torque_figure(run.result)))
+    m = run.metrics
+    print(f"{run.result.status}: max |e| after {m.settle_time:g} s = "
+          + ", ".join(f"{v:.3e}" for v in m.max_error_after_settle) + " rad; peak |tau| = "
+          + ", ".join(f"{v:.4g}" for v in m.peak_torque) + f" N m; wrote {args.out}/")
+    if not run.result.ok:
+        print(f"robustarm: simulation stopped early ({run.result.status}): {run.result.message}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _cmd_reproduce(args) -> int:
+    path = reproduce(args.out, progress=_progress)
+    print(f"wrote {path}")
+    return 0
+
+
+COMMANDS = {"design": _cmd_design, "simulate": _cmd_simulate, "reproduce": _cmd_reproduce}
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the CLI; returns the exit status."""
+    try:
+        args = _parser().parse_args(argv)
+        return COMMANDS[args.command](args)
+    except _UsageError as exc:
+        print(f"robustarm: error: {exc} (see robustarm --help)", file=sys.stderr)
+        return 2
+    except (ValueError, TypeError) as exc:
+        message = " ".join(str(exc).split())
+        print(f"robustarm: error: {message}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("robustarm: interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:  # the last resort: one line, not a traceback
+        print(f"robustarm: internal error: {type(exc).__name__}: {exc}", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""Data files shipped with robustarm (the seed scenario)."""

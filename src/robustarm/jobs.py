@@ -1,0 +1,62 @@
+"""Scenario in, design and simulation out: what the CLI commands run."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .analysis.metrics import TrackingMetrics, tracking_metrics
+from .control.computed_torque import ComputedTorqueLaw
+from .design.pole_clustering import PoleClusteringDesign, design_pole_clustering
+from .scenario import Scenario
+from .simulate.closed_loop import SimulationResult, simulate
+
+
+@dataclass(frozen=True)
+class ScenarioRun:
+    """A scenario's design, its closed-loop run and the run's metrics."""
+
+    scenario: Scenario
+    design: PoleClusteringDesign
+    result: SimulationResult
+    metrics: TrackingMetrics
+
+
+def design_scenario(scenario: Scenario) -> PoleClusteringDesign:
+    """The robust pole-clustering design for the scenario's spec."""
+    return design_pole_clustering(scenario.spec)
+
+
+def run_scenario(scenario: Scenario, design: PoleClusteringDesign | None = None) -> ScenarioRun:
+    """Design (unless given) and simulate the scenario's true plant."""
+    design = design_scenario(scenario) if design is None else design
+    law = ComputedTorqueLaw(scenario.nominal, design.K)
+    result = simulate(scenario.plant, law, scenario.reference, scenario.q0, scenario.qdot0, scenario.options)
+    return ScenarioRun(scenario, design, result, tracking_metrics(result, settle_time=scenario.settle_time))
+
+
+def design_summary(design: PoleClusteringDesign) -> dict:
+    """The design as plain data: gains, poles as [re, im] pairs, certificate."""
+    return {
+        "P": design.P,
+        "K": design.K,
+        "closed_loop_poles": [[float(p.real), float(p.imag)] for p in design.closed_loop_poles],
+        "alpha2_prime": design.alpha2_prime,
+        "hinf_norm": design.hinf_norm,
+        "epsilon1": design.epsilon1,
+        "epsilon2": design.epsilon2,
+        "r": design.r,
+        "chosen_by_rule": list(design.chosen),
+        "spec": {k: getattr(design.spec, k) for k in
+                 ("n_joints", "delta_f", "delta_e", "delta", "alpha1", "alpha2")} | {"Q": design.spec.Q_matrix},
+        "certificate": design.certificate.as_dict(),
+    }
+
+
+def trajectory_columns(result: SimulationResult) -> tuple[list[str], list[np.ndarray]]:
+    """Header and columns of ``trajectory.csv``: t, q1..qn, qdot1..qdotn, qref1..qrefn, tau1..taun."""
+    n = result.q.shape[1]
+    header = ["t"] + [f"{name}{i + 1}" for name in ("q", "qdot", "qref", "tau") for i in range(n)]
+    columns = [result.t, *result.q.T, *result.qdot.T, *result.q_ref.T, *result.tau.T]
+    return header, columns

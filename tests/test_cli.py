@@ -1,0 +1,147 @@
+"""The robustarm command: outputs, and one clear line for every bad input."""
+
+from __future__ import annotations
+
+import csv
+import json
+import subprocess
+import sys
+
+import pytest
+
+from conftest import SCENARIOS
+from robustarm.cli import main
+
+SEED = (SCENARIOS / "seed_two_link.toml").read_text()
+
+
+def run(capsys, *argv):
+    code = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_design_json_has_the_contract_keys(capsys):
+    code, out, err = run(capsys, "design", SCENARIOS / "seed_two_link.toml", "--json")
+    assert code == 0, err
+    data = json.loads(out)
+    assert {"P", "K", "closed_loop_poles", "alpha2_prime", "hinf_norm", "certificate"} <= set(data)
+    assert all(len(p) == 2 for p in data["closed_loop_poles"])
+    assert data["K"][0][0] == pytest.approx(950.1823, abs=5e-5)  # sec. 4.2
+    assert data["certificate"]["holds"] is True
+    assert "numpy" in data["provenance"]["versions"]
+
+
+def test_design_text(capsys):
+    code, out, _ = run(capsys, "design", SCENARIOS / "planar_three_link.toml")
+    assert code == 0
+    assert "chosen by rule: epsilon1, epsilon2, r" in out and "holds" in out
+
+
+def test_simulate_writes_trajectory_metrics_and_figures(capsys, tmp_path):
+    code, out, err = run(capsys, "simulate", SCENARIOS / "seed_two_link.toml", "--out", tmp_path / "sim")
+    assert code == 0, err
+    with open(tmp_path / "sim" / "trajectory.csv") as f:
+        rows = list(csv.reader(f))
+    assert rows[0] == ["t", "q1", "q2", "qdot1", "qdot2", "qref1", "qref2", "tau1", "tau2"]
+    assert len(rows) == 1 + 1001  # 0 to 10 s every 0.01 s
+    assert float(rows[2][0]) == pytest.approx(0.01)
+    metrics = json.loads((tmp_path / "sim" / "metrics.json").read_text())
+    assert metrics["metrics"]["status"] == "success"
+    assert max(metrics["metrics"]["max_error_after_settle"]) < 5e-3
+    assert metrics["provenance"]["settings"]["data"]["controller"]["r"] == 0.6
+    for name in ("joint_angles.png", "errors.png", "torques.png"):
+        assert (tmp_path / "sim" / name).read_bytes()[:4] == b"\x89PNG"
+    assert not [p for p in (tmp_path / "sim").iterdir() if p.name.startswith(".")]
+
+
+def test_simulation_that_stops_early_exits_1_with_status(capsys, tmp_path):
+    scenario = tmp_path / "s.toml"
+    scenario.write_text(SEED.replace("t_final = 10.0", "t_final = 10.0\nmax_rhs_evaluations = 40"))
+    code, _, err = run(capsys, "simulate", scenario, "--out", tmp_path / "o")
+    assert code == 1
+    assert err.count("\n") == 1 and "max_evaluations" in err
+    assert json.loads((tmp_path / "o" / "metrics.json").read_text())["metrics"]["status"] == "max_evaluations"
+
+
+def test_reproduce_writes_report_and_results(capsys, tmp_path):
+    code, out, err = run(capsys, "reproduce", "--out", tmp_path / "rep")
+    assert code == 0, err
+    html = (tmp_path / "rep" / "report.html").read_text()
+    assert "data:image/png;base64," in html and "http" not in html.split("<body>")[1].split("footer")[0]
+    results = json.loads((tmp_path / "rep" / "results.json").read_text())
+    rows = {c["quantity"]: c for c in results["chapter4"]["comparisons"]}
+    assert rows["K11 = K22 (position gain)"]["agrees"] and rows["alpha2'"]["agrees"]
+    assert not rows["r"]["agrees"] and rows["r"]["computed"] == pytest.approx(0.6, abs=1e-6)
+    assert results["versions"]["scipy"]
+    assert (tmp_path / "rep" / "fig_4_3_4_joint_angles.png").exists()
+
+
+def _edit(old: str, new: str) -> str:
+    assert old in SEED
+    return SEED.replace(old, new)
+
+
+BAD = {
+    "unknown key": (_edit("delta = 0.1", "delta = 0.1\ndeltaa = 3"), r"[controller]: unknown key 'deltaa'"),
+    "unknown table": (SEED + "\n[extra]\na = 1\n", "unknown table [extra]"),
+    "wrong type": (_edit("delta_e = 40.0", 'delta_e = "forty"'), "[controller] delta_e: expected a number, got 'forty'"),
+    "not finite": (_edit("delta = 0.1", "delta = nan"), "[controller] delta: expected a finite number, got nan"),
+    "infinite": (_edit("alpha2 = 2000.0", "alpha2 = inf"), "[controller] alpha2: expected a finite number"),
+    "alpha2 <= alpha1": (_edit("alpha2 = 2000.0", "alpha2 = 0.05"),
+                         "[controller] alpha2: expected a number > alpha1 = 0.1, got 0.05"),
+    "vector length": (_edit("q = [-2.0, -2.0]", "q = [-2.0]"), "[initial] q: expected 2 entries (one per joint), got 1"),
+    "reference length": (_edit("omega = [1.0, 1.0]", "omega = [1.0]"), "[reference] omega: expected 2 entries, got 1"),
+    "unknown model": (_edit('model = "seed_two_link"', 'model = "scara"'),
+                      "[plant] model: unknown model 'scara'; expected 'seed_two_link' or 'planar'"),
+    "mass <= 0": (_edit('model = "seed_two_link"', 'model = "planar"\nmasses = [2.0, 0.0]\nlengths = [1.0, 1.0]'),
+                  "[plant] masses[1]: expected a number > 0, got 0.0"),
+    "length <= 0": (_edit('model = "seed_two_link"', 'model = "planar"\nmasses = [2.0, 1.0]\nlengths = [1.0, -1.0]'),
+                    "[plant] lengths[1]: expected a number > 0, got -1.0"),
+    "not TOML": (_edit("delta = 0.1", "delta = = 0.1"), "not valid TOML"),
+    "missing key": (_edit("delta_f = 0.5\n", ""), "[controller] delta_f: missing required key"),
+    "infeasible epsilon1": (_edit("epsilon1 = 0.012", "epsilon1 = 0.02"),
+                            "epsilon1 = 0.02 violates (4.15): need 0 < epsilon1 < (1 - delta_f)/delta_e = 0.0125"),
+    "printed r": (_edit("r = 0.6", "r = 0.2"), "r = 0.2 violates (4.19): need r >= 0.5"),
+    "bad perturbation": (_edit("mass = 0.4", "mass = -1.5"), "[plant.perturbation] mass_error: expected a relative error > -1"),
+    "bad solver": (_edit("t_final = 10.0", 't_final = 10.0\nmethod = "euler"'), "[simulation] method: expected one of"),
+    "boolean as number": (_edit("delta = 0.1", "delta = true"), "[controller] delta: expected a number, got True"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+@pytest.mark.parametrize("command", ["design", "simulate"])
+def test_bad_input_exits_2_with_one_line_and_no_output(capsys, tmp_path, case, command):
+    text, expected = BAD[case]
+    scenario = tmp_path / "bad.toml"
+    scenario.write_text(text)
+    out_dir = tmp_path / "out"
+    extra = ["--out", out_dir] if command == "simulate" else []
+    code, out, err = run(capsys, command, scenario, *extra)
+    assert code == 2
+    assert err.count("\n") == 1, err
+    assert expected in err
+    assert "Traceback" not in err
+    assert not out_dir.exists()
+
+
+def test_not_toml_names_the_line(capsys, tmp_path):
+    scenario = tmp_path / "bad.toml"
+    scenario.write_text(SEED.replace("delta = 0.1", "delta = = 0.1"))
+    line = SEED.splitlines().index("delta = 0.1") + 1
+    _, _, err = run(capsys, "design", scenario)
+    assert f"line {line}" in err
+
+
+@pytest.mark.parametrize("argv", [[], ["design"], ["frobnicate"], ["design", "/no/such/file.toml"]])
+def test_usage_errors_exit_2_with_one_line(capsys, argv):
+    code, _, err = run(capsys, *argv)
+    assert code == 2 and err.count("\n") == 1
+
+
+def test_installed_entry_point_runs():
+    # The console script and `python -m robustarm` go through the same main().
+    proc = subprocess.run([sys.executable, "-m", "robustarm", "design", str(SCENARIOS / "seed_two_link.toml"), "--json"],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads(proc.stdout)["r"] == 0.6
