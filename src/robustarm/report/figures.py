@@ -93,7 +93,7 @@ def poles_figure(design: PoleClusteringDesign, *, title: str = "Closed-loop pole
     ax.set_xlabel("Re s (symlog)")
     ax.set_ylabel("Im s")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="upper left")
+    ax.legend(fontsize=8, loc="upper right")
     fig.tight_layout()
     return fig
 
