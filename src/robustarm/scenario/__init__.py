@@ -1,0 +1,74 @@
+"""TOML scenario files to typed, validated objects.
+
+A scenario names the plant, the controller, the reference and the
+simulation options (the format is documented in README.md). The plant's
+``model`` decides the kind: an arm (``seed_two_link``, ``planar``) or a
+single motor-driven joint (``transfer_function``, ``dc_motor``). Every
+problem is a :class:`ScenarioError` — a ``ValueError`` — whose message names
+the file, the table and the key.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from ._tables import ScenarioError
+from .arm import ARM_MODELS, Scenario, parse_arm_scenario
+from .joint import (
+    JOINT_MODELS,
+    JointScenario,
+    NoiseSettings,
+    PidSettings,
+    StateFeedbackSettings,
+    parse_joint_scenario,
+)
+
+
+def parse_scenario(data: Mapping[str, Any], *, source: str = "<scenario>") -> Scenario | JointScenario:
+    """Validate a parsed TOML document; the plant's model picks the kind of scenario."""
+    plant = data.get("plant")
+    model = plant.get("model") if isinstance(plant, Mapping) else None
+    if model in JOINT_MODELS:
+        return parse_joint_scenario(data, source=source)
+    if model in ARM_MODELS or not isinstance(model, str):
+        return parse_arm_scenario(data, source=source)  # also reports a missing/ill-typed [plant] model
+    raise ScenarioError(f"{source}: [plant] model: unknown model {model!r}; "
+                        f"expected one of {list(ARM_MODELS + JOINT_MODELS)}")
+
+
+def load_scenario(path: str | Path) -> Scenario | JointScenario:
+    """Read and validate a TOML scenario file.
+
+    Raises
+    ------
+    ScenarioError
+        If the file cannot be read, is not TOML (the message gives the line),
+        or fails validation.
+    """
+    path = Path(path)
+    try:
+        text = path.read_bytes().decode("utf-8")
+    except OSError as exc:
+        raise ScenarioError(f"{path}: cannot read scenario: {exc.strerror}") from None
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"{path}: cannot read scenario: not UTF-8 text ({exc.reason})") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
+    return parse_scenario(data, source=str(path))
+
+
+__all__ = [
+    "JointScenario",
+    "NoiseSettings",
+    "PidSettings",
+    "Scenario",
+    "ScenarioError",
+    "StateFeedbackSettings",
+    "load_scenario",
+    "parse_scenario",
+]

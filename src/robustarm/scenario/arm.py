@@ -1,0 +1,165 @@
+"""Arm scenarios: an n-joint arm under the robust pole-clustering controller."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..design.pole_clustering import PoleClusteringSpec
+from ..models.manipulator import ArmModel, ScaledArm
+from ..models.planar import STANDARD_GRAVITY, PlanarArm
+from ..models.seed import SeedTwoLinkArm
+from ..simulate.closed_loop import SimulationOptions
+from ..trajectories import ConstantReference, CosineReference, QuinticReference, Reference
+from ._tables import NUMBER, ScenarioError, Table, vector
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario.
+
+    Attributes
+    ----------
+    nominal : ArmModel
+        The controller's model of the arm.
+    plant : ArmModel
+        The true arm simulated (the nominal or ``[true_plant]``, scaled by
+        ``[plant.perturbation]``).
+    spec : PoleClusteringSpec
+    reference : Reference
+    q0, qdot0 : ndarray
+    options : SimulationOptions
+    settle_time : float
+        Start of the "after settling" metrics window, s.
+    source : str
+        Where the scenario came from.
+    data : dict
+        The parsed TOML, kept for the results file.
+    """
+
+    nominal: ArmModel
+    plant: ArmModel
+    spec: PoleClusteringSpec
+    reference: Reference
+    q0: np.ndarray
+    qdot0: np.ndarray
+    options: SimulationOptions
+    settle_time: float
+    source: str
+    data: dict
+
+    @property
+    def n_joints(self) -> int:
+        return self.nominal.n_joints
+
+
+def _arm(table: Table) -> ArmModel:
+    model = table.get("model", kind=str)
+    if model == "seed_two_link":
+        return table.build(SeedTwoLinkArm, gravity_acceleration=table.get("gravity", STANDARD_GRAVITY))
+    if model == "planar":
+        return table.build(PlanarArm, masses=table.get("masses", kind=list), lengths=table.get("lengths", kind=list),
+                           gravity_acceleration=table.get("gravity", STANDARD_GRAVITY))
+    raise table.error(f"unknown model {model!r}; expected one of {list(ARM_MODELS)}", "model")
+
+
+def _perturbed(source: str, plant: Table, base: ArmModel) -> ArmModel:
+    table = Table(source, "plant.perturbation", plant.data.get("perturbation"), required=False)
+    model = table.build(ScaledArm, base=base, mass_error=table.get("mass", 0.0),
+                        coriolis_error=table.get("coriolis", 0.0), gravity_error=table.get("gravity", 0.0))
+    table.finish()
+    return model
+
+
+def _spec(table: Table, n: int) -> PoleClusteringSpec:
+    kind = table.get("type", kind=str)
+    if kind != "pole_clustering":
+        raise table.error(f"unknown type {kind!r}; expected 'pole_clustering'", "type")
+    keys = ("delta_f", "delta_e", "delta", "alpha1", "alpha2")
+    optional = ("epsilon1", "epsilon2", "r")
+    values = {k: table.get(k) for k in keys} | {k: table.get(k, None) for k in optional}
+    spec = table.build(PoleClusteringSpec, n_joints=n, Q=table.get("Q", 1.0, kind=(int, float, list)), **values)
+    table.finish()
+    return spec
+
+
+def _reference(table: Table) -> Reference:
+    kind = table.get("type", kind=str)
+    builders = {
+        "cosine": lambda: table.build(CosineReference, amplitude=table.get("amplitude", kind=list),
+                                      omega=table.get("omega", kind=list), offset=table.get("offset", kind=list)),
+        "constant": lambda: table.build(ConstantReference, value=table.get("value", kind=list)),
+        "quintic": lambda: table.build(QuinticReference, start=table.get("start", kind=list),
+                                       goal=table.get("goal", kind=list), duration=table.get("duration"),
+                                       t_start=table.get("t_start", 0.0)),
+    }
+    if kind not in builders:
+        raise table.error(f"unknown type {kind!r}; expected one of {sorted(builders)}", "type")
+    reference = builders[kind]()
+    table.finish()
+    return reference
+
+
+def _options(table: Table, n: int) -> tuple[SimulationOptions, float]:
+    limit = table.get("torque_limit", None, kind=(int, float, list))
+    if isinstance(limit, (int, float)):
+        limit = [limit] * n
+    elif isinstance(limit, list) and len(limit) != n:
+        raise table.error(f"expected {n} entries (one per joint) or one number, got {len(limit)}", "torque_limit")
+    defaults = SimulationOptions(t_final=1.0)
+    options = table.build(
+        SimulationOptions, t_final=table.get("t_final"), output_dt=table.get("output_dt", defaults.output_dt),
+        rtol=table.get("rtol", defaults.rtol), atol=table.get("atol", defaults.atol),
+        method=table.get("method", defaults.method), torque_limit=limit,
+        divergence_bound=table.get("divergence_bound", defaults.divergence_bound),
+        max_rhs_evaluations=table.get("max_rhs_evaluations", defaults.max_rhs_evaluations),
+    )
+    settle = table.get("settle_time", 0.8 * options.t_final, kind=NUMBER)
+    if not 0 <= settle <= options.t_final:
+        raise table.error(f"expected a number in [0, t_final = {options.t_final:g}], got {settle!r}", "settle_time")
+    table.finish()
+    return options, float(settle)
+
+
+ARM_MODELS = ("seed_two_link", "planar")
+TOP_LEVEL = ("plant", "true_plant", "controller", "reference", "initial", "simulation")
+
+
+def parse_arm_scenario(data: Mapping[str, Any], *, source: str = "<scenario>") -> Scenario:
+    """Validate a parsed TOML document of an arm scenario into a :class:`Scenario`.
+
+    Raises
+    ------
+    ScenarioError
+        Naming the file, table and key of the first problem found.
+    """
+    unknown = sorted(set(data) - set(TOP_LEVEL))
+    if unknown:
+        raise ScenarioError(f"{source}: unknown table [{unknown[0]}]; expected one of {list(TOP_LEVEL)}")
+    plant = Table(source, "plant", data.get("plant"))
+    nominal = _arm(plant)
+    plant.finish(allowed_tables=("perturbation",))
+    n = nominal.n_joints
+    true_base = nominal
+    if "true_plant" in data:
+        true_table = Table(source, "true_plant", data["true_plant"])
+        true_base = _arm(true_table)
+        true_table.finish()
+        if true_base.n_joints != n:
+            raise true_table.error(f"expected an arm of {n} joints like [plant], got {true_base.n_joints}")
+    true_plant = _perturbed(source, plant, true_base)
+    spec = _spec(Table(source, "controller", data.get("controller")), n)
+    ref_table = Table(source, "reference", data.get("reference"))
+    reference = _reference(ref_table)
+    if reference.n_joints != n:
+        raise ref_table.error(f"expected {n} entries per vector (one per joint), got {reference.n_joints}")
+    q_ref, qdot_ref, _ = reference.evaluate(0.0)
+    initial = Table(source, "initial", data.get("initial"), required=False)
+    q0, qdot0 = vector(initial, "q", n, q_ref), vector(initial, "qdot", n, qdot_ref)
+    initial.finish()
+    options, settle = _options(Table(source, "simulation", data.get("simulation")), n)
+    return Scenario(nominal=nominal, plant=true_plant, spec=spec, reference=reference, q0=q0, qdot0=qdot0,
+                    options=options, settle_time=settle, source=source, data=dict(data))

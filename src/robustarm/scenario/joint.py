@@ -1,0 +1,222 @@
+"""Single-joint scenarios: a motor-driven joint under PID or state feedback (ch. 2-3)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import control
+import numpy as np
+
+from .. import _validate
+from ..models.dc_motor import DcMotorJoint, LINK_INERTIA, transfer_function_plant
+from ._tables import NUMBER, ScenarioError, Table, vector
+
+JOINT_MODELS = ("transfer_function", "dc_motor")
+PID_TUNINGS = ("ziegler_nichols", "pessen", "some_overshoot", "no_overshoot", "reaction_curve", "manual")
+ANTI_WINDUP = ("none", "clamping", "back_calculation")
+NOISE_MODELS = ("process", "measurement")
+NOISE_GAINS = ("zero", "least_squares", "frequency_weighted")
+
+
+@dataclass(frozen=True)
+class PidSettings:
+    """``[controller] type = "pid"``: how to tune and run the PID."""
+
+    tuning: str
+    derivative_filter: float = 100.0
+    output_limit: float | None = None
+    anti_windup: str = "none"
+    derivative_on: str = "error"
+    adjust: bool = False
+    gains: tuple[float, float, float] | None = None  # (Kp, Ki, Kd) when tuning = "manual"
+
+
+@dataclass(frozen=True)
+class StateFeedbackSettings:
+    """``[controller] type = "state_feedback"``: poles and options of the design."""
+
+    poles: tuple[complex, ...]
+    integral: bool = False
+    method: str = "canonical"
+    scale: bool = True
+    prefilter: bool = True
+
+
+@dataclass(frozen=True)
+class NoiseSettings:
+    """``[noise]``: x_n = amplitude sin(omega t) entering through F (eq. 3.12)."""
+
+    F: tuple[float, ...]
+    amplitude: float
+    omega: float
+    model: str = "process"
+    gain: str = "zero"
+
+
+@dataclass(frozen=True)
+class JointScenario:
+    """A validated single-joint scenario.
+
+    Attributes
+    ----------
+    plant : control.StateSpace
+        The joint, input voltage, output angle; physical states (theta, omega,
+        i) for ``model = "dc_motor"``.
+    transfer_function : control.TransferFunction
+    controller : PidSettings or StateFeedbackSettings
+    reference : float
+        Step value, rad.
+    t_final, output_dt, rtol, atol : float
+    noise : NoiseSettings or None
+    """
+
+    plant: control.StateSpace
+    transfer_function: control.TransferFunction
+    controller: PidSettings | StateFeedbackSettings
+    reference: float
+    t_final: float
+    output_dt: float
+    rtol: float
+    atol: float
+    noise: NoiseSettings | None
+    source: str
+    data: dict
+
+    @property
+    def order(self) -> int:
+        return self.plant.nstates
+
+
+def _plant(table: Table) -> tuple[control.StateSpace, control.TransferFunction]:
+    model = table.get("model", kind=str)
+    if model == "transfer_function":
+        tf = table.build(transfer_function_plant, num=table.get("num", kind=list), den=table.get("den", kind=list))
+        return control.ss(tf), tf
+    keys = {"J": "motor_inertia", "b": "motor_damping", "K": "torque_constant", "R": "resistance", "L": "inductance"}
+    kwargs = {name: table.get(key, kind=NUMBER) for key, name in keys.items()}
+    kwargs["back_emf_constant"] = table.get("Kb", kwargs["torque_constant"], kind=NUMBER)
+    for key in ("gear_ratio", "link_mass", "link_length", "link_damping"):
+        if key in table.data:
+            kwargs[key] = table.get(key, kind=NUMBER)
+    kwargs["link_inertia"] = table.get("link_inertia", "rod", kind=str)
+    kwargs["output"] = table.get("output", "link", kind=str)
+    joint = table.build(DcMotorJoint, **kwargs)
+    return joint.state_space(), joint.transfer_function()
+
+
+def _pid(table: Table) -> PidSettings:
+    tuning = table.get("tuning", kind=str)
+    if tuning not in PID_TUNINGS:
+        raise table.error(f"unknown tuning {tuning!r}; expected one of {list(PID_TUNINGS)}", "tuning")
+    gains = None
+    if tuning == "manual":
+        gains = tuple(float(table.get(k, kind=NUMBER)) for k in ("Kp", "Ki", "Kd"))
+    anti_windup = table.get("anti_windup", "none", kind=str)
+    if anti_windup not in ANTI_WINDUP:
+        raise table.error(f"expected one of {list(ANTI_WINDUP)}, got {anti_windup!r}", "anti_windup")
+    derivative_on = table.get("derivative_on", "error", kind=str)
+    if derivative_on not in ("error", "measurement"):
+        raise table.error(f"expected 'error' or 'measurement', got {derivative_on!r}", "derivative_on")
+    limit = table.get("output_limit", None, kind=NUMBER)
+    try:
+        n_filter = _validate.positive_number("derivative_filter", table.get("derivative_filter", 100.0))
+        limit = None if limit is None else _validate.positive_number("output_limit", limit)
+    except (TypeError, ValueError) as exc:
+        raise ScenarioError(f"{table.source}: [{table.name}] {exc}") from None
+    return PidSettings(tuning=tuning, derivative_filter=n_filter, output_limit=limit, anti_windup=anti_windup,
+                       derivative_on=derivative_on, adjust=table.get("adjust", False, kind=bool), gains=gains)
+
+
+def _poles(table: Table) -> tuple[complex, ...]:
+    raw = table.get("poles", kind=list)
+    if not raw:
+        raise table.error("expected at least one pole, got an empty list", "poles")
+    poles = []
+    for i, p in enumerate(raw):
+        if isinstance(p, list) and len(p) == 2 and all(isinstance(v, NUMBER) and not isinstance(v, bool) for v in p):
+            poles.append(complex(float(p[0]), float(p[1])))  # [re, im], as in the --json output
+        elif isinstance(p, NUMBER) and not isinstance(p, bool):
+            poles.append(complex(float(p)))
+        else:
+            raise table.error(f"expected a number or a [re, im] pair, got {p!r}", f"poles[{i}]")
+        if not np.isfinite(poles[-1]):
+            raise table.error(f"expected a finite pole, got {p!r}", f"poles[{i}]")
+    return tuple(poles)
+
+
+def _state_feedback(table: Table) -> StateFeedbackSettings:
+    method = table.get("method", "canonical", kind=str)
+    if method not in ("canonical", "ackermann"):
+        raise table.error(f"expected 'canonical' or 'ackermann', got {method!r}", "method")
+    return StateFeedbackSettings(poles=_poles(table), integral=table.get("integral", False, kind=bool), method=method,
+                                 scale=table.get("scale", True, kind=bool),
+                                 prefilter=table.get("prefilter", True, kind=bool))
+
+
+def _noise(table: Table, order: int) -> NoiseSettings:
+    model = table.get("model", "process", kind=str)
+    if model not in NOISE_MODELS:
+        raise table.error(f"expected one of {list(NOISE_MODELS)}, got {model!r}", "model")
+    gain = table.get("gain", "zero", kind=str)
+    if gain not in NOISE_GAINS:
+        raise table.error(f"expected one of {list(NOISE_GAINS)}, got {gain!r}", "gain")
+    F = vector(table, "F", order, per=" (one per plant state)")
+    try:
+        amplitude = _validate.positive_number("amplitude", table.get("amplitude"))
+        omega = _validate.positive_number("omega", table.get("omega"))
+    except (TypeError, ValueError) as exc:
+        raise ScenarioError(f"{table.source}: [{table.name}] {exc}") from None
+    table.finish()
+    return NoiseSettings(F=tuple(F.tolist()), amplitude=amplitude, omega=omega, model=model, gain=gain)
+
+
+TOP_LEVEL = ("plant", "controller", "reference", "simulation", "noise")
+
+
+def parse_joint_scenario(data: Mapping[str, Any], *, source: str = "<scenario>") -> JointScenario:
+    """Validate a parsed TOML document of a single-joint scenario."""
+    unknown = sorted(set(data) - set(TOP_LEVEL))
+    if unknown:
+        raise ScenarioError(f"{source}: unknown table [{unknown[0]}]; expected one of {list(TOP_LEVEL)}")
+    plant_table = Table(source, "plant", data.get("plant"))
+    plant, tf = _plant(plant_table)
+    plant_table.finish()
+    controller = Table(source, "controller", data.get("controller"))
+    kind = controller.get("type", kind=str)
+    parsers = {"pid": _pid, "state_feedback": _state_feedback}
+    if kind not in parsers:
+        raise controller.error(f"unknown type {kind!r}; expected one of {sorted(parsers)} for a single joint", "type")
+    settings = parsers[kind](controller)
+    controller.finish()
+    ref = Table(source, "reference", data.get("reference"))
+    if ref.get("type", kind=str) != "step":
+        raise ref.error(f"unknown type {ref.data['type']!r}; expected 'step' for a single joint", "type")
+    value = ref.get("value", kind=NUMBER)
+    if not np.isfinite(value):
+        raise ref.error(f"expected a finite number, got {value!r}", "value")
+    ref.finish()
+    sim = Table(source, "simulation", data.get("simulation"))
+    try:
+        t_final = _validate.positive_number("t_final", sim.get("t_final"))
+        output_dt = _validate.positive_number("output_dt", sim.get("output_dt", 0.01 if t_final >= 0.5 else t_final / 200))
+        rtol = _validate.number_in("rtol", sim.get("rtol", 1e-8), 0.0, 1.0)
+        atol = _validate.positive_number("atol", sim.get("atol", 1e-10))
+    except (TypeError, ValueError) as exc:
+        raise ScenarioError(f"{source}: [simulation] {exc}") from None
+    if output_dt > t_final:
+        raise sim.error(f"expected a number <= t_final = {t_final:g}, got {output_dt!r}", "output_dt")
+    sim.finish()
+    noise = None
+    if "noise" in data:
+        if kind != "state_feedback":
+            raise ScenarioError(f"{source}: [noise]: only a state_feedback controller takes a [noise] table")
+        noise = _noise(Table(source, "noise", data["noise"]), plant.nstates)
+    return JointScenario(plant=plant, transfer_function=tf, controller=settings, reference=float(value),
+                         t_final=t_final, output_dt=output_dt, rtol=rtol, atol=atol, noise=noise,
+                         source=source, data=dict(data))
+
+
+__all__ = ["JOINT_MODELS", "JointScenario", "LINK_INERTIA", "NoiseSettings", "PidSettings",
+           "StateFeedbackSettings", "parse_joint_scenario"]
