@@ -1,0 +1,454 @@
+"""PID tuning from the plant: ultimate gain and reaction-curve rules, dissertation ch. 2.
+
+The ultimate gain ``Ku`` is the proportional gain at which the closed loop
+``Ku G / (1 + Ku G)`` sits on the stability boundary, oscillating with the
+ultimate period ``Tu = 2 pi / omega_u``; ``omega_u`` is the first (lowest)
+frequency at which the phase of ``G(j omega)`` crosses -180 deg. With
+``G = N / D`` the crossings are the positive real roots of
+``Im N(j w) D(-j w) = 0`` at which ``Re N(j w) D(-j w) < 0``; then
+``Ku = 1 / |G(j omega_u)|``.
+
+For the dissertation's one-link arm, ``G(s) = 0.023 / (0.02913 s^3 + 0.153 s^2
++ 0.1205 s)`` rad/V, this gives ``Ku = 27.52`` V/rad and ``Tu = 3.089`` s.
+
+All gains are for the parallel form ``u = Kp e + Ki int(e) + Kd de/dt``
+(``Ti = Kp / Ki``, ``Td = Kd / Kp``), with ``e`` in the plant's output unit
+(rad) and ``u`` in its input unit (V).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import control
+import numpy as np
+import scipy.linalg
+import scipy.optimize
+
+from .. import _validate
+
+# A root of Im N(jw)D(-jw) counts as real when its imaginary part is below this
+# fraction of its modulus (np.roots is accurate to ~1e-8 relative for the
+# well-scaled low-order polynomials met here; the root is then polished).
+_REAL_ROOT_RTOL = 1e-6
+# A pole counts as an integrator when |p| is below this fraction of the
+# largest pole modulus (exact zeros of the constant coefficient give p = 0).
+_ZERO_POLE_RTOL = 1e-9
+# Samples of the impulse response searched for the steepest point of the step.
+_REACTION_SAMPLES = 3000
+
+
+@dataclass(frozen=True)
+class UltimateGain:
+    """Where proportional feedback puts the closed loop on the stability boundary.
+
+    Parameters
+    ----------
+    Ku : float
+        Ultimate gain, plant-input unit per plant-output unit (V/rad), > 0.
+    Tu : float
+        Ultimate period, s; ``2 pi / omega_u``.
+    omega_u : float
+        Frequency of the first -180 deg phase crossing, rad/s.
+    """
+
+    Ku: float
+    Tu: float
+    omega_u: float
+
+    def __post_init__(self) -> None:
+        _validate.positive_number("Ku", self.Ku)
+        _validate.positive_number("Tu", self.Tu)
+        _validate.positive_number("omega_u", self.omega_u)
+
+
+@dataclass(frozen=True)
+class PidGains:
+    """Parallel-form PID gains ``u = Kp e + Ki int(e) dt + Kd de/dt``.
+
+    Parameters
+    ----------
+    Kp : float
+        Proportional gain, V/rad (> 0).
+    Ki : float
+        Integral gain, V/(rad s) (>= 0; 0 for PD).
+    Kd : float
+        Derivative gain, V s/rad (>= 0; 0 for PI).
+    rule : str
+        How the gains were obtained, e.g. ``"ziegler_nichols"``.
+    Ku, Tu : float or None
+        Ultimate gain (V/rad) and period (s) the rule started from, if any.
+    """
+
+    Kp: float
+    Ki: float
+    Kd: float
+    rule: str = "manual"
+    Ku: float | None = None
+    Tu: float | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "Kp", _validate.positive_number("Kp", self.Kp))
+        object.__setattr__(self, "Ki", _validate.positive_number("Ki", self.Ki, allow_zero=True))
+        object.__setattr__(self, "Kd", _validate.positive_number("Kd", self.Kd, allow_zero=True))
+        if not isinstance(self.rule, str) or not self.rule:
+            raise TypeError(f"rule: expected a non-empty string, got {self.rule!r}")
+        for name in ("Ku", "Tu"):
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, _validate.positive_number(name, getattr(self, name)))
+
+    @property
+    def Ti(self) -> float:
+        """Integral time ``Kp / Ki``, s (``inf`` when ``Ki == 0``)."""
+        return self.Kp / self.Ki if self.Ki > 0 else math.inf
+
+    @property
+    def Td(self) -> float:
+        """Derivative time ``Kd / Kp``, s."""
+        return self.Kd / self.Kp
+
+    @classmethod
+    def from_times(cls, Kp: float, Ti: float, Td: float, **kwargs) -> "PidGains":
+        """Gains from the ideal (ISA) form ``Kp (1 + 1/(Ti s) + Td s)``; ``Ti = inf`` for PD."""
+        Kp = _validate.positive_number("Kp", Kp)
+        pd_only = isinstance(Ti, (int, float, np.floating)) and Ti == math.inf
+        Ki = 0.0 if pd_only else Kp / _validate.positive_number("Ti", Ti)
+        Td = _validate.positive_number("Td", Td, allow_zero=True)
+        return cls(Kp=Kp, Ki=Ki, Kd=Kp * Td, **kwargs)
+
+
+ULTIMATE_RULES: dict[str, tuple[float, float, float]] = {
+    "ziegler_nichols": (0.6, 1.0 / 2.0, 1.0 / 8.0),
+    "pessen": (0.7, 0.4, 0.15),
+    "some_overshoot": (0.33, 1.0 / 2.0, 1.0 / 3.0),
+    "no_overshoot": (0.2, 1.0 / 2.0, 1.0 / 3.0),
+}
+"""Ultimate-sensitivity rules: name -> (Kp/Ku, Ti/Tu, Td/Tu)."""
+
+
+# --------------------------------------------------------------------------- plants
+
+def describe_plant(tf: control.TransferFunction) -> str:
+    """One-line ``G(s) = (num) / (den)`` for error messages."""
+    def poly(coeffs: np.ndarray) -> str:
+        order = len(coeffs) - 1
+        terms = []
+        for k, c in enumerate(coeffs):
+            if c == 0:
+                continue
+            power = order - k
+            var = "" if power == 0 else ("s" if power == 1 else f"s^{power}")
+            text = f"{c:.6g}"
+            coeff = "" if (var and text == "1") else ("-" if (var and text == "-1") else text + " ")
+            terms.append((coeff + var).strip())
+        return " + ".join(terms).replace("+ -", "- ") or "0"
+    num, den = _num_den(tf)
+    return f"G(s) = ({poly(num)}) / ({poly(den)})"
+
+
+def _num_den(tf: control.TransferFunction) -> tuple[np.ndarray, np.ndarray]:
+    num = np.trim_zeros(np.atleast_1d(np.asarray(tf.num[0][0], dtype=float)), "f")
+    den = np.trim_zeros(np.atleast_1d(np.asarray(tf.den[0][0], dtype=float)), "f")
+    return (num if num.size else np.zeros(1)), den
+
+
+def siso_plant(name: str, plant: object, *, strictly_proper: bool = False) -> control.TransferFunction:
+    """Return ``plant`` as a continuous-time SISO, proper ``control.TransferFunction``.
+
+    Parameters
+    ----------
+    name : str
+        Argument name used in messages.
+    plant : control.TransferFunction, control.StateSpace, (num, den) or str
+        Anything :func:`control.tf` accepts.
+    strictly_proper : bool
+        Also require numerator degree < denominator degree (no feedthrough).
+
+    Raises
+    ------
+    TypeError
+        If ``plant`` cannot be turned into a transfer function.
+    ValueError
+        If it is not SISO, not continuous-time, has a zero or non-finite
+        denominator, or is non-proper.
+    """
+    tf = _as_tf(name, plant)
+    if tf.ninputs != 1 or tf.noutputs != 1:
+        raise ValueError(f"{name}: expected a SISO system, got {tf.noutputs} outputs and {tf.ninputs} inputs")
+    if not tf.isctime():
+        raise ValueError(f"{name}: expected a continuous-time system, got sampling time dt = {tf.dt!r}")
+    num, den = _num_den(tf)
+    if den.size == 0 or not np.all(np.isfinite(den)) or not np.all(np.isfinite(num)):
+        raise ValueError(f"{name}: expected finite coefficients and a non-zero denominator, got {tf!r}")
+    text = describe_plant(tf)
+    if num.size > den.size:
+        raise ValueError(f"{name}: expected a proper transfer function (numerator degree <= denominator degree), "
+                         f"got the non-proper {text} (degree {num.size - 1} over {den.size - 1})")
+    if strictly_proper and num.size == den.size and np.any(num != 0):
+        raise ValueError(f"{name}: expected a strictly proper plant (no direct feedthrough), got {text}")
+    return control.tf(num, den)
+
+
+def _as_tf(name: str, plant: object) -> control.TransferFunction:
+    if isinstance(plant, control.TransferFunction):
+        return plant
+    try:
+        if isinstance(plant, (tuple, list)) and len(plant) == 2:
+            return control.tf(*plant)
+        if isinstance(plant, control.StateSpace) and plant.ninputs == plant.noutputs == 1 and plant.nstates:
+            return _ss_to_tf(plant)
+        if isinstance(plant, (control.StateSpace, str)):
+            return control.tf(plant)
+    except Exception as exc:  # python-control raises several types for bad input
+        raise TypeError(f"{name}: could not make a transfer function of {plant!r}: {exc}") from exc
+    raise TypeError(f"{name}: expected a control.TransferFunction, control.StateSpace or (num, den), "
+                    f"got {plant!r} ({type(plant).__name__})")
+
+
+def _ss_to_tf(sys: control.StateSpace) -> control.TransferFunction:
+    """SISO ``C (sI - A)^-1 B + D`` as ``(det(sI - A + BC) + (D - 1) det(sI - A)) / det(sI - A)``.
+
+    Each numerator coefficient is a difference of two characteristic-polynomial
+    coefficients; where it cancels to within 1e-12 of their size it is round-off
+    (e.g. ``1.8e-15 s^2`` from a controllable form) and is set to zero, so
+    spurious far-away zeros (and phase crossings) do not appear.
+    """
+    A, B, C = (np.asarray(m, dtype=float) for m in (sys.A, sys.B, sys.C))
+    D = float(np.asarray(sys.D, dtype=float)[0, 0])
+    closed, open_ = np.poly(A - B @ C), np.poly(A)
+    num = closed + (D - 1.0) * open_
+    num[np.abs(num) <= 1e-12 * (np.abs(closed) + np.abs(D - 1.0) * np.abs(open_))] = 0.0
+    return control.tf(num if np.any(num) else [0.0], open_, dt=sys.dt)
+
+
+# --------------------------------------------------------------------------- ultimate gain
+
+def phase_crossings(plant: object) -> np.ndarray:
+    """Frequencies > 0 (rad/s, ascending) where the phase of ``G(j w)`` crosses -180 deg (mod 360).
+
+    They are the positive real roots of ``Im N(jw) D(-jw)`` with
+    ``Re N(jw) D(-jw) < 0``; roots where ``N`` or ``D`` vanish are dropped.
+    """
+    tf = siso_plant("plant", plant)
+    num, den = _num_den(tf)
+    product = np.polymul(num, den * (-1.0) ** np.arange(den.size - 1, -1, -1))  # N(s) D(-s)
+    powers = np.arange(product.size - 1, -1, -1)
+    in_w = product * np.array([1, 1j, -1, -1j])[powers % 4]   # P(j w) in powers of w, exactly
+    imag, real = np.trim_zeros(in_w.imag, "f"), in_w.real
+    if imag.size < 2:
+        return np.zeros(0)
+    roots = np.roots(imag)
+    candidates = roots.real[(np.abs(roots.imag) <= _REAL_ROOT_RTOL * np.abs(roots)) & (roots.real > 0)]
+    found: list[float] = []
+    for w in np.sort(candidates):
+        w = _polish_root(imag, float(w))
+        # Re P(jw) < 0, with margin over round-off (P(jw) = 0 at imaginary-axis poles or zeros).
+        if np.polyval(real, w) < -1e-10 * np.polyval(np.abs(real), w):
+            if not found or w - found[-1] > 1e-9 * w:
+                found.append(w)
+    return np.asarray(found)
+
+
+def _polish_root(poly: np.ndarray, w: float) -> float:
+    """A few Newton steps on a real polynomial from a good starting root."""
+    deriv = np.polyder(poly)
+    for _ in range(4):
+        slope = np.polyval(deriv, w)
+        if slope == 0:
+            break
+        step = np.polyval(poly, w) / slope
+        if not math.isfinite(step) or abs(step) > 1e-3 * w:
+            break
+        w -= step
+    return w
+
+
+def ultimate_gain(plant: object) -> UltimateGain:
+    """Ziegler-Nichols ultimate gain and period from the first -180 deg phase crossing.
+
+    Parameters
+    ----------
+    plant : control.TransferFunction or anything :func:`control.tf` accepts
+        SISO, continuous-time, proper; output rad, input V for the arm.
+
+    Returns
+    -------
+    UltimateGain
+        ``Ku = 1 / |G(j omega_u)|`` (V/rad), ``Tu = 2 pi / omega_u`` (s).
+
+    Raises
+    ------
+    ValueError
+        If the phase never crosses -180 deg (e.g. first- and second-order
+        lags), naming the plant, or if the plant is non-proper.
+
+    Examples
+    --------
+    >>> u = ultimate_gain(control.tf([0.023], [0.02913, 0.153, 0.1205, 0.0]))
+    >>> round(u.Ku, 2), round(u.Tu, 3)
+    (27.52, 3.089)
+    """
+    tf = siso_plant("plant", plant)
+    crossings = phase_crossings(tf)
+    if crossings.size == 0:
+        raise ValueError(f"plant: expected a loop whose phase crosses -180 deg, got {describe_plant(tf)}, "
+                         "which has no -180 deg crossing (no finite ultimate gain; "
+                         "first- and second-order lags never reach it)")
+    omega = float(crossings[0])
+    num, den = _num_den(tf)
+    Ku = float(abs(np.polyval(den, 1j * omega)) / abs(np.polyval(num, 1j * omega)))
+    return UltimateGain(Ku=Ku, Tu=2.0 * math.pi / omega, omega_u=omega)
+
+
+def tune_ultimate(plant: object, rule: str = "ziegler_nichols") -> PidGains:
+    """PID gains from the ultimate gain and period by one of :data:`ULTIMATE_RULES`.
+
+    Parameters
+    ----------
+    plant : control.TransferFunction or anything :func:`control.tf` accepts
+    rule : str
+        A key of :data:`ULTIMATE_RULES`.
+
+    Returns
+    -------
+    PidGains
+        ``Kp = kp Ku``, ``Ti = ti Tu``, ``Td = td Tu`` with ``(kp, ti, td)``
+        the rule's factors, with ``Ku`` and ``Tu`` recorded.
+    """
+    if not isinstance(rule, str) or rule not in ULTIMATE_RULES:
+        raise ValueError(f"rule: expected one of {sorted(ULTIMATE_RULES)}, got {rule!r}")
+    ultimate = ultimate_gain(plant)
+    kp, ti, td = ULTIMATE_RULES[rule]
+    return PidGains.from_times(kp * ultimate.Ku, ti * ultimate.Tu, td * ultimate.Tu,
+                               rule=rule, Ku=ultimate.Ku, Tu=ultimate.Tu)
+
+
+# --------------------------------------------------------------------------- reaction curve
+
+@dataclass(frozen=True)
+class ReactionCurve:
+    """The tangent at the steepest point of the unit step response.
+
+    Parameters
+    ----------
+    L : float
+        Apparent dead time: where the tangent crosses zero, s.
+    R : float
+        Its slope (max slope of the step response), plant-output unit per s per input unit.
+    a : float
+        ``R L``, plant-output unit per input unit.
+    t_steepest : float
+        Time of the steepest point, s (``inf`` for an integrating plant).
+    """
+
+    L: float
+    R: float
+    a: float
+    t_steepest: float
+
+
+def _no_reaction_curve(tf: control.TransferFunction, why: str) -> ValueError:
+    return ValueError(f"plant: {describe_plant(tf)} has no S-shaped reaction curve ({why}); "
+                      "the Ziegler-Nichols step-response rule cannot be applied")
+
+
+def reaction_curve(plant: object) -> ReactionCurve:
+    """Apparent delay ``L`` and slope ``R`` of the unit step response of a stable or integrating plant.
+
+    For a stable plant the steepest point is the maximum (in the direction of
+    the static gain) of the impulse response, located on a grid and refined
+    by bounded scalar minimisation; ``L = t* - y(t*) / R``. For a plant with
+    one integrator, ``G = H / s`` with ``H`` stable, the slope rises
+    monotonically to ``R = H(0)`` and the tangent is the asymptote
+    ``y ~ R (t - L)`` with ``L = -H'(0) / H(0)``.
+
+    Raises
+    ------
+    ValueError
+        "... has no S-shaped reaction curve ..." for unstable non-integrating
+        plants, more than one integrator, direct feedthrough, ``L <= 0``
+        (e.g. a first-order lag), or a zero static gain; also for non-proper plants.
+    """
+    tf = siso_plant("plant", plant)
+    num, den = _num_den(tf)
+    if num.size == den.size:
+        raise _no_reaction_curve(tf, "direct feedthrough makes the step response jump at t = 0")
+    while num.size > 1 and num[-1] == 0 and den[-1] == 0:  # cancel common factors of s
+        num, den = num[:-1], den[:-1]
+    poles = np.roots(den)
+    scale = float(np.max(np.abs(poles))) if poles.size else 0.0
+    at_zero = np.abs(poles) <= _ZERO_POLE_RTOL * max(scale, 1.0)
+    others = poles[~at_zero]
+    if np.any(others.real >= 0):
+        raise _no_reaction_curve(tf, f"poles {np.round(others[others.real >= 0], 6).tolist()} are not stable")
+    if np.count_nonzero(at_zero) > 1:
+        raise _no_reaction_curve(tf, f"{np.count_nonzero(at_zero)} integrators; at most one is allowed")
+    if (num[-1] / den[-2] if np.any(at_zero) else num[-1] / den[-1]) <= 0:
+        raise _no_reaction_curve(tf, "the static (or velocity) gain is not positive")
+    if np.any(at_zero):
+        curve = _integrating_curve(num, den[:-1] if den[-1] == 0 else np.poly(others) * den[0])
+    else:
+        curve = _stable_curve(num, den, others)
+    if not math.isfinite(curve.L) or curve.L <= 1e-6 / scale:
+        raise _no_reaction_curve(tf, f"apparent delay L = {curve.L:.3g} s is not positive: "
+                                      "the step response is steepest at t = 0")
+    return curve
+
+
+def _integrating_curve(num: np.ndarray, rest: np.ndarray) -> ReactionCurve:
+    """``G = num / (s rest)``: ``R = H(0)``, ``L = rest'(0)/rest(0) - num'(0)/num(0)``."""
+    R = float(num[-1] / rest[-1])
+    d_num = float(num[-2]) if num.size > 1 else 0.0
+    d_rest = float(rest[-2]) if rest.size > 1 else 0.0
+    L = d_rest / float(rest[-1]) - d_num / float(num[-1])
+    return ReactionCurve(L=L, R=R, a=R * L, t_steepest=math.inf)
+
+
+def _stable_curve(num: np.ndarray, den: np.ndarray, poles: np.ndarray) -> ReactionCurve:
+    ss = control.ss(control.tf(num, den))
+    A, B, C = (np.asarray(m, dtype=float) for m in (ss.A, ss.B, ss.C))
+    n = A.shape[0]
+    M = np.zeros((n + 1, n + 1))
+    M[:n, :n], M[:n, n] = A, B[:, 0]
+
+    def step_and_slope(t: float) -> tuple[float, float]:
+        x = scipy.linalg.expm(M * t)[:n, n]      # state of the unit step response
+        return float(C[0] @ x), float(C[0] @ (A @ x + B[:, 0]))
+
+    slow, fast = float(np.min(-poles.real)), float(np.max(np.abs(poles)))
+    horizon = 20.0 / slow                     # e^-20: the impulse response has died out
+    grid = np.unique(np.concatenate([np.linspace(0.0, horizon, _REACTION_SAMPLES),
+                                     np.geomspace(1e-4 / fast, horizon, _REACTION_SAMPLES // 3)]))
+    slopes = np.array([step_and_slope(t)[1] for t in grid])
+    k = int(np.argmax(slopes))
+    low, high = grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]
+    best = scipy.optimize.minimize_scalar(lambda t: -step_and_slope(t)[1], bounds=(low, high),
+                                          method="bounded", options={"xatol": 1e-12 * max(high, 1e-300)})
+    t_star = float(best.x) if -best.fun >= slopes[k] else float(grid[k])
+    y, slope = step_and_slope(t_star)
+    R = slope
+    L = t_star - y / R
+    return ReactionCurve(L=L, R=R, a=R * L, t_steepest=t_star)
+
+
+def tune_reaction_curve(plant: object) -> PidGains:
+    """Ziegler-Nichols step-response (reaction-curve) PID: ``Kp = 1.2 / a``, ``Ti = 2 L``, ``Td = L / 2``.
+
+    Parameters
+    ----------
+    plant : control.TransferFunction or anything :func:`control.tf` accepts
+        Stable, or with one integrator; strictly proper.
+
+    Returns
+    -------
+    PidGains
+        ``rule = "ziegler_nichols_step"``.
+
+    Raises
+    ------
+    ValueError
+        See :func:`reaction_curve`.
+    """
+    curve = reaction_curve(plant)
+    return PidGains.from_times(1.2 / curve.a, 2.0 * curve.L, curve.L / 2.0, rule="ziegler_nichols_step")

@@ -1,0 +1,205 @@
+"""Step response of a SISO plant under a saturated PID law, as one stiff ODE.
+
+The state is ``[x (plant, nx); I (integral term, V); xf (derivative filter)]``,
+all zero at ``t = 0`` when the reference steps from 0 to ``r``. The filter
+time constant ``Td / N`` is typically much faster than the plant, so the
+system is stiff: it is integrated with SciPy's LSODA (default) or Radau and
+sampled every ``output_dt``.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+import control
+import numpy as np
+import scipy.integrate
+
+from .. import _validate
+from ..control.pid import PidController
+from ..design.pid import siso_plant
+
+SUCCESS, SOLVER_FAILED = "success", "solver_failed"
+STIFF_METHODS = ("LSODA", "Radau", "BDF")
+"""Solvers accepted by :func:`simulate_pid_loop`."""
+
+_DEFAULT_STATE = re.compile(r"^x\[\d+\]$")
+
+
+@dataclass(frozen=True)
+class SisoResult:
+    """A sampled closed-loop step response.
+
+    Parameters
+    ----------
+    t : ndarray, (k,)
+        Sample times, s.
+    y : ndarray, (k,)
+        Plant output, e.g. motor angle, rad.
+    r : ndarray, (k,)
+        Reference, rad.
+    u : ndarray, (k,)
+        Saturated control voltage applied to the plant, V.
+    x : ndarray, (k, nx)
+        Plant states.
+    state_names : tuple of str
+        Names of the columns of ``x``.
+    status : str
+        ``"success"`` or ``"solver_failed"`` (then the arrays stop where the
+        solver did).
+    message : str
+        The solver's message.
+    """
+
+    t: np.ndarray
+    y: np.ndarray
+    r: np.ndarray
+    u: np.ndarray
+    x: np.ndarray
+    state_names: tuple[str, ...]
+    status: str
+    message: str
+
+    @property
+    def ok(self) -> bool:
+        return self.status == SUCCESS
+
+    @property
+    def error(self) -> np.ndarray:
+        """Tracking error ``r - y``, rad."""
+        return self.r - self.y
+
+
+def plant_state_space(plant: object) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple[str, ...]]:
+    """``A, B, C`` and state names of a strictly proper, continuous SISO plant.
+
+    A ``control.StateSpace`` keeps its matrices and, unless they are
+    python-control's defaults ``x[i]``, its state names; anything else goes
+    through :func:`~robustarm.design.pid.siso_plant` and gets ``x1 .. xn``.
+    """
+    if isinstance(plant, control.StateSpace):
+        siso_plant("plant", plant, strictly_proper=True)
+        sys = plant
+        names = tuple(str(name) for name in sys.state_labels)
+        if all(_DEFAULT_STATE.match(name) for name in names):
+            names = tuple(f"x{i + 1}" for i in range(sys.nstates))
+    else:
+        sys = control.ss(siso_plant("plant", plant, strictly_proper=True))
+        names = tuple(f"x{i + 1}" for i in range(sys.nstates))
+    A, B, C = (np.asarray(m, dtype=float) for m in (sys.A, sys.B, sys.C))
+    if np.any(np.asarray(sys.D, dtype=float) != 0):
+        raise ValueError(f"plant: expected a strictly proper plant (D = 0), got D = {np.asarray(sys.D).tolist()}")
+    return A, B[:, 0], C[0], names
+
+
+def simulate_pid_loop(plant: object, controller: PidController, reference: float, *, t_final: float,
+                      output_dt: float = 0.01, rtol: float = 1e-8, atol: float = 1e-10,
+                      method: str = "LSODA", max_rhs_evaluations: int = 1_000_000) -> SisoResult:
+    """Simulate the unity-feedback loop ``u = PID(r - y)``, ``y = G u`` for a step ``r`` at ``t = 0``.
+
+    Parameters
+    ----------
+    plant : control.TransferFunction or control.StateSpace
+        SISO, continuous-time, strictly proper; e.g. motor angle (rad) over
+        voltage (V). Starts at rest.
+    controller : PidController
+        The law, its saturation and anti-windup.
+    reference : float
+        Step height, rad.
+    t_final : float
+        End time, s (> 0).
+    output_dt : float
+        Sampling interval, s (> 0, <= t_final).
+    rtol, atol : float
+        Solver tolerances on ``[x; I; xf]``.
+    method : str
+        One of :data:`STIFF_METHODS`.
+    max_rhs_evaluations : int
+        The run stops as ``"solver_failed"`` once the solver has used this
+        many right-hand sides (a guard against chattering).
+
+    Returns
+    -------
+    SisoResult
+        ``u`` is the saturated voltage at the samples; a failed run keeps the
+        samples computed before it stopped.
+    """
+    if not isinstance(controller, PidController):
+        raise TypeError(f"controller: expected a PidController, got {controller!r} ({type(controller).__name__})")
+    r = _validate.finite_number("reference", reference)
+    t_out = _output_times(t_final, output_dt)
+    _check_solver(rtol, atol, method, max_rhs_evaluations)
+    A, B, C, names = plant_state_space(plant)
+    nx = A.shape[0]
+    evaluations = 0
+
+    def rhs(_t: float, z: np.ndarray) -> np.ndarray:
+        nonlocal evaluations
+        evaluations += 1
+        if evaluations > max_rhs_evaluations:
+            raise _Stop(f"stopped after {max_rhs_evaluations} right-hand-side evaluations")
+        x = z[:nx]
+        y = float(C @ x)
+        u_sat, _, d_integral, d_filtered = controller.evaluate(r - y, y, float(z[nx]), float(z[nx + 1]))
+        dz = np.empty(nx + 2)
+        dz[:nx] = A @ x + B * u_sat
+        dz[nx], dz[nx + 1] = d_integral, d_filtered
+        return dz
+
+    states, status, message = _integrate(rhs, nx + 2, t_out, method, rtol, atol)
+    t_done = t_out[: len(states)]
+    y = states[:, :nx] @ C
+    u = controller.output(r - y, y, states[:, nx], states[:, nx + 1])[0]
+    return SisoResult(t=t_done, y=y, r=np.full(t_done.shape, r), u=u,
+                      x=states[:, :nx].copy(), state_names=names, status=status, message=message)
+
+
+class _Stop(Exception):
+    pass
+
+
+def _check_solver(rtol: float, atol: float, method: str, max_rhs_evaluations: int) -> None:
+    _validate.number_in("rtol", rtol, 0.0, 1.0)
+    _validate.positive_number("atol", atol)
+    if method not in STIFF_METHODS:
+        raise ValueError(f"method: expected one of {list(STIFF_METHODS)}, got {method!r}")
+    if isinstance(max_rhs_evaluations, bool) or not isinstance(max_rhs_evaluations, int) or max_rhs_evaluations < 1:
+        raise ValueError(f"max_rhs_evaluations: expected an integer >= 1, got {max_rhs_evaluations!r}")
+
+
+def _output_times(t_final: float, output_dt: float) -> np.ndarray:
+    t_final = _validate.positive_number("t_final", t_final)
+    dt = _validate.positive_number("output_dt", output_dt)
+    if dt > t_final:
+        raise ValueError(f"output_dt: expected a number <= t_final = {t_final:g}, got {dt!r}")
+    return np.arange(int(np.floor(t_final / dt + 1e-9)) + 1) * dt
+
+
+def _integrate(rhs, size: int, t_out: np.ndarray, method: str, rtol: float,
+               atol: float) -> tuple[np.ndarray, str, str]:
+    """Drive a SciPy ``OdeSolver`` from zero, sampling at ``t_out``; keep what was computed on failure."""
+    states = np.zeros((len(t_out), size))
+    filled, status, message = 1, SUCCESS, "reached t_final"
+    try:
+        solver = getattr(scipy.integrate, method)(rhs, 0.0, states[0].copy(), float(t_out[-1]),
+                                                  rtol=rtol, atol=atol)
+        while solver.status == "running":
+            failure = solver.step()
+            if solver.status == "failed":
+                status, message = SOLVER_FAILED, f"{method} failed near t = {solver.t:.6g} s: {failure}"
+                break
+            upto = int(np.searchsorted(t_out, solver.t, side="right"))
+            if upto > filled:
+                states[filled:upto] = solver.dense_output()(t_out[filled:upto]).T
+                filled = upto
+    except _Stop as stop:
+        status, message = SOLVER_FAILED, str(stop)
+    except (ValueError, np.linalg.LinAlgError, ArithmeticError) as exc:
+        status, message = SOLVER_FAILED, f"{type(exc).__name__}: {exc}"
+    states = states[:filled]
+    finite = np.all(np.isfinite(states), axis=1)
+    if not np.all(finite):
+        states = states[: int(np.argmin(finite))]
+        status, message = SOLVER_FAILED, "the state became non-finite"
+    return states, status, message
