@@ -44,7 +44,79 @@ def seed_spec():
                               epsilon1=0.012, epsilon2=0.0015, r=0.6, Q=1.0)
 
 
+def run_cli(capsys, *argv) -> tuple[int, str, str]:
+    """``robustarm ARGV`` in-process: exit status, stdout, stderr."""
+    from robustarm.cli import main
+
+    code = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
 def printed_tolerance(printed: str) -> float:
     """Half a unit in the last printed digit."""
     decimals = len(printed.split(".")[1]) if "." in printed else 0
     return 0.5 * 10.0 ** (-decimals)
+
+
+# --- Pole placement and noise (chapter 3, CTMS DC motor) ---------------------
+# K against exact rational arithmetic: a few dozen float64 roundings of 1.1e-16
+# each; 1e-14 is also what pins the CTMS poles, whose k2 cancels K_b to 1 part
+# in 1.5e7 (1e-14 * 1.5e7 = 1.5e-7 relative in the characteristic coefficients).
+GAIN_EXACT = dict(rtol=1e-14, atol=0.0)
+# Distinct closed-loop poles against the requested ones (eig of the scaled loop,
+# and of the physical loop, which LAPACK's geev balances itself): K to a few
+# ulps, amplified by that 1.5e7 cancellation and a pole condition <= ~1e2 gives
+# <= ~1e-7; measured <= 4e-8 on CTMS.
+POLE_RTOL = 1e-6
+# Characteristic coefficients of the closed loop (np.poly of its eigenvalues,
+# which are exact for a nearby matrix): the float64 K perturbs them by ~2e-9
+# relative on CTMS (ulp * 1.5e7); 5x margin.
+CHARPOLY_RTOL = 1e-8
+# An m-fold pole moves by |p| * delta**(1/m) under a relative coefficient error
+# delta, so repeated CTMS poles can only be checked to CHARPOLY_RTOL**(1/m)
+# (2e-3 for m = 3, 1e-2 for m = 4; measured 3e-4 and 3e-3). Keyed by m.
+REPEATED_POLE_RTOL = {m: CHARPOLY_RTOL ** (1.0 / m) for m in (2, 3, 4)}
+# Random well-conditioned systems (cond(W_c) < 1e3), normwise ||K1 - K2|| / ||K||:
+# canonical form, Ackermann and control.acker differ by ~cond(W_c) * eps * (Horner
+# growth ~1e2), measured <= 4e-14 over 3000 draws; control.place (scipy's YT
+# iteration, converged to its own tolerance) by up to 1.1e-9.
+GAIN_CROSSCHECK = 1e-12
+PLACE_CROSSCHECK = 1e-8
+# forced_response (matrix exponential of the sampled system) against a DC gain,
+# after the slowest pole has decayed by e^-30: round-off only.
+STEADY_STATE = dict(rtol=1e-9, atol=0.0)
+# The brief's bound on how much the process-noise amplitude may change between
+# the pole sets {-1,-2,-3} and {-10,-20,-30}.
+POLE_INDEPENDENCE = 0.05
+# |C F| a / omega against the exact amplitude: the next term of the Neumann
+# series is |C A_cl F| / (omega |C F|) = 0.035 / (100 * 0.02) = 1.75 %.
+HIGH_FREQUENCY_APPROXIMATION = 0.03
+# Closed-form amplitude against forced_response from rest, sine fitted over the
+# last 20 periods: its linear interpolation of the input between 200 samples a
+# period shrinks the sine by (omega dt)^2 / 12 = 8.2e-5 (measured 8.2e-5; the
+# transient has decayed by > e^-15). With the frequency-weighted K_n the output
+# is a ~20x cancellation, so up to 20x that relatively (measured 2.2e-4).
+NOISE_SIMULATION = dict(rtol=1e-3, atol=0.0)
+
+# --- PID (tests/test_pid.py) ---
+# Ku, omega_u from np.roots of a degree-<=14 polynomial plus Newton polishing,
+# against a closed form: round-off times the root's condition (observed <= 4e-15
+# over 1500 random third-order plants; 1e-10 leaves room for worse conditioning).
+ROOT_FIND = dict(rtol=1e-10, atol=0.0)
+# Ours vs control.stability_margins: two independent root finds of the same
+# crossing, each to round-off (observed <= 4e-15).
+MARGINS = dict(rtol=1e-10, atol=0.0)
+# The reaction-curve tangent from a 1e-4 s sampled step response: central
+# differences err by ~dt^2 |y'''| / 6 ~ 1e-9 and the discrete argmax moves the
+# steepest point by <= dt, which changes L and R only to second order (observed 1e-9).
+DENSE_STEP = dict(rtol=0.0, atol=1e-8)
+# LSODA at rtol 1e-8 / atol 1e-10 over 30 s against python-control's exact
+# (matrix-exponential) step response of the same linear loop; the state
+# reaches ~10 rad and the kick ~600 V, so the global error is ~1e-7.
+PID_LOOP = dict(rtol=0.0, atol=1e-6)
+# Step metrics from 1 ms samples with linear interpolation of crossings:
+# error ~ dt^2 |y''| / (8 |y'|) (observed 4e-7 s); the sampled peak misses the
+# true one by up to |y''| (dt/2)^2 / 2, ~1e-7 of the step (observed 1e-5 %).
+SAMPLED_TIME = dict(rtol=0.0, atol=2e-6)
+SAMPLED_PERCENT = dict(rtol=0.0, atol=1e-4)

@@ -1,0 +1,590 @@
+"""Single-input state feedback by pole placement, dissertation ch. 3.
+
+For ``x' = A x + B u``, ``y = C x`` with one input, the law ``u = -K x``
+puts the eigenvalues of ``A - B K`` at the requested poles. The dissertation
+derives ``K`` through the controllable canonical form (eqs. 3.3-3.8):
+``z = T^-1 x`` with ``T = W_c M`` (``W_c = [B, AB, ..., A^(n-1) B]``, ``M`` the
+Hankel matrix of the open-loop coefficients) gives the companion form
+``A_z = T^-1 A T`` with last row ``-[a_n, ..., a_1]`` and ``B_z = [0 ... 0 1]'``;
+with ``det(sI - A) = s^n + a_1 s^(n-1) + ... + a_n`` and the requested
+``prod(s - p_i) = s^n + alpha_1 s^(n-1) + ... + alpha_n``,
+
+    K_z = [alpha_n - a_n, ..., alpha_1 - a_1],    K = K_z T^-1.
+
+Ackermann's formula ``K = [0 ... 0 1] W_c^-1 phi(A)``, ``phi(s) = prod(s - p_i)``,
+is the same gain with the open-loop coefficients eliminated.
+
+Integral action (eq. 3.20) appends ``x_N' = C x - r`` (sign convention: the
+integrator integrates output minus reference) and places ``n + 1`` poles of
+
+    [x; x_N]' = [[A, 0], [C, 0]] [x; x_N] + [B; 0] u + [0; -1] r,
+    u = -[K, K_e] [x; x_N].
+
+Numerics, on the CTMS DC-motor model (open-loop poles 0, -59 and -1.45e6 1/s,
+``cond(W_c)`` ~2e16; ``control.acker`` calls it unreachable, and scipy's
+``place_poles`` refuses a pole repeated more than rank(B) times):
+
+* the rank test runs on ``W_c`` with rows *and* columns equilibrated by powers
+  of two (rank is invariant under both): condition 6.6 instead of 2e16;
+* the open-loop coefficients come from La Budde's recurrence on the
+  Hessenberg form, not from eigenvalues: ``numpy.poly(A)`` is accurate only to
+  ``eps ||A||`` ~ 3e-10 absolute, which ``alpha - a`` turns into ~1e-3
+  relative error in ``K``;
+* ``T^-1`` is built row by row as ``[q; qA; ...; qA^(n-1)]``,
+  ``q = [0 ... 0 1] W_c^-1`` (equal to ``(W_c M)^-1``), instead of solving with
+  ``W_c M``, which costs four digits on CTMS.
+
+The resulting CTMS ``K`` agrees with exact rational arithmetic to a few ulps.
+That precision matters: the gain cancels the motor's resistance and back-EMF
+(``K ~ [3.24e-7, -0.0274, -4.0]`` for three poles at -10), and rounding it to
+four significant figures destabilises the loop.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+
+METHODS = ("canonical", "ackermann")
+RANK_RTOL = 1e-10
+"""Singular values of the equilibrated controllability matrix below this
+fraction of the largest count as zero: beyond it fewer than ~6 digits of K
+would survive the inverse, so the pair is numerically uncontrollable."""
+CONJUGATE_RTOL = 1e-10
+"""Relative distance within which two poles count as a conjugate pair (and an
+imaginary part counts as zero)."""
+ROUNDING_FIGURES = 4
+"""Significant figures of the rounded gain in :class:`RoundingSensitivity`."""
+_EQUILIBRATION_SWEEPS = 64
+
+
+# --------------------------------------------------------------------------- validation
+
+
+def _matrix(name: str, value: object) -> np.ndarray:
+    """A non-empty real 2-D float array with finite entries (1-D is not accepted here)."""
+    if np.iscomplexobj(value):
+        raise TypeError(f"{name}: expected a real matrix, got complex entries")
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"{name}: expected a real matrix, got {value!r}") from exc
+    if arr.ndim != 2 or 0 in arr.shape:
+        raise ValueError(f"{name}: expected a non-empty 2-D array, got shape {arr.shape}")
+    bad = np.argwhere(~np.isfinite(arr))
+    if bad.size:
+        i, j = bad[0]
+        raise ValueError(f"{name}: expected finite entries, got {float(arr[i, j])!r} at [{i}, {j}]")
+    return arr
+
+
+def _column(name: str, value: object, n: int) -> np.ndarray:
+    """A single input or noise column ``(n, 1)``; a 1-D array of length n is accepted."""
+    arr = _matrix(name, np.reshape(value, (-1, 1)) if np.ndim(value) == 1 else value)
+    if arr.shape[0] != n:
+        raise ValueError(f"{name}: expected {n} rows (the order of A), got shape {arr.shape}")
+    if arr.shape[1] != 1:
+        raise ValueError(f"{name}: expected a single column, shape ({n}, 1), got shape {arr.shape}")
+    return arr
+
+
+def _row(name: str, value: object, n: int) -> np.ndarray:
+    """A single output or gain row ``(1, n)``; a 1-D array of length n is accepted."""
+    arr = _matrix(name, np.reshape(value, (1, -1)) if np.ndim(value) == 1 else value)
+    if arr.shape[1] != n:
+        raise ValueError(f"{name}: expected {n} columns (the order of A), got shape {arr.shape}")
+    if arr.shape[0] != 1:
+        raise ValueError(f"{name}: expected a single row, shape (1, {n}), got shape {arr.shape}")
+    return arr
+
+
+def _square(name: str, value: object) -> np.ndarray:
+    arr = _matrix(name, value)
+    if arr.shape[0] != arr.shape[1]:
+        raise ValueError(f"{name}: expected a square matrix, got shape {arr.shape}")
+    return arr
+
+
+def _pair(A: object, B: object) -> tuple[np.ndarray, np.ndarray]:
+    """Square ``A`` (n, n) and single-input ``B`` (n, 1)."""
+    A = _square("A", A)
+    n = A.shape[0]
+    if np.ndim(B) == 2 and np.shape(B)[0] == n and np.shape(B)[1] != 1:
+        raise ValueError(f"B: expected a single input, shape ({n}, 1), got shape {np.shape(B)}")
+    return A, _column("B", B, n)
+
+
+def _poles(value: object, count: int, what: str) -> np.ndarray:
+    """Finite poles, ``count`` of them, complex ones in conjugate pairs (made exact)."""
+    if isinstance(value, (str, bytes)):
+        raise TypeError(f"poles: expected a list of numbers, got {value!r}")
+    try:
+        arr = np.array(value, dtype=complex)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"poles: expected a list of numbers, got {value!r}") from exc
+    if arr.ndim != 1:
+        raise ValueError(f"poles: expected a 1-D list, got shape {arr.shape}")
+    bad = np.flatnonzero(~np.isfinite(arr))
+    if bad.size:
+        raise ValueError(f"poles: expected finite entries, got {complex(arr[bad[0]])!r} at [{bad[0]}]")
+    if arr.size != count:
+        raise ValueError(f"poles: expected {count} poles ({what}), got {arr.size}")
+    return _conjugate_closed(arr)
+
+
+def _unpaired(p: complex) -> ValueError:
+    return ValueError(f"poles: expected complex poles in conjugate pairs, got {complex(p)!r} "
+                      f"without its conjugate {complex(np.conj(p))!r}")
+
+
+def _conjugate_closed(p: np.ndarray) -> np.ndarray:
+    out = np.where(np.abs(p.imag) <= CONJUGATE_RTOL * np.abs(p), p.real + 0j, p)
+    unmatched = [j for j in range(p.size) if out[j].imag < 0]
+    for i in [i for i in range(p.size) if out[i].imag > 0]:
+        j = min(unmatched, key=lambda k: abs(out[k] - np.conj(out[i])), default=None)
+        if j is None or abs(out[j] - np.conj(out[i])) > CONJUGATE_RTOL * abs(out[i]):
+            raise _unpaired(out[i])
+        out[j] = np.conj(out[i])
+        unmatched.remove(j)
+    if unmatched:
+        raise _unpaired(out[unmatched[0]])
+    return out
+
+
+def _flag(name: str, value: object) -> bool:
+    if not isinstance(value, (bool, np.bool_)):
+        raise TypeError(f"{name}: expected True or False, got {value!r}")
+    return bool(value)
+
+
+# --------------------------------------------------------------------------- controllability
+
+
+def controllability_matrix(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """``W_c = [B, AB, ..., A^(n-1) B]`` (n, n) for a single input."""
+    cols = [B[:, 0]]
+    for _ in range(A.shape[0] - 1):
+        cols.append(A @ cols[-1])
+    return np.column_stack(cols)
+
+
+def _pow2(x: np.ndarray) -> np.ndarray:
+    """Nearest power of two of sqrt(x) for x > 0, 1 where x == 0."""
+    safe = np.where(x > 0, x, 1.0)
+    return np.exp2(np.round(0.5 * np.log2(safe)))
+
+
+def _equilibrate(W: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Powers of two ``r, c`` with ``W / r[:, None] / c`` having row and column max |.| near 1.
+
+    Ruiz's iteration (divide each row and column by the square root of its
+    largest entry) with factors rounded to powers of two, so that the scaled
+    matrix carries no rounding error.
+    """
+    M = np.abs(W)
+    r, c = np.ones(W.shape[0]), np.ones(W.shape[1])
+    for _ in range(_EQUILIBRATION_SWEEPS):
+        fr = _pow2(M.max(axis=1))
+        M = M / fr[:, None]
+        fc = _pow2(M.max(axis=0))
+        M = M / fc[None, :]
+        r, c = r * fr, c * fc
+        if np.all(fr == 1.0) and np.all(fc == 1.0):
+            break
+    return r, c
+
+
+def _condition(M: np.ndarray) -> float:
+    s = np.linalg.svd(M, compute_uv=False)
+    return float(s[0] / s[-1]) if s[-1] > 0 else float("inf")
+
+
+@dataclass(frozen=True)
+class Controllability:
+    """How controllable a single-input pair is, in raw, scaled and equilibrated coordinates.
+
+    Attributes
+    ----------
+    rank : int
+        Numerical rank of ``W_c``: singular values of the row- and
+        column-equilibrated ``W_c`` above ``RANK_RTOL`` times the largest.
+    relative_singular_values : ndarray
+        Those singular values divided by the largest.
+    state_scaling : ndarray, (n,)
+        The row factors ``d`` (powers of two): the scaled state is ``x / d``.
+    condition : float
+        ``cond(W_c)`` as given (2-norm).
+    condition_scaled : float
+        ``cond(D^-1 W_c)``, the controllability matrix of the scaled realisation.
+    condition_equilibrated : float
+        ``cond(D^-1 W_c E^-1)`` with the Krylov columns normalised too: what
+        the rank test sees (the rank is unchanged; E is no change of state).
+    """
+
+    rank: int
+    relative_singular_values: np.ndarray
+    state_scaling: np.ndarray
+    condition: float
+    condition_scaled: float
+    condition_equilibrated: float
+
+
+def controllability(A: object, B: object) -> Controllability:
+    """Rank and condition of the controllability matrix of a single-input pair.
+
+    State scaling: the row factors of a two-sided power-of-two equilibration
+    of ``W_c``. Not ``scipy.linalg.matrix_balance``: on CTMS it returns all
+    ones (A is already balanced in LAPACK's sense) and it ignores B. Row
+    equilibration is within sqrt(n) of the best diagonal row scaling
+    (van der Sluis) and takes CTMS from 2.1e16 to 4.8e12; no state scaling
+    does much better, as the columns ``A^k B`` grow by the 1.45e6 1/s pole per
+    power. Normalising the columns too (rank-preserving) gives 6.6 (15 with
+    the integrator), so the rank test at ``RANK_RTOL`` is decisive.
+
+    What the scaling buys for the gain: powers of two make Ackermann's
+    formula exactly equivariant (the same K to the bit, CTMS included); the
+    canonical form is not (its Householder Hessenberg reduction mixes rows),
+    and with state units spanning 1e+-6 the unscaled canonical K can be wrong
+    by O(1) where the scaled one is right to ~1e-13. (scipy's YT
+    ``place_poles`` is the other way round: fine on the raw CTMS pair, five
+    digits worse on the scaled one.)
+    """
+    A, B = _pair(A, B)
+    W = controllability_matrix(A, B)
+    r, c = _equilibrate(W)
+    E = W / r[:, None] / c[None, :]
+    s = np.linalg.svd(E, compute_uv=False)
+    rel = s / s[0] if s[0] > 0 else np.zeros_like(s)
+    return Controllability(rank=int(np.count_nonzero(rel > RANK_RTOL)), relative_singular_values=rel,
+                           state_scaling=r, condition=_condition(W), condition_scaled=_condition(W / r[:, None]),
+                           condition_equilibrated=_condition(E))
+
+
+def _require_controllable(info: Controllability, n: int, what: str = "(A, B)") -> None:
+    if info.rank < n:
+        sv = ", ".join(f"{v:.3g}" for v in info.relative_singular_values)
+        raise ValueError(
+            f"{what}: expected a controllable pair, got rank {info.rank} < n = {n} for the controllability "
+            f"matrix [B, AB, ..., A^{n - 1}B] (relative singular values of its equilibrated form: [{sv}]; "
+            f"rank tolerance {RANK_RTOL:g})")
+
+
+# --------------------------------------------------------------------------- the two gains
+
+
+def characteristic_polynomial(A: object) -> np.ndarray:
+    """Coefficients ``[1, a_1, ..., a_n]`` of ``det(sI - A)``, by La Budde's method.
+
+    Hessenberg reduction ``H = Q' A Q`` (scipy), then the recurrence
+    ``p_(k+1)(s) = (s - h_kk) p_k(s) - sum_(i<k) h_ik (h_(i+1,i) ... h_(k,k-1)) p_i(s)``
+    (0-based, ``p_0 = 1``). When ``A`` is already Hessenberg (CTMS is) no
+    rotation mixes its entries and every coefficient is a sum of products of
+    them, so small coefficients keep their relative accuracy.
+    """
+    H = scipy.linalg.hessenberg(_square("A", A))
+    polys = [np.ones(1)]
+    for k in range(H.shape[0]):
+        pk = np.convolve([1.0, -H[k, k]], polys[k])
+        product = 1.0
+        for i in range(k - 1, -1, -1):
+            product *= H[i + 1, i]
+            pk[-(i + 1):] -= H[i, k] * product * polys[i]
+        polys.append(pk)
+    return polys[-1]
+
+
+def _q_row(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """``q = [0 ... 0 1] W_c^-1``: ``q A^k B = 0`` for k < n - 1 and 1 for k = n - 1."""
+    n = A.shape[0]
+    return np.linalg.solve(controllability_matrix(A, B).T, np.eye(n)[:, -1])
+
+
+def canonical_transform_inverse(A: object, B: object) -> np.ndarray:
+    """``T^-1`` of eqs. (3.3)-(3.8): ``z = T^-1 x`` puts (A, B) in controllable canonical form.
+
+    Built as ``[q; qA; ...; qA^(n-1)]`` with ``q = [0 ... 0 1] W_c^-1``; this
+    equals ``(W_c M)^-1`` but avoids forming and solving with ``W_c M``.
+    """
+    A, B = _pair(A, B)
+    _require_controllable(controllability(A, B), A.shape[0])
+    return _transform_inverse(A, B)
+
+
+def _transform_inverse(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    rows = [_q_row(A, B)]
+    for _ in range(A.shape[0] - 1):
+        rows.append(rows[-1] @ A)
+    return np.vstack(rows)
+
+
+def _alpha(poles: np.ndarray) -> np.ndarray:
+    return np.real(np.poly(poles))
+
+
+def _canonical(A: np.ndarray, B: np.ndarray, poles: np.ndarray) -> np.ndarray:
+    a = characteristic_polynomial(A)
+    K_z = (_alpha(poles)[1:] - a[1:])[::-1]  # [alpha_n - a_n, ..., alpha_1 - a_1]
+    return (K_z @ _transform_inverse(A, B)).reshape(1, -1)
+
+
+def _ackermann(A: np.ndarray, B: np.ndarray, poles: np.ndarray) -> np.ndarray:
+    q = _q_row(A, B)
+    v = q.copy()
+    for coefficient in _alpha(poles)[1:]:  # Horner on the row: q phi(A)
+        v = v @ A + coefficient * q
+    return v.reshape(1, -1)
+
+
+_GAINS = {"canonical": _canonical, "ackermann": _ackermann}
+
+
+def canonical_form_gain(A: object, B: object, poles: object) -> np.ndarray:
+    """State-feedback gain through the controllable canonical form, eqs. (3.3)-(3.8).
+
+    Parameters
+    ----------
+    A : array_like, (n, n)
+        State matrix, 1/s in the state's units.
+    B : array_like, (n, 1) or (n,)
+        Input matrix (one input).
+    poles : sequence of complex, length n
+        Requested closed-loop poles, 1/s; repeated poles allowed, complex poles
+        in conjugate pairs.
+
+    Returns
+    -------
+    ndarray, (1, n)
+        ``K`` with ``eig(A - B K) = poles``, input units per state unit, for
+        ``u = -K x``. Computed in the coordinates given; see
+        :func:`place_state_feedback` for the scaled computation.
+
+    Raises
+    ------
+    ValueError
+        For non-finite entries, mismatched shapes, a multi-input ``B``, a wrong
+        pole count, unpaired complex poles or an uncontrollable pair (the
+        message gives the rank of the controllability matrix).
+    """
+    A, B = _pair(A, B)
+    poles = _poles(poles, A.shape[0], "the order of A")
+    _require_controllable(controllability(A, B), A.shape[0])
+    return _canonical(A, B, poles)
+
+
+def ackermann_gain(A: object, B: object, poles: object) -> np.ndarray:
+    """Ackermann's formula ``K = [0 ... 0 1] W_c^-1 phi(A)``, ``phi(s) = prod(s - p_i)``.
+
+    Same parameters, return value and errors as :func:`canonical_form_gain`;
+    ``phi(A)`` is applied to the row ``q = [0 ... 0 1] W_c^-1`` by Horner's rule.
+    """
+    A, B = _pair(A, B)
+    poles = _poles(poles, A.shape[0], "the order of A")
+    _require_controllable(controllability(A, B), A.shape[0])
+    return _ackermann(A, B, poles)
+
+
+# --------------------------------------------------------------------------- the design
+
+
+def round_significant(values: np.ndarray, figures: int = ROUNDING_FIGURES) -> np.ndarray:
+    """Each entry rounded (in decimal) to ``figures`` significant figures."""
+    return np.array([float(f"{v:.{figures - 1}e}") for v in np.ravel(values)]).reshape(np.shape(values))
+
+
+def _sorted(poles: np.ndarray) -> np.ndarray:
+    return poles[np.lexsort((poles.imag, poles.real))]
+
+
+@dataclass(frozen=True)
+class RoundingSensitivity:
+    """The closed loop with every entry of K rounded to a few significant figures.
+
+    Attributes
+    ----------
+    significant_figures : int
+    K_rounded : ndarray, (1, n) or (1, n + 1)
+    closed_loop_poles : ndarray, complex
+        Eigenvalues of the loop with ``K_rounded``, 1/s, sorted by real part.
+    max_real_part : float
+        Their largest real part, 1/s.
+    stable : bool
+        ``max_real_part < 0``.
+    """
+
+    significant_figures: int
+    K_rounded: np.ndarray
+    closed_loop_poles: np.ndarray
+    max_real_part: float
+    stable: bool
+
+
+@dataclass(frozen=True)
+class StateFeedbackDesign:
+    """A pole-placement design, its closed loop and how fragile it is.
+
+    Attributes
+    ----------
+    K : ndarray, (1, n) or (1, n + 1)
+        Physical-unit gain for ``u = -K x`` (``u = -[K, K_e][x; x_N]`` with
+        ``integral``, integrator gain last). CTMS: V/rad, V s/rad, V/A, V/(rad s).
+    poles : ndarray, complex
+        The requested poles, 1/s, as given (conjugates made exact).
+    closed_loop_poles : ndarray, complex
+        ``eig(A - B K)`` (or of the augmented loop), physical coordinates, sorted.
+    closed_loop_poles_scaled : ndarray, complex
+        The same from the scaled realisation ``D^-1 (A - B K) D``, sorted.
+    method : str
+        ``"canonical"`` or ``"ackermann"``.
+    integral : bool
+        Whether the state was augmented with ``x_N' = C x - r`` (eq. 3.20).
+    scaling : ndarray
+        ``d`` with ``x = diag(d) x_scaled`` (ones when ``scale=False``).
+    controllability_condition, controllability_condition_scaled : float
+        ``cond(W_c)`` raw and of the realisation the gain was computed in.
+    controllability_condition_equilibrated : float
+        With the Krylov columns normalised too (what the rank test sees).
+    rounding_sensitivity : RoundingSensitivity
+        The loop with K rounded to ``ROUNDING_FIGURES`` significant figures.
+    prefilter : float or None
+        ``N`` in ``u = -K x + N r`` for unit DC gain from r to y; None with
+        ``integral`` or when the DC gain without it is 0 or undefined.
+    dc_gain_without_prefilter : float or None
+        DC gain from r to y with ``u = -K x + r`` (rad/V for CTMS; the
+        dissertation's "steady-state error"); None with ``integral``.
+    dc_gain : float
+        DC gain from r to y of :meth:`closed_loop`: 1 up to round-off (the
+        unfiltered gain when no prefilter exists).
+    A, B, C : ndarray
+        The plant (not augmented).
+    """
+
+    K: np.ndarray
+    poles: np.ndarray
+    closed_loop_poles: np.ndarray
+    closed_loop_poles_scaled: np.ndarray
+    method: str
+    integral: bool
+    scaling: np.ndarray
+    controllability_condition: float
+    controllability_condition_scaled: float
+    controllability_condition_equilibrated: float
+    rounding_sensitivity: RoundingSensitivity
+    prefilter: float | None
+    dc_gain_without_prefilter: float | None
+    dc_gain: float
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+
+    def closed_loop_matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(A_cl, B_r, C_y)`` from r to y: prefiltered loop, or the augmented one with ``integral``."""
+        return _loop(self.A, self.B, self.C, self.K, self.integral, self.prefilter)
+
+    def closed_loop(self):
+        """The loop from r to y as a python-control ``StateSpace``."""
+        import control
+
+        A_cl, B_r, C_y = self.closed_loop_matrices()
+        return control.ss(A_cl, B_r, C_y, np.zeros((1, 1)))
+
+
+def augment_integral(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``([[A, 0], [C, 0]], [B; 0])`` of eq. (3.20), state ``(x, x_N)``, ``x_N' = C x - r``."""
+    n = A.shape[0]
+    return (np.block([[A, np.zeros((n, 1))], [C, np.zeros((1, 1))]]), np.vstack([B, np.zeros((1, 1))]))
+
+
+def _loop(A, B, C, K, integral: bool, prefilter: float | None):
+    if integral:
+        Aa, Ba = augment_integral(A, B, C)
+        n = A.shape[0]
+        return Aa - Ba @ K, np.vstack([np.zeros((n, 1)), [[-1.0]]]), np.hstack([C, [[0.0]]])
+    return A - B @ K, B * (1.0 if prefilter is None else prefilter), C
+
+
+def _dc_gain(A_cl: np.ndarray, B_r: np.ndarray, C_y: np.ndarray) -> float:
+    """``C_y (-A_cl)^-1 B_r``; inf when ``A_cl`` is singular (a closed-loop pole at 0)."""
+    try:
+        return float((C_y @ np.linalg.solve(-A_cl, B_r))[0, 0])
+    except np.linalg.LinAlgError:
+        return float("inf")
+
+
+def _rounding(Aa: np.ndarray, Ba: np.ndarray, K: np.ndarray) -> RoundingSensitivity:
+    K_r = round_significant(K, ROUNDING_FIGURES)
+    poles = _sorted(np.linalg.eigvals(Aa - Ba @ K_r))
+    worst = float(np.max(poles.real))
+    return RoundingSensitivity(ROUNDING_FIGURES, K_r, poles, worst, bool(worst < 0))
+
+
+def _prefilter(A, B, C, K, integral: bool) -> tuple[float | None, float | None]:
+    if integral:
+        return None, None
+    dc = _dc_gain(A - B @ K, B, C)
+    return (1.0 / dc if np.isfinite(dc) and dc != 0 else None), dc
+
+
+def place_state_feedback(A: object, B: object, C: object, poles: object, *, method: str = "canonical",
+                         integral: bool = False, scale: bool = True) -> StateFeedbackDesign:
+    """Place the poles of a single-input plant by state feedback (eqs. 3.3-3.8, 3.20).
+
+    Parameters
+    ----------
+    A, B, C : array_like
+        Plant, (n, n), (n, 1) or (n,), (1, n) or (n,). CTMS: states theta
+        (rad), omega (rad/s), i (A); input V; output theta.
+    poles : sequence of complex
+        n requested poles, 1/s (n + 1 with ``integral``); repeats allowed,
+        complex ones in conjugate pairs.
+    method : {"canonical", "ackermann"}
+        :func:`canonical_form_gain` or :func:`ackermann_gain`.
+    integral : bool
+        Augment with ``x_N' = C x - r`` (eq. 3.20) and place n + 1 poles.
+    scale : bool
+        Compute the gain for ``x_s = x / d``, ``d`` the power-of-two state
+        scaling of :func:`controllability`, and return ``K = K_s / d`` (exact).
+
+    Returns
+    -------
+    StateFeedbackDesign
+
+    Raises
+    ------
+    ValueError
+        As :func:`canonical_form_gain`; also for a multi-output C, an unknown
+        method, or an integrator that makes the pair uncontrollable (a plant
+        zero at s = 0).
+
+    Examples
+    --------
+    >>> J, b, Km, R, L = 3.2284e-6, 3.5077e-6, 0.0274, 4.0, 2.75e-6
+    >>> A = [[0, 1, 0], [0, -b / J, Km / J], [0, -Km / L, -R / L]]
+    >>> d = place_state_feedback(A, [0, 0, 1 / L], [1, 0, 0], [-10, -10, -10])
+    >>> [float(f"{k:.5g}") for k in d.K[0]], d.rounding_sensitivity.stable
+    ([3.2402e-07, -0.0274, -3.9999], False)
+    """
+    A, B = _pair(A, B)
+    C = _row("C", C, A.shape[0])
+    if method not in METHODS:
+        raise ValueError(f"method: expected one of {list(METHODS)}, got {method!r}")
+    integral, scale = _flag("integral", integral), _flag("scale", scale)
+    Aa, Ba = augment_integral(A, B, C) if integral else (A, B)
+    what = f"the order {A.shape[0]} of A plus the integrator" if integral else "the order of A"
+    poles = _poles(poles, Aa.shape[0], what)
+    info = controllability(Aa, Ba)
+    _require_controllable(info, Aa.shape[0], "(A, B) with the integrator" if integral else "(A, B)")
+    d = info.state_scaling if scale else np.ones(Aa.shape[0])
+    A_s, B_s = Aa * d[None, :] / d[:, None], Ba / d[:, None]
+    K_s = _GAINS[method](A_s, B_s, poles)
+    K = K_s / d[None, :]
+    prefilter, dc_open = _prefilter(A, B, C, K, integral)
+    return StateFeedbackDesign(
+        K=K, poles=poles, closed_loop_poles=_sorted(np.linalg.eigvals(Aa - Ba @ K)),
+        closed_loop_poles_scaled=_sorted(np.linalg.eigvals(A_s - B_s @ K_s)), method=method,
+        integral=integral, scaling=d, controllability_condition=info.condition,
+        controllability_condition_scaled=_condition(controllability_matrix(A_s, B_s)),
+        controllability_condition_equilibrated=info.condition_equilibrated,
+        rounding_sensitivity=_rounding(Aa, Ba, K), prefilter=prefilter, dc_gain_without_prefilter=dc_open,
+        dc_gain=_dc_gain(*_loop(A, B, C, K, integral, prefilter)), A=A, B=B, C=C)

@@ -1,0 +1,358 @@
+"""Pole placement of chapter 3: the CTMS motor, cross-checks, integral action, errors."""
+
+from __future__ import annotations
+
+import dataclasses
+from fractions import Fraction
+
+import control
+import numpy as np
+import pytest
+import scipy.linalg
+import scipy.optimize
+from hypothesis import assume, given
+from hypothesis import strategies as st
+
+from conftest import (
+    CHARPOLY_RTOL, EXACT, GAIN_CROSSCHECK, GAIN_EXACT, PLACE_CROSSCHECK, POLE_RTOL, REPEATED_POLE_RTOL,
+    STEADY_STATE,
+)
+from robustarm.design.pole_placement import (
+    ackermann_gain, canonical_form_gain, canonical_transform_inverse, characteristic_polynomial, controllability,
+    controllability_matrix, place_state_feedback, round_significant,
+)
+
+# CTMS "DC Motor Position": J kg m^2, b N m s, K N m/A = V s/rad, R ohm, L H.
+J, b, KM, R, L = 3.2284e-6, 3.5077e-6, 0.0274, 4.0, 2.75e-6
+A = np.array([[0.0, 1.0, 0.0], [0.0, -b / J, KM / J], [0.0, -KM / L, -R / L]])
+B = np.array([[0.0], [0.0], [1.0 / L]])
+C = np.array([[1.0, 0.0, 0.0]])
+METHODS = ("canonical", "ackermann")
+
+
+def exact_ctms_gain(poles, integral=False) -> np.ndarray:
+    """K from the closed-loop characteristic polynomial, in exact rational arithmetic.
+
+    ``det(sI - A + BK) = s^3 + (a + e) s^2 + (a e + c d) s + c k1 / L`` with
+    ``a = b/J``, ``c = K/J``, ``e = (R + k3)/L``, ``d = (K + k2)/L``; with the
+    integrator one more power of s and the constant ``c k_e / L``.
+    """
+    alpha = [Fraction(round(float(v.real), 9)) for v in np.poly(poles)[1:]]
+    a, c, Lf = Fraction(b) / Fraction(J), Fraction(KM) / Fraction(J), Fraction(L)
+    e = alpha[0] - a
+    d = (alpha[1] - a * e) / c
+    k = [alpha[2] * Lf / c, Lf * d - Fraction(KM), Lf * e - Fraction(R)]
+    if integral:
+        k.append(alpha[3] * Lf / c)
+    return np.array([[float(v) for v in k]])
+
+
+def relative_pole_errors(computed, requested) -> np.ndarray:
+    """|lambda - p| / |p| after the best one-to-one matching."""
+    computed, requested = np.asarray(computed, complex), np.asarray(requested, complex)
+    cost = np.abs(computed[:, None] - requested[None, :])
+    rows, cols = scipy.optimize.linear_sum_assignment(cost)
+    return cost[rows, cols] / np.abs(requested[cols])
+
+
+def charpoly_error(computed, requested) -> float:
+    want = np.real(np.poly(requested))[1:]
+    return float(np.max(np.abs(np.real(np.poly(computed))[1:] - want) / np.abs(want)))
+
+
+def scaled_loop(design, Aa=A, Ba=B):
+    d = design.scaling
+    return Aa * d[None, :] / d[:, None] - (Ba / d[:, None]) @ (design.K * d[None, :])
+
+
+# --------------------------------------------------------------------------- the CTMS gain
+
+
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("scale", [True, False])
+def test_ctms_triple_pole_gain_is_exact_and_cancels_r_and_back_emf(method, scale):
+    design = place_state_feedback(A, B, C, [-10, -10, -10], method=method, scale=scale)
+    np.testing.assert_allclose(design.K, exact_ctms_gain([-10, -10, -10]), **GAIN_EXACT)
+    np.testing.assert_allclose(design.K, [[3.24e-7, -0.0274, -4.0]], rtol=2e-3)  # the brief's rounded values
+    # k2 = -K_b + 8.7e-8 and k3 = -R + 7.95e-5: the loop removes the motor's own damping.
+    assert abs(design.K[0, 1] + KM) < 1e-7 and abs(design.K[0, 2] + R) < 1e-4
+
+
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("poles", [
+    [-1, -2, -3], [-10, -20, -30], [-5 + 5j, -5 - 5j, -20], [-10 - 10j, -30, -10 + 10j], [-100, -200, -300],
+])
+def test_ctms_distinct_poles_are_placed(method, poles):
+    design = place_state_feedback(A, B, C, poles, method=method)
+    np.testing.assert_allclose(design.K, exact_ctms_gain(poles), **GAIN_EXACT)
+    assert np.max(relative_pole_errors(design.closed_loop_poles_scaled, poles)) < POLE_RTOL
+    assert np.max(relative_pole_errors(np.linalg.eigvals(scaled_loop(design)), poles)) < POLE_RTOL
+    assert np.max(relative_pole_errors(design.closed_loop_poles, poles)) < POLE_RTOL
+    assert np.all(np.diff(design.closed_loop_poles.real) >= 0)  # sorted by real part
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_ctms_triple_pole_has_the_requested_characteristic_polynomial(method):
+    design = place_state_feedback(A, B, C, [-10, -10, -10], method=method)
+    assert charpoly_error(design.closed_loop_poles_scaled, [-10] * 3) < CHARPOLY_RTOL
+    assert charpoly_error(design.closed_loop_poles, [-10] * 3) < CHARPOLY_RTOL
+    # A triple pole itself is only determined to delta**(1/3) (conftest).
+    assert np.max(relative_pole_errors(design.closed_loop_poles_scaled, [-10] * 3)) < REPEATED_POLE_RTOL[3]
+    assert np.max(relative_pole_errors(design.closed_loop_poles, [-10] * 3)) < REPEATED_POLE_RTOL[3]
+
+
+def test_ctms_controllability_numbers():
+    design = place_state_feedback(A, B, C, [-1, -2, -3])
+    assert 1e16 < design.controllability_condition < 1e17          # measured 2.1e16
+    assert 1e12 < design.controllability_condition_scaled < 1e13   # rows equilibrated: 4.8e12
+    assert design.controllability_condition_equilibrated < 10      # rows and Krylov columns: 6.6
+    # The state scaling is a power of two per state, so scaling and unscaling are exact.
+    np.testing.assert_array_equal(design.scaling, np.exp2(np.round(np.log2(design.scaling))))
+    unscaled = place_state_feedback(A, B, C, [-1, -2, -3], scale=False)
+    np.testing.assert_array_equal(unscaled.scaling, np.ones(3))
+    assert unscaled.controllability_condition_scaled == unscaled.controllability_condition
+    # Raw W_c looks rank deficient at numpy's default tolerance; equilibrated it is rank 3.
+    assert np.linalg.matrix_rank(controllability_matrix(A, B)) == 2
+    assert controllability(A, B).rank == 3
+
+
+def test_python_control_needs_the_scaled_realisation():
+    with pytest.raises(ValueError, match="not reachable"):
+        control.acker(A, B, [-1, -2, -3])
+    design = place_state_feedback(A, B, C, [-1, -2, -3])
+    d = design.scaling
+    K_acker = np.atleast_2d(control.acker(A * d[None, :] / d[:, None], B / d[:, None], [-1, -2, -3])) / d
+    np.testing.assert_allclose(K_acker, design.K, **GAIN_EXACT)
+
+
+@pytest.mark.parametrize("poles", [[-1, -2, -3], [-10, -20, -30], [-5 + 5j, -5 - 5j, -20]])
+def test_ctms_agrees_with_python_control_place_on_distinct_poles(poles):
+    # scipy's YT place_poles works on the raw CTMS pair (it refuses the triple pole).
+    K_place = control.place(A, B, poles)
+    np.testing.assert_allclose(place_state_feedback(A, B, C, poles).K, K_place, rtol=PLACE_CROSSCHECK, atol=0.0)
+    assert np.max(relative_pole_errors(np.linalg.eigvals(A - B @ K_place), poles)) < POLE_RTOL
+    with pytest.raises(ValueError):
+        control.place(A, B, [-10, -10, -10])
+
+
+def test_canonical_transform_gives_the_companion_form(rng):
+    A_, B_ = rng.normal(size=(4, 4)), rng.normal(size=(4, 1))
+    T_inv = canonical_transform_inverse(A_, B_)
+    a = characteristic_polynomial(A_)
+    companion = np.vstack([np.eye(4)[1:], -a[1:][::-1]])  # z_k' = z_(k+1), last row -[a_n, ..., a_1]
+    np.testing.assert_allclose(T_inv @ A_ @ np.linalg.inv(T_inv), companion, atol=1e-10)  # cond(T) ~ 1e2 * eps
+    np.testing.assert_allclose(T_inv @ B_, np.eye(4)[:, [-1]], atol=1e-12)
+    np.testing.assert_allclose(a, np.real(np.poly(A_)), rtol=1e-10, atol=1e-12)  # O(1) matrix: both accurate
+
+
+def test_open_loop_coefficients_are_componentwise_exact():
+    # det(sI - A) = s^3 + (b/J + R/L) s^2 + (bR + K^2)/(JL) s; the eigenvalue route loses the small ones.
+    exact = [1.0, b / J + R / L, (b * R + KM**2) / (J * L), 0.0]
+    np.testing.assert_allclose(characteristic_polynomial(A), exact, rtol=1e-15, atol=0.0)
+
+
+# --------------------------------------------------------------------------- integral action
+
+
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("poles", [[-10, -20, -30, -40], [-1, -2, -3, -4], [-5 + 5j, -5 - 5j, -20, -30]])
+def test_integral_action_places_four_poles(method, poles):
+    design = place_state_feedback(A, B, C, poles, method=method, integral=True)
+    assert design.K.shape == (1, 4) and design.integral
+    np.testing.assert_allclose(design.K, exact_ctms_gain(poles, integral=True), **GAIN_EXACT)
+    Aa = np.block([[A, np.zeros((3, 1))], [C, np.zeros((1, 1))]])
+    Ba = np.vstack([B, [[0.0]]])
+    assert np.max(relative_pole_errors(np.linalg.eigvals(scaled_loop(design, Aa, Ba)), poles)) < POLE_RTOL
+    assert np.max(relative_pole_errors(design.closed_loop_poles, poles)) < POLE_RTOL
+    assert design.prefilter is None and design.dc_gain_without_prefilter is None
+
+
+def test_integral_quadruple_pole():
+    design = place_state_feedback(A, B, C, [-10] * 4, integral=True)
+    assert charpoly_error(design.closed_loop_poles, [-10] * 4) < CHARPOLY_RTOL
+    assert np.max(relative_pole_errors(design.closed_loop_poles, [-10] * 4)) < REPEATED_POLE_RTOL[4]
+
+
+def test_integral_action_removes_the_steady_state_error():
+    design = place_state_feedback(A, B, C, [-10, -20, -30, -40], integral=True)
+    # x_N' = C x - r = 0 at rest forces y = r: the DC gain is 1 up to round-off.
+    np.testing.assert_allclose(design.dc_gain, 1.0, **EXACT)
+    np.testing.assert_allclose(float(control.dcgain(design.closed_loop())), 1.0, **EXACT)
+    t = np.linspace(0.0, 3.0, 3001)  # slowest pole -10: e^-30 left of the transient
+    response = control.forced_response(design.closed_loop(), t, np.full_like(t, 2.0))
+    np.testing.assert_allclose(response.outputs[-1], 2.0, **STEADY_STATE)
+
+
+def test_prefilter_gives_unit_dc_gain_and_the_unfiltered_loop_has_3e6():
+    design = place_state_feedback(A, B, C, [-10, -10, -10])
+    # theta/r = (K/JL) / (s^3 + ... + K k1/(JL)): DC gain 1/k1, so the prefilter is k1.
+    assert design.dc_gain_without_prefilter == pytest.approx(1.0 / design.K[0, 0], rel=1e-9)
+    assert 3.08e6 < design.dc_gain_without_prefilter < 3.09e6
+    assert design.prefilter == pytest.approx(design.K[0, 0], rel=1e-9)
+    unfiltered = control.ss(A - B @ design.K, B, C, 0)
+    assert float(control.dcgain(unfiltered)) == pytest.approx(design.dc_gain_without_prefilter, rel=1e-9)
+    np.testing.assert_allclose(design.dc_gain, 1.0, **EXACT)
+    t = np.linspace(0.0, 4.0, 4001)  # triple pole at -10: t^2 e^-40 left
+    response = control.forced_response(design.closed_loop(), t, np.ones_like(t))
+    np.testing.assert_allclose(response.outputs[-1], 1.0, **STEADY_STATE)
+
+
+# --------------------------------------------------------------------------- rounding sensitivity
+
+
+def test_rounding_to_four_figures_destabilises_the_ctms_loop():
+    sens = place_state_feedback(A, B, C, [-10, -10, -10]).rounding_sensitivity
+    np.testing.assert_array_equal(sens.K_rounded, [[3.240e-7, -2.740e-2, -4.000]])
+    # k3 = -4.000 removes R entirely: s^3 + (b/J) s^2 + 0 s + ~1000, unstable by Routh.
+    assert not sens.stable and sens.max_real_part > 4.0
+    np.testing.assert_allclose(sens.closed_loop_poles, np.sort_complex(np.linalg.eigvals(A - B @ sens.K_rounded)),
+                               **EXACT)
+
+
+def test_rounding_keeps_a_benign_loop_stable():
+    double_integrator = np.array([[0.0, 1.0], [0.0, 0.0]])
+    design = place_state_feedback(double_integrator, [0.0, 1.0], [1.0, 0.0], [-1, -2])
+    np.testing.assert_allclose(design.K, [[2.0, 3.0]], **EXACT)
+    assert design.rounding_sensitivity.stable and design.rounding_sensitivity.max_real_part == pytest.approx(-1.0)
+
+
+def test_round_significant():
+    np.testing.assert_array_equal(round_significant(np.array([3.240182e-7, -0.027399913, -3.99992049, 0.0])),
+                                  [3.240e-7, -2.740e-2, -4.000, 0.0])
+
+
+# --------------------------------------------------------------------------- random systems
+
+
+@st.composite
+def single_input_systems(draw):
+    """A well-conditioned controllable (A, B) and distinct poles, possibly with a complex pair."""
+    n = draw(st.integers(2, 5))
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    A_ = rng.normal(size=(n, n))
+    A_ /= max(1.0, float(np.max(np.abs(np.linalg.eigvals(A_)))))
+    B_ = rng.normal(size=(n, 1))
+    assume(np.linalg.cond(controllability_matrix(A_, B_)) < 1e3)
+    # Poles on the scale of A (spectral radius <= 1), at least 0.25 apart: the gain stays
+    # moderate and the closed-loop eigenvalues well conditioned (gains grow like |p|^n).
+    magnitudes = draw(st.lists(st.integers(1, 12), min_size=n, max_size=n, unique=True))
+    poles = [-0.25 * m + 0j for m in magnitudes]
+    if n >= 3 and draw(st.booleans()):
+        im = 0.25 * draw(st.integers(1, 4))
+        poles[0], poles[1] = poles[0] + im * 1j, poles[0] - im * 1j
+    # Well-conditioned closed-loop eigenvalues (from python-control's gain): the eig error is
+    # then <= ~15 kappa eps (1 + ||K||) (measured), far below POLE_RTOL.
+    K_ref = np.atleast_2d(control.acker(A_, B_, poles))
+    _, left, right = scipy.linalg.eig(A_ - B_ @ K_ref, left=True, right=True)
+    assume(np.max(1.0 / np.abs(np.sum(left.conj() * right, axis=0))) < 1e5)
+    return A_, B_, np.array(poles)
+
+
+def normwise(K, reference) -> float:
+    return float(np.linalg.norm(np.asarray(K) - reference) / np.linalg.norm(reference))
+
+
+@given(single_input_systems())
+def test_random_systems_agree_with_python_control(system):
+    A_, B_, poles = system
+    K_can, K_ack = canonical_form_gain(A_, B_, poles), ackermann_gain(A_, B_, poles)
+    assert K_can.shape == K_ack.shape == (1, A_.shape[0])
+    assert normwise(K_can, K_ack) < GAIN_CROSSCHECK
+    assert normwise(np.atleast_2d(control.acker(A_, B_, poles)), K_ack) < GAIN_CROSSCHECK
+    # The single-input gain is unique, so YT (control.place) must give the same K for distinct poles.
+    assert normwise(control.place(A_, B_, poles), K_ack) < PLACE_CROSSCHECK
+    for method in METHODS:
+        design = place_state_feedback(A_, B_, np.ones((1, A_.shape[0])), poles, method=method)
+        assert np.max(relative_pole_errors(design.closed_loop_poles_scaled, poles)) < POLE_RTOL
+        assert np.max(relative_pole_errors(design.closed_loop_poles, poles)) < POLE_RTOL
+
+
+def test_scaling_rescues_the_canonical_form_on_badly_scaled_states():
+    # States in units spanning 1e+-6: the Householder Hessenberg reduction behind the open-loop
+    # coefficients is not scaling-invariant; the equilibrated one is (Ackermann is exact either way).
+    rng = np.random.default_rng(7)
+    unscaled_errors = []
+    for _ in range(30):
+        A_, B_ = rng.normal(size=(4, 4)), rng.normal(size=(4, 1))
+        if np.linalg.cond(controllability_matrix(A_, B_)) > 1e3:
+            continue
+        poles = [-1.0, -2.0, -3.0, -4.0]
+        units = 10.0 ** rng.uniform(-6, 6, size=4)
+        A_u, B_u = A_ * units[None, :] / units[:, None], B_ / units[:, None]
+        reference = ackermann_gain(A_, B_, poles) * units[None, :]
+        scaled = place_state_feedback(A_u, B_u, np.ones((1, 4)), poles)
+        np.testing.assert_allclose(scaled.K, reference, rtol=1e-9)  # cond(W_c) < 1e3 times eps, with margin
+        assert np.max(relative_pole_errors(scaled.closed_loop_poles, poles)) < POLE_RTOL
+        raw = place_state_feedback(A_u, B_u, np.ones((1, 4)), poles, scale=False)
+        unscaled_errors.append(np.max(np.abs(raw.K - reference) / np.abs(reference)))
+    assert max(unscaled_errors) > 1e-3
+
+
+# --------------------------------------------------------------------------- the design object
+
+
+def test_design_is_frozen_and_records_the_request():
+    design = place_state_feedback(A, B, C, [-5 - 5j, -20, -5 + 5j], method="ackermann")
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        design.K = np.zeros((1, 3))
+    np.testing.assert_array_equal(design.poles, [-5 - 5j, -20, -5 + 5j])
+    assert design.method == "ackermann" and not design.integral
+    assert isinstance(design.closed_loop(), control.StateSpace)
+
+
+def test_one_dimensional_b_and_c_are_accepted():
+    a = place_state_feedback(A, B[:, 0], C[0], [-1, -2, -3])
+    np.testing.assert_array_equal(a.K, place_state_feedback(A, B, C, [-1, -2, -3]).K)
+
+
+# --------------------------------------------------------------------------- errors
+
+
+def test_uncontrollable_pair_reports_the_rank():
+    A_u, B_u = np.diag([-1.0, -2.0, -3.0]), np.array([[1.0], [1.0], [0.0]])
+    for call in (canonical_form_gain, ackermann_gain):
+        with pytest.raises(ValueError, match=r"\(A, B\): expected a controllable pair, got rank 2 < n = 3"):
+            call(A_u, B_u, [-1, -2, -3])
+    # The same pair in rotated coordinates: rank deficiency only up to round-off.
+    Q = np.linalg.qr(np.random.default_rng(3).normal(size=(3, 3)))[0]
+    with pytest.raises(ValueError, match=r"got rank 2 < n = 3"):
+        place_state_feedback(Q @ A_u @ Q.T, Q @ B_u, np.ones(3), [-1, -2, -3])
+
+
+def test_integrator_on_a_plant_with_a_zero_at_the_origin_is_uncontrollable():
+    # G(s) = 1/(s+1) - 2/(s+2) = -s / ((s+1)(s+2)): the integrator cancels the zero.
+    A_z, B_z, C_z = np.diag([-1.0, -2.0]), np.array([1.0, 1.0]), np.array([1.0, -2.0])
+    place_state_feedback(A_z, B_z, C_z, [-1, -2])
+    with pytest.raises(ValueError, match=r"\(A, B\) with the integrator: expected a controllable pair, got rank 2"):
+        place_state_feedback(A_z, B_z, C_z, [-1, -2, -3], integral=True)
+
+
+@pytest.mark.parametrize(("kwargs", "message"), [
+    (dict(poles=[-1, -2]), r"poles: expected 3 poles \(the order of A\), got 2"),
+    (dict(poles=[-1, -2, -3], integral=True),
+     r"poles: expected 4 poles \(the order 3 of A plus the integrator\), got 3"),
+    (dict(poles=[-1 + 1j, -1 + 1j, -2]), r"poles: expected complex poles in conjugate pairs, got \(-1\+1j\)"),
+    (dict(poles=[-1 - 1j, -2, -3]), r"poles: expected complex poles in conjugate pairs, got \(-1-1j\)"),
+    (dict(poles=[-1, np.nan, -3]), r"poles: expected finite entries, got .*nan.* at \[1\]"),
+    (dict(B=np.ones((3, 2))), r"B: expected a single input, shape \(3, 1\), got shape \(3, 2\)"),
+    (dict(B=np.ones((2, 1))), r"B: expected 3 rows \(the order of A\), got shape \(2, 1\)"),
+    (dict(C=np.ones((1, 2))), r"C: expected 3 columns \(the order of A\), got shape \(1, 2\)"),
+    (dict(C=np.ones((2, 3))), r"C: expected a single row, shape \(1, 3\), got shape \(2, 3\)"),
+    (dict(A=np.ones((3, 2))), r"A: expected a square matrix, got shape \(3, 2\)"),
+    (dict(A=np.where(np.eye(3) > 0, np.inf, A)), r"A: expected finite entries, got inf at \[0, 0\]"),
+    (dict(B=np.array([[0.0], [np.nan], [1.0]])), r"B: expected finite entries, got nan at \[1, 0\]"),
+    (dict(method="lqr"), r"method: expected one of \['canonical', 'ackermann'\], got 'lqr'"),
+])
+def test_bad_arguments_are_named(kwargs, message):
+    args = dict(A=A, B=B, C=C, poles=[-1, -2, -3]) | kwargs
+    with pytest.raises(ValueError, match=message):
+        place_state_feedback(args.pop("A"), args.pop("B"), args.pop("C"), args.pop("poles"), **args)
+
+
+def test_non_boolean_flags_and_non_numeric_poles_are_type_errors():
+    with pytest.raises(TypeError, match=r"integral: expected True or False, got 1"):
+        place_state_feedback(A, B, C, [-1, -2, -3], integral=1)
+    with pytest.raises(TypeError, match=r"poles: expected a list of numbers, got 'abc'"):
+        place_state_feedback(A, B, C, "abc")
+    with pytest.raises(TypeError, match=r"A: expected a real matrix, got complex entries"):
+        ackermann_gain(A + 0j, B, [-1, -2, -3])
