@@ -9,16 +9,12 @@ import sys
 
 import pytest
 
-from conftest import SCENARIOS
-from robustarm.cli import main
+from conftest import SCENARIOS, run_cli
 
 SEED = (SCENARIOS / "seed_two_link.toml").read_text()
 
 
-def run(capsys, *argv):
-    code = main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    return code, out, err
+run = run_cli
 
 
 def test_design_json_has_the_contract_keys(capsys):

@@ -5,20 +5,44 @@ The public names are re-exported here; see ARCHITECTURE.md for the layout.
 
 from importlib import metadata as _metadata
 
-from .analysis import TrackingMetrics, hinf_norm, tracking_metrics
-from .control import ComputedTorqueLaw, ControlLaw
+from .analysis import StepMetrics, TrackingMetrics, hinf_norm, step_metrics, tracking_metrics
+from .control import ComputedTorqueLaw, ControlLaw, PidController
 from .design import (
     PoleClusteringCertificate,
     PoleClusteringDesign,
     PoleClusteringSpec,
+    PidGains,
+    StateFeedbackDesign,
     design_pole_clustering,
     error_dynamics,
+    place_state_feedback,
     riccati_4_16,
+    tune_reaction_curve,
+    tune_ultimate,
+    ultimate_gain,
 )
+from .design.pid_adjust import PidAdjustment, adjust_pid
 from .jobs import ScenarioRun, design_scenario, run_scenario
-from .models import ArmModel, PlanarArm, ScaledArm, SeedTwoLinkArm, forward_dynamics, inverse_dynamics
-from .scenario import Scenario, ScenarioError, load_scenario, parse_scenario
-from .simulate import SimulationOptions, SimulationResult, simulate
+from .models import (
+    ArmModel,
+    DcMotorJoint,
+    PlanarArm,
+    ScaledArm,
+    SeedTwoLinkArm,
+    forward_dynamics,
+    inverse_dynamics,
+    transfer_function_plant,
+)
+from .joint_jobs import JointRun, PidDesign, design_joint, run_joint
+from .scenario import JointScenario, Scenario, ScenarioError, load_scenario, parse_scenario
+from .simulate import (
+    SimulationOptions,
+    SimulationResult,
+    SisoResult,
+    simulate,
+    simulate_pid_loop,
+    simulate_state_feedback,
+)
 from .trajectories import ConstantReference, CosineReference, QuinticReference, Reference
 
 try:
@@ -32,6 +56,13 @@ __all__ = [
     "ConstantReference",
     "ControlLaw",
     "CosineReference",
+    "DcMotorJoint",
+    "JointRun",
+    "JointScenario",
+    "PidAdjustment",
+    "PidController",
+    "PidDesign",
+    "PidGains",
     "PlanarArm",
     "PoleClusteringCertificate",
     "PoleClusteringDesign",
@@ -45,7 +76,12 @@ __all__ = [
     "SeedTwoLinkArm",
     "SimulationOptions",
     "SimulationResult",
+    "SisoResult",
+    "StateFeedbackDesign",
+    "StepMetrics",
     "TrackingMetrics",
+    "adjust_pid",
+    "design_joint",
     "design_pole_clustering",
     "design_scenario",
     "error_dynamics",
@@ -54,9 +90,18 @@ __all__ = [
     "inverse_dynamics",
     "load_scenario",
     "parse_scenario",
+    "place_state_feedback",
     "riccati_4_16",
+    "run_joint",
     "run_scenario",
     "simulate",
+    "simulate_pid_loop",
+    "simulate_state_feedback",
+    "step_metrics",
     "tracking_metrics",
+    "transfer_function_plant",
+    "tune_reaction_curve",
+    "tune_ultimate",
+    "ultimate_gain",
     "__version__",
 ]

@@ -13,10 +13,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .jobs import design_scenario, design_summary, run_scenario, trajectory_columns
-from .report import figures, io
+from . import jobs, joint_jobs
+from .jobs import design_summary, run_scenario, trajectory_columns
+from .report import figures, io, joint_figures
 from .report.reproduce import reproduce
-from .scenario import Scenario, load_scenario
+from .scenario import JointScenario, load_scenario
 
 
 class _UsageError(Exception):
@@ -59,18 +60,53 @@ def _print_design(summary: dict) -> None:
         print(f"  {key:26s} {value:.6g}" if isinstance(value, float) else f"  {key:26s} {value}")
 
 
+def _print_joint_design(summary: dict) -> None:
+    for key, value in summary.items():
+        text = np.array2string(np.asarray(value), precision=6) if isinstance(value, (list, np.ndarray)) else value
+        print(f"{key:32s} {text:.6g}" if isinstance(text, float) else f"{key:32s} {text}")
+
+
 def _cmd_design(args) -> int:
     scenario = load_scenario(args.scenario)
-    summary = design_summary(design_scenario(scenario))
+    joint = isinstance(scenario, JointScenario)
+    summary = joint_jobs.joint_design_summary(joint_jobs.design_joint(scenario)) if joint \
+        else design_summary(jobs.design_scenario(scenario))
     if args.json:
         print(io.dumps(summary | {"provenance": io.provenance({"scenario": str(args.scenario)})}), end="")
     else:
-        _print_design(summary)
+        (_print_joint_design if joint else _print_design)(summary)
+    return 0
+
+
+def _simulate_joint(args, scenario: JointScenario) -> int:
+    run = joint_jobs.run_joint(scenario)
+    header, columns = joint_jobs.joint_trajectory_columns(run.result)
+    metrics = {"metrics": run.summary(),
+               "design": joint_jobs.joint_design_summary(run.design), "noise_gain": run.noise_gain,
+               "provenance": io.provenance({"scenario": str(args.scenario), "data": scenario.data})}
+    limit = getattr(getattr(run.design, "controller", None), "output_limit", None)
+    with io.atomic_output(args.out) as out:
+        out.write_text("trajectory.csv", io.csv_text(header, columns))
+        out.write_text("metrics.json", io.dumps(metrics))
+        if len(run.result.t) > 1:
+            out.path("response.png").write_bytes(figures.png_bytes(joint_figures.step_figure(
+                {"y": run.result}, title="Step response", limit=limit)))
+            out.path("states.png").write_bytes(figures.png_bytes(joint_figures.states_figure(run.result)))
+    m = run.metrics
+    figures_text = (f"overshoot {m.overshoot_percent:.3g} %, 2 % settling {m.settling_time:.4g} s, "
+                    f"steady-state error {m.steady_state_error:.3g}, ") if m is not None else ""
+    print(f"{run.result.status}: {figures_text}peak |y| {np.max(np.abs(run.result.y)):.4g}, "
+          f"peak |u| {np.max(np.abs(run.result.u)):.4g}; wrote {args.out}/")
+    if run.result.status != "success":
+        print(f"robustarm: simulation stopped early ({run.result.status}): {run.result.message}", file=sys.stderr)
+        return 1
     return 0
 
 
 def _cmd_simulate(args) -> int:
-    scenario: Scenario = load_scenario(args.scenario)
+    scenario = load_scenario(args.scenario)
+    if isinstance(scenario, JointScenario):
+        return _simulate_joint(args, scenario)
     run = run_scenario(scenario)
     header, columns = trajectory_columns(run.result)
     metrics = {"metrics": run.metrics.as_dict(), "design": design_summary(run.design),

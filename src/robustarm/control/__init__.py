@@ -2,4 +2,10 @@
 
 from .computed_torque import ComputedTorqueLaw, ControlLaw
 
-__all__ = ["ComputedTorqueLaw", "ControlLaw"]
+from .pid import PidController
+
+__all__ = [
+    "ComputedTorqueLaw",
+    "ControlLaw",
+    "PidController",
+]

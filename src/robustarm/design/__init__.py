@@ -1,4 +1,8 @@
-"""Synthesis: pure functions, spec in, frozen result out."""
+"""Synthesis: pure functions, spec in, frozen result out.
+
+``design.pid_adjust`` (tuning by simulation) is imported on its own: it needs
+the simulator, which needs the controllers, which need ``design.pid``.
+"""
 
 from .pole_clustering import (
     PoleClusteringCertificate,
@@ -12,14 +16,39 @@ from .pole_clustering import (
     riccati_residual,
 )
 
+from .noise import (
+    NoiseAmplificationCurve,
+    noise_amplification_curve,
+    noise_gain_frequency_weighted,
+    noise_gain_least_squares,
+    output_noise_amplitude,
+)
+from .pid import PidGains, UltimateGain, reaction_curve, tune_reaction_curve, tune_ultimate, ultimate_gain
+from .pole_placement import StateFeedbackDesign, ackermann_gain, canonical_form_gain, place_state_feedback
+
 __all__ = [
+    "NoiseAmplificationCurve",
+    "PidGains",
     "PoleClusteringCertificate",
     "PoleClusteringDesign",
     "PoleClusteringSpec",
+    "StateFeedbackDesign",
+    "UltimateGain",
+    "ackermann_gain",
     "alpha2_min_4_19",
     "alpha2_prime",
+    "canonical_form_gain",
     "design_pole_clustering",
     "error_dynamics",
+    "noise_amplification_curve",
+    "noise_gain_frequency_weighted",
+    "noise_gain_least_squares",
+    "output_noise_amplitude",
+    "place_state_feedback",
+    "reaction_curve",
     "riccati_4_16",
     "riccati_residual",
+    "tune_reaction_curve",
+    "tune_ultimate",
+    "ultimate_gain",
 ]

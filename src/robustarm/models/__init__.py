@@ -4,13 +4,20 @@ from .manipulator import ArmModel, ScaledArm, forward_dynamics, inverse_dynamics
 from .planar import STANDARD_GRAVITY, PlanarArm
 from .seed import SeedTwoLinkArm
 
+from .dc_motor import DcMotorJoint, chapter2_joint, chapter2_printed_plant, ctms_motor, transfer_function_plant
+
 __all__ = [
     "ArmModel",
+    "DcMotorJoint",
     "PlanarArm",
     "STANDARD_GRAVITY",
     "ScaledArm",
     "SeedTwoLinkArm",
+    "chapter2_joint",
+    "chapter2_printed_plant",
+    "ctms_motor",
     "forward_dynamics",
     "inverse_dynamics",
+    "transfer_function_plant",
     "validate_arm",
 ]
