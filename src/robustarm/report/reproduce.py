@@ -9,11 +9,13 @@ from __future__ import annotations
 from pathlib import Path
 
 from . import html, io
+from .chapter2 import chapter2
+from .chapter3 import chapter3
 from .chapter4 import chapter4, seed_scenario
 
 __all__ = ["reproduce", "seed_scenario"]
 
-CHAPTERS = (("4", chapter4),)
+CHAPTERS = (("2", chapter2), ("3", chapter3), ("4", chapter4))
 
 
 def reproduce(out_dir: str | Path, *, progress=print) -> Path:
