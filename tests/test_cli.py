@@ -71,6 +71,30 @@ def test_reproduce_writes_report_and_results(capsys, tmp_path):
     assert not rows["r"]["agrees"] and rows["r"]["computed"] == pytest.approx(0.6, abs=1e-6)
     assert results["versions"]["scipy"]
     assert (tmp_path / "rep" / "fig_4_3_4_joint_angles.png").exists()
+    # Chapter 2: Z-N on the printed G(s) (ERRATA.md: Ku ~ 27.5, Tu ~ 3.09 s); the derived G differs.
+    ch2 = results["chapter2"]
+    assert ch2["ultimate_gain"]["Ku"] == pytest.approx(27.5, abs=0.05)
+    assert ch2["ultimate_gain"]["Tu"] == pytest.approx(3.09, abs=0.005)
+    assert [c["agrees"] for c in ch2["comparisons"]] == [True, False, False, False]
+    steps = ch2["step_metrics"]
+    assert steps["Z-N, no supply limit"]["overshoot_percent"] == pytest.approx(60, abs=5)  # ERRATA.md: ~60 %
+    assert steps["Z-N, no supply limit"]["peak_control"] > 1000  # thousands of volts of derivative kick
+    assert steps["Z-N, 12 V, no anti-windup"]["overshoot_percent"] > steps["Z-N, no supply limit"]["overshoot_percent"]
+    assert steps["ITAE-adjusted, 12 V, back-calculation"]["overshoot_percent"] < \
+        steps["Z-N, 12 V, back-calculation"]["overshoot_percent"]
+    # Chapter 3: (3.19) misprints 8447 and +1.455e6; K_n = 0.02 is impossible.
+    ch3 = {c["quantity"]: c["agrees"] for c in results["chapter3"]["comparisons"]}
+    assert ch3 == {"A[2,2] = -b/J": True, "A[2,3] = K/J": False, "A[3,2] = -K/L": True, "A[3,3] = -R/L": False,
+                   "B[3] = 1/L": True, "K_n cancelling the noise": False}
+    assert results["chapter3"]["rounded_gain_stable"] is False
+    assert results["chapter3"]["dc_gain_without_prefilter"] == pytest.approx(3.09e6, rel=1e-2)  # ERRATA.md: ~3e6
+    amps = results["chapter3"]["noise_amplitudes"]
+    slow, fast = amps["poles -1, -2, -3, process, (3.21) F"], amps["poles -10, -20, -30, process, (3.21) F"]
+    assert slow == pytest.approx(2e-9, rel=0.05) and fast == pytest.approx(slow, rel=0.05)
+    assert amps["poles -10, -20, -30, measurement, angle sensor"] > 100 * amps["poles -1, -2, -3, measurement, angle sensor"]
+    for name in ("fig_2_5_pid_step.png", "fig_3_2_open_loop.png", "fig_3_3_state_feedback.png",
+                 "fig_3_4_integral.png", "fig_3_5_6_noise.png", "fig_3_noise_vs_poles.png"):
+        assert (tmp_path / "rep" / name).exists(), name
 
 
 def _edit(old: str, new: str) -> str:
