@@ -120,3 +120,28 @@ PID_LOOP = dict(rtol=0.0, atol=1e-6)
 # true one by up to |y''| (dt/2)^2 / 2, ~1e-7 of the step (observed 1e-5 %).
 SAMPLED_TIME = dict(rtol=0.0, atol=2e-6)
 SAMPLED_PERCENT = dict(rtol=0.0, atol=1e-4)
+
+# --- Robustness verification (tests/test_verification.py) ---
+# The adversarial search must reach the closed-form worst candidates of the
+# decoupled seed loop (E = -/+delta_e I, F = -/+delta_f I): eigenvalues of a 4x4
+# loop with entries ~1.5e3 carry ~1e-12 relative round-off, each H-inf norm its
+# bisection's rtol 1e-9 (observed differences <= 1e-14); 1e-8 covers both.
+ADVERSARY_REACHES_CANDIDATE = 1e-8
+# The fragile 4-joint gain's designed worst direction puts its weak mode at
+# Re s = (delta_e - c (1 - delta_f)) / 2 = 0.375 rad/s, while 200 random samples
+# (seed 0) peak at -0.24 rad/s: a gap of 0.61; the search must close most of it.
+ADVERSARY_MARGIN = 0.45
+# eq. (4.6) against the simulated dynamics: e'' - (I + F) u - E e' computed from
+# the plant's forward dynamics cancels terms ~K x ~ 4e3 rad/s^2 down to ||w|| ~ 3,
+# so float64 round-off leaves ~1e-16 * 4e3 * cond(M) ~ 1e-11 rad/s^2 (observed 1.6e-13).
+EQ_4_6_IDENTITY = dict(rtol=0.0, atol=1e-8)
+
+# --- LMI strip design (tests/test_lmi_strip.py) ---
+# hinf_norm of a sampled A_c against the certified robust gamma: python-control's
+# Hamiltonian bisection stops at rtol 1e-9, so the computed norm may exceed the true
+# one by that much (the worst vertex measured sits 4.5e-4 below gamma).
+LMI_HINF_RTOL = 1e-8
+# Eigenvalues of a sampled A_c (||A_c|| <~ 3e3, distinct poles) against the strip edges:
+# LAPACK's geev errs by ~eps ||A_c|| cond(V) <~ 1e-10; the guarantee itself is strict
+# (the closest vertex measured is 6e-3 inside the strip).
+LMI_POLE_ATOL = 1e-9

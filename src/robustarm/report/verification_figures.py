@@ -1,0 +1,105 @@
+"""Figures of a robustness verification (matplotlib, Agg backend: no display needed)."""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from ..analysis.verification import PlantBoundUse, VerificationResult  # noqa: E402
+from .figures import COLOURS  # noqa: E402
+
+_MARKERS = {"rightmost": ">", "leftmost": "<", "hinf": "D"}
+
+
+def _real_limits(real: np.ndarray, alpha2: float) -> tuple[float, float]:
+    left = min(-1.3 * alpha2, 1.3 * float(real.min()))
+    right = max(0.0, 1.3 * float(real.max()))
+    return left, right if right > 0 else 0.0
+
+
+def pole_cloud_figure(result: VerificationResult, *,
+                      title: str = "Closed-loop poles under sampled and worst-case perturbations"):
+    """Every sampled pole of ``A_c`` (eq. 4.14) with the strip ``-alpha2 < Re s < -alpha1`` (4.12).
+
+    Sampled poles are dots coloured by family; the adversarial worst cases
+    are large outlined markers; ``-alpha2'`` is dotted when the result comes
+    from a design. The real axis is symmetric-logarithmic (rad/s).
+
+    Parameters
+    ----------
+    result : VerificationResult
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    if not isinstance(result, VerificationResult):
+        raise TypeError(f"result: expected a VerificationResult, got {type(result).__name__}")
+    fig, ax = plt.subplots(figsize=(9.5, 3.6))
+    fig.suptitle(title, fontsize=11)
+    ax.axvspan(-result.alpha2, -result.alpha1, color="#2b8a3e", alpha=0.12, label="required strip (4.12)")
+    if result.alpha2_prime is not None:
+        ax.axvline(-result.alpha2_prime, color="#c4451c", ls=":", lw=1.2, label="$-\\alpha_2'$")
+    for i, family in enumerate(result.families):
+        poles = result.poles[result.sample_families == family].ravel()
+        ax.plot(poles.real, poles.imag, ".", ms=3, alpha=0.5, color=COLOURS[i % len(COLOURS)],
+                label=f"{family} samples")
+    for case in result.worst_cases:
+        ax.plot(case.poles.real, case.poles.imag, _MARKERS.get(case.objective, "o"), ms=9, mfc="none",
+                mew=1.6, color="k" if case.inside_strip and case.within_delta else "#c4451c",
+                label=f"worst case: {case.objective}")
+    real = np.concatenate([result.poles.real.ravel()] + [c.poles.real for c in result.worst_cases])
+    imag = np.concatenate([result.poles.imag.ravel()] + [c.poles.imag for c in result.worst_cases])
+    ax.set_xscale("symlog", linthresh=max(result.alpha1, 1e-3))
+    ax.set_xlim(*_real_limits(real, result.alpha2))
+    span = max(1.0, 1.3 * float(np.max(np.abs(imag))))
+    ax.set_ylim(-span, span)
+    ax.set_xlabel("Re s, rad/s (symlog)")
+    ax.set_ylabel("Im s, rad/s")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
+    fig.tight_layout()
+    return fig
+
+
+def bound_use_figure(use: PlantBoundUse, *, title: str = "How much of the design bounds the plant uses"):
+    """``||E(t)||/delta_e``, ``||F(t)||/delta_f`` and ``||w(t)||/delta_w`` (eq. 4.6) with the bound at 1.
+
+    Without ``delta_w``, ``||w(t)||`` (rad/s^2) is drawn on its own right-hand axis.
+
+    Parameters
+    ----------
+    use : PlantBoundUse
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    if not isinstance(use, PlantBoundUse):
+        raise TypeError(f"use: expected a PlantBoundUse, got {type(use).__name__}")
+    fig, ax = plt.subplots(figsize=(7.5, 3.4))
+    fig.suptitle(title, fontsize=11)
+    ax.plot(use.t, use.E_ratio, color=COLOURS[0], lw=1.3, label="$\\|E\\| / \\delta_e$")
+    ax.plot(use.t, use.F_ratio, color=COLOURS[1], lw=1.3, label="$\\|F\\| / \\delta_f$")
+    if use.w_ratio is not None:
+        ax.plot(use.t, use.w_ratio, color=COLOURS[2], lw=1.3, label="$\\|w\\| / \\delta_w$")
+    ax.axhline(1.0, color="k", ls="--", lw=1.0, label="bound")
+    top = max(1.2, 1.1 * max(use.max_E_ratio, use.max_F_ratio, use.max_w_ratio or 0.0))
+    ax.set_ylim(0.0, top)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("norm / bound")
+    ax.grid(alpha=0.3)
+    handles, labels = ax.get_legend_handles_labels()
+    if use.w_ratio is None:
+        twin = ax.twinx()
+        twin.plot(use.t, use.w_norm, color=COLOURS[2], lw=1.1, ls="-.")
+        twin.set_ylim(0.0, 1.1 * max(use.max_w_norm, 1e-12))
+        twin.set_ylabel("$\\|w\\|$, rad/s$^2$ (no bound given)")
+        handles.append(twin.lines[0])
+        labels.append("$\\|w\\|$ (right axis)")
+    ax.legend(handles, labels, fontsize=8, loc="upper right")
+    fig.tight_layout()
+    return fig
