@@ -5,7 +5,18 @@ The public names are re-exported here; see ARCHITECTURE.md for the layout.
 
 from importlib import metadata as _metadata
 
-from .analysis import StepMetrics, TrackingMetrics, hinf_norm, step_metrics, tracking_metrics
+from .analysis import (
+    PlantBoundUse,
+    StepMetrics,
+    TrackingMetrics,
+    VerificationResult,
+    hinf_norm,
+    plant_bound_use,
+    step_metrics,
+    tracking_metrics,
+    verify_design,
+    verify_gain,
+)
 from .control import ComputedTorqueLaw, ControlLaw, PidController
 from .design import (
     PoleClusteringCertificate,
@@ -22,6 +33,7 @@ from .design import (
     ultimate_gain,
 )
 from .design.pid_adjust import PidAdjustment, adjust_pid
+from .design.lmi_strip import LmiDesign, LmiStripSpec, design_lmi_strip
 from .jobs import ScenarioRun, design_scenario, run_scenario
 from .models import (
     ArmModel,
@@ -35,6 +47,8 @@ from .models import (
 )
 from .joint_jobs import JointRun, PidDesign, design_joint, run_joint
 from .scenario import JointScenario, Scenario, ScenarioError, load_scenario, parse_scenario
+from .strip_optimization import OptimizedDesign, optimize_strip
+from .lmi_optimization import LmiRun, optimize_lmi
 from .simulate import (
     SimulationOptions,
     SimulationResult,
@@ -59,11 +73,16 @@ __all__ = [
     "DcMotorJoint",
     "JointRun",
     "JointScenario",
+    "LmiDesign",
+    "LmiRun",
+    "LmiStripSpec",
+    "OptimizedDesign",
     "PidAdjustment",
     "PidController",
     "PidDesign",
     "PidGains",
     "PlanarArm",
+    "PlantBoundUse",
     "PoleClusteringCertificate",
     "PoleClusteringDesign",
     "PoleClusteringSpec",
@@ -80,8 +99,10 @@ __all__ = [
     "StateFeedbackDesign",
     "StepMetrics",
     "TrackingMetrics",
+    "VerificationResult",
     "adjust_pid",
     "design_joint",
+    "design_lmi_strip",
     "design_pole_clustering",
     "design_scenario",
     "error_dynamics",
@@ -89,8 +110,11 @@ __all__ = [
     "hinf_norm",
     "inverse_dynamics",
     "load_scenario",
+    "optimize_lmi",
+    "optimize_strip",
     "parse_scenario",
     "place_state_feedback",
+    "plant_bound_use",
     "riccati_4_16",
     "run_joint",
     "run_scenario",
@@ -103,5 +127,7 @@ __all__ = [
     "tune_reaction_curve",
     "tune_ultimate",
     "ultimate_gain",
+    "verify_design",
+    "verify_gain",
     "__version__",
 ]

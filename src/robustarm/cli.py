@@ -15,9 +15,12 @@ import numpy as np
 
 from . import jobs, joint_jobs
 from .jobs import design_summary, run_scenario, trajectory_columns
-from .report import figures, io, joint_figures
+from .analysis import verification
+from .report import figures, io, joint_figures, verification_figures
 from .report.reproduce import reproduce
-from .scenario import JointScenario, load_scenario
+from .scenario import JointScenario, Scenario, load_scenario
+from .lmi_optimization import lmi_summary, optimize_lmi
+from .strip_optimization import OBJECTIVES, optimize_strip
 
 
 class _UsageError(Exception):
@@ -38,6 +41,20 @@ def _parser() -> argparse.ArgumentParser:
     simulate = sub.add_parser("simulate", help="simulate a scenario; write trajectory.csv, metrics.json, figures")
     simulate.add_argument("scenario", type=Path)
     simulate.add_argument("--out", type=Path, required=True)
+    ver = sub.add_parser("verify", help="check the robust guarantee by sampling, adversarial search and the real plant")
+    ver.add_argument("scenario", type=Path)
+    ver.add_argument("--samples", type=int, default=1000)
+    ver.add_argument("--seed", type=int, default=0)
+    ver.add_argument("--delta-w", type=float, default=None, help="bound on ||w|| to check the real plant against")
+    ver.add_argument("--json", action="store_true")
+    ver.add_argument("--out", type=Path, default=None, help="write verification.json and figures here")
+    opt = sub.add_parser("optimize", help="the best certified design for an objective (the optimal strip)")
+    opt.add_argument("scenario", type=Path)
+    opt.add_argument("--objective", default="min_peak_torque", choices=list(OBJECTIVES))
+    opt.add_argument("--method", default="riccati", choices=["riccati", "lmi"])
+    opt.add_argument("--torque-limit", type=float, default=None, help="N m per joint (else the scenario's)")
+    opt.add_argument("--max-evaluations", type=int, default=200)
+    opt.add_argument("--json", action="store_true")
     repro = sub.add_parser("reproduce", help="reproduce the dissertation: report.html, results.json, figures")
     repro.add_argument("--out", type=Path, required=True)
     return parser
@@ -129,13 +146,75 @@ def _cmd_simulate(args) -> int:
     return 0
 
 
+def _arm_scenario(path: Path) -> Scenario:
+    scenario = load_scenario(path)
+    if not isinstance(scenario, Scenario):
+        raise ValueError(f"{path}: [plant] model: this command needs an arm scenario "
+                         f"(model = 'seed_two_link' or 'planar')")
+    return scenario
+
+
+def _cmd_verify(args) -> int:
+    scenario = _arm_scenario(args.scenario)
+    if args.samples < 1:
+        raise ValueError(f"--samples: expected an integer >= 1, got {args.samples}")
+    if args.delta_w is not None and not (np.isfinite(args.delta_w) and args.delta_w > 0):
+        raise ValueError(f"--delta-w: expected a number > 0, got {args.delta_w}")
+    design = jobs.design_scenario(scenario)
+    check = verification.verify_design(design, samples=args.samples, seed=args.seed, progress=_progress)
+    run = run_scenario(scenario, design)
+    use = verification.plant_bound_use(scenario.plant, scenario.nominal, run.result, scenario.reference,
+                                       scenario.spec, delta_w=args.delta_w)
+    summary = check.as_dict() | {"plant_bound_use": use.as_dict()}
+    if args.out is not None:
+        with io.atomic_output(args.out) as out:
+            out.write_text("verification.json", io.dumps(summary | {"provenance": io.provenance(
+                {"scenario": str(args.scenario), "samples": args.samples, "seed": args.seed})}))
+            out.path("pole_cloud.png").write_bytes(figures.png_bytes(verification_figures.pole_cloud_figure(check)))
+            out.path("bound_use.png").write_bytes(figures.png_bytes(verification_figures.bound_use_figure(use)))
+    if args.json:
+        print(io.dumps(summary | {"provenance": io.provenance({"scenario": str(args.scenario),
+                                                                "samples": args.samples, "seed": args.seed})}), end="")
+    else:
+        print(check.verdict)
+        print(f"  inside strip: {check.inside_strip_fraction:.4%} of {check.samples} samples; real parts "
+              f"{check.min_real_part:.6g} .. {check.max_real_part:.6g} (strip {-check.alpha2:g} .. {-check.alpha1:g})")
+        print(f"  worst ||T_xw||inf {check.worst_hinf_norm:.6g} (delta = {check.delta:g})")
+        print("  real plant: " + use.verdict)
+    return 0 if check.guarantee_confirmed and use.inside_bounds else 1
+
+
+def _cmd_optimize(args) -> int:
+    scenario = _arm_scenario(args.scenario)
+    if args.max_evaluations < 1:
+        raise ValueError(f"--max-evaluations: expected an integer >= 1, got {args.max_evaluations}")
+    if args.method == "lmi":
+        result = optimize_lmi(scenario, objective=args.objective, torque_limit=args.torque_limit)
+        summary = lmi_summary(result)
+    else:
+        result = optimize_strip(scenario, objective=args.objective, torque_limit=args.torque_limit,
+                                max_evaluations=args.max_evaluations, progress=_progress)
+        summary = design_summary(result.design) | result.as_dict()
+    summary |= {"method": args.method}
+    if args.json:
+        print(io.dumps(summary | {"provenance": io.provenance({"scenario": str(args.scenario),
+                                                                "objective": args.objective})}), end="")
+    else:
+        print(f"{args.method} design, objective {args.objective}: value {summary['value']:.6g}; peak torque "
+              + ", ".join(f"{p:.4g}" for p in summary["peak_torque"]) + " N m")
+        for key, value in summary["parameters"].items():
+            print(f"  {key:12s} {value:.6g}")
+        print("  certificate holds:", summary["certificate"]["holds"])
+    return 0
+
+
 def _cmd_reproduce(args) -> int:
     path = reproduce(args.out, progress=_progress)
     print(f"wrote {path}")
     return 0
 
 
-COMMANDS = {"design": _cmd_design, "simulate": _cmd_simulate, "reproduce": _cmd_reproduce}
+COMMANDS = {"design": _cmd_design, "simulate": _cmd_simulate, "verify": _cmd_verify, "optimize": _cmd_optimize, "reproduce": _cmd_reproduce}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -4,11 +4,17 @@ from .hinf import hinf_norm
 from .metrics import TrackingMetrics, tracking_metrics
 
 from .step_metrics import StepMetrics, step_metrics
+from .verification import PlantBoundUse, VerificationResult, plant_bound_use, verify_design, verify_gain
 
 __all__ = [
+    "PlantBoundUse",
     "StepMetrics",
     "TrackingMetrics",
+    "VerificationResult",
     "hinf_norm",
+    "plant_bound_use",
     "step_metrics",
     "tracking_metrics",
+    "verify_design",
+    "verify_gain",
 ]

@@ -1,0 +1,67 @@
+"""robustarm verify and robustarm optimize."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from conftest import SCENARIOS, run_cli
+
+SEED = SCENARIOS / "seed_two_link.toml"
+
+
+def test_verify_json_and_out(capsys, tmp_path):
+    code, out, err = run_cli(capsys, "verify", SEED, "--samples", 60, "--seed", 3, "--delta-w", 10, "--json",
+                             "--out", tmp_path / "v")
+    assert code == 0, err
+    data = json.loads(out)
+    assert {"inside_strip_fraction", "max_real_part", "min_real_part", "worst_hinf_norm", "plant_bound_use"} <= set(data)
+    assert data["inside_strip_fraction"] == 1.0
+    assert -2000.0 < data["min_real_part"] and data["max_real_part"] < -0.1  # (4.12), ERRATA.md: -1518 .. -0.89
+    assert data["worst_hinf_norm"] <= 0.1
+    assert data["plant_bound_use"]["max_F_ratio"] == pytest.approx((0.4 / 1.4) / 0.5, rel=1e-9)
+    assert "progress" not in out and "samples" in err  # progress goes to stderr
+    for name in ("verification.json", "pole_cloud.png", "bound_use.png"):
+        assert (tmp_path / "v" / name).exists()
+    again = json.loads(run_cli(capsys, "verify", SEED, "--samples", 60, "--seed", 3, "--delta-w", 10, "--json")[1])
+    assert again["max_real_part"] == data["max_real_part"]  # deterministic for a seed
+
+
+def test_verify_reports_a_plant_outside_the_bounds(capsys, tmp_path):
+    scenario = tmp_path / "heavy.toml"
+    scenario.write_text(SEED.read_text().replace("mass = 0.4", "mass = 3.0"))
+    code, out, _ = run_cli(capsys, "verify", scenario, "--samples", 20)
+    assert code == 1
+    assert "outside" in out.lower()
+
+
+def test_optimize_riccati_json(capsys):
+    code, out, err = run_cli(capsys, "optimize", SEED, "--objective", "min_peak_torque", "--max-evaluations", 25,
+                             "--json")
+    assert code == 0, err
+    data = json.loads(out)
+    assert {"K", "closed_loop_poles", "certificate", "objective", "peak_torque", "parameters"} <= set(data)
+    assert data["certificate"]["holds"] is True
+    assert max(data["peak_torque"]) < 7.4e4  # no worse than the dissertation's 7.4e4 N m
+
+
+def test_optimize_lmi_json(capsys):
+    code, out, err = run_cli(capsys, "optimize", SEED, "--method", "lmi", "--json")
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["certificate"]["holds"] is True and data["method"] == "lmi"
+    assert all(-2000.0 < re < -0.1 for re, _ in data["closed_loop_poles"])
+
+
+@pytest.mark.parametrize(("argv", "expected"), [
+    (["optimize", SEED, "--objective", "max_decay"], "needs a per-joint torque limit"),
+    (["optimize", SEED, "--objective", "max_decay", "--torque-limit", "100", "--max-evaluations", "10"],
+     "no certified design found"),
+    (["verify", SEED, "--samples", "0"], "--samples: expected an integer >= 1"),
+    (["verify", SCENARIOS / "seed_one_link_pid.toml"], "needs an arm scenario"),
+    (["optimize", SEED, "--objective", "fastest"], "invalid choice"),
+])
+def test_bad_robustness_input_exits_2(capsys, argv, expected):
+    code, _, err = run_cli(capsys, *argv)
+    assert code == 2 and err.count("\n") == 1 and expected in err, err
