@@ -12,10 +12,11 @@ from . import html, io
 from .chapter2 import chapter2
 from .chapter3 import chapter3
 from .chapter4 import chapter4, seed_scenario
+from .robustness import robustness
 
 __all__ = ["reproduce", "seed_scenario"]
 
-CHAPTERS = (("2", chapter2), ("3", chapter3), ("4", chapter4))
+CHAPTERS = (("2", chapter2), ("3", chapter3), ("4", chapter4), ("5", robustness))
 
 
 def reproduce(out_dir: str | Path, *, progress=print) -> Path:
