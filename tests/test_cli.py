@@ -92,7 +92,17 @@ def test_reproduce_writes_report_and_results(capsys, tmp_path):
     slow, fast = amps["poles -1, -2, -3, process, (3.21) F"], amps["poles -10, -20, -30, process, (3.21) F"]
     assert slow == pytest.approx(2e-9, rel=0.05) and fast == pytest.approx(slow, rel=0.05)
     assert amps["poles -10, -20, -30, measurement, angle sensor"] > 100 * amps["poles -1, -2, -3, measurement, angle sensor"]
-    for name in ("fig_2_5_pid_step.png", "fig_3_2_open_loop.png", "fig_3_3_state_feedback.png",
+    # The robustness study: the dissertation's guarantee confirmed, optimised designs certified and verified.
+    ch5 = results["chapter5"]
+    assert ch5["verification"]["guarantee_confirmed"] is True
+    assert ch5["plant_bound_use"]["inside_bounds"] is True
+    assert all(v["guarantee_confirmed"] for k, v in ch5["verification_of_designs"].items() if k != "lmi")
+    assert ch5["verification_of_designs"]["lmi"]["inside_strip_fraction"] == 1.0
+    assert ch5["optimized_min_peak_torque"]["certificate"]["holds"] is True
+    assert max(ch5["optimized_min_peak_torque"]["peak_torque"]) < max(results["chapter4"]["metrics"]["peak_torque"])
+    assert ch5["lmi"]["certificate"]["holds"] is True
+    for name in ("fig_verify_pole_cloud.png", "fig_verify_bound_use.png", "fig_pareto.png",
+                 "fig_2_5_pid_step.png", "fig_3_2_open_loop.png", "fig_3_3_state_feedback.png",
                  "fig_3_4_integral.png", "fig_3_5_6_noise.png", "fig_3_noise_vs_poles.png"):
         assert (tmp_path / "rep" / name).exists(), name
 
