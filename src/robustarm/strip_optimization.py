@@ -11,6 +11,12 @@ scenario's own manoeuvre:
 * ``"min_delta"``: the best guaranteed disturbance attenuation ``delta``,
   keeping the scenario's strip (and a torque limit when one is given).
 
+alpha2 is not a free variable of the search although it is a design
+parameter: the gain K = r B'P does not depend on it, it only enters the
+check (4.19). The scenario's alpha2 is kept as the requirement (poles right
+of -alpha2) and the result reports the tightest certified left bound,
+``alpha2_min``, as the guaranteed alpha2.
+
 The search is Nelder-Mead in unconstrained coordinates (logs, and logits of
 the fractions of the (4.15) bounds), from the rule-chosen design; every
 candidate is designed by :func:`~robustarm.design.design_pole_clustering`
