@@ -20,3 +20,16 @@ run = ra.simulate(true_arm, law, reference, q0=[-2.0, -2.0], qdot0=[0.0, 0.0],
 metrics = ra.tracking_metrics(run, settle_time=8.0)
 print("status:", run.status, "max |e| after 8 s:", [f"{e:.2e}" for e in metrics.max_error_after_settle])
 assert run.ok and max(metrics.max_error_after_settle) < 5e-3
+
+# A single motor-driven joint (chapters 2-3), as in the README.
+from robustarm.models import chapter2_printed_plant, ctms_motor  # noqa: E402
+
+gains = ra.tune_ultimate(chapter2_printed_plant(), "ziegler_nichols")
+pid = ra.PidController(gains=gains, derivative_filter=100.0, output_limit=12.0, anti_windup="back_calculation")
+step = ra.simulate_pid_loop(chapter2_printed_plant(), pid, 3.141592653589793, t_final=30.0)
+overshoot = ra.step_metrics(step.t, step.y, step.u, 3.141592653589793).overshoot_percent
+print(f"Ku = {gains.Ku:.4g}, Tu = {gains.Tu:.4g} s, overshoot {overshoot:.3g} %")
+motor = ctms_motor().state_space()
+sf = ra.place_state_feedback(motor.A, motor.B, motor.C, [-10.0, -10.0, -10.0])
+print("K =", sf.K.ravel(), "stable after rounding K:", sf.rounding_sensitivity.stable)
+assert 15 < overshoot < 25 and not sf.rounding_sensitivity.stable

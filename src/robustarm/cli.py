@@ -77,17 +77,22 @@ def _print_design(summary: dict) -> None:
         print(f"  {key:26s} {value:.6g}" if isinstance(value, float) else f"  {key:26s} {value}")
 
 
-def _print_joint_design(summary: dict) -> None:
+def _print_joint_design(summary: dict, indent: str = "") -> None:
     for key, value in summary.items():
-        text = np.array2string(np.asarray(value), precision=6) if isinstance(value, (list, np.ndarray)) else value
-        print(f"{key:32s} {text:.6g}" if isinstance(text, float) else f"{key:32s} {text}")
+        if isinstance(value, dict):
+            print(f"{indent}{key}:")
+            _print_joint_design(value, indent + "  ")
+            continue
+        if isinstance(value, (list, np.ndarray)):
+            value = " ".join(np.array2string(np.asarray(value), precision=6, separator=", ").split())
+        print(f"{indent}{key:32s} {value:.6g}" if isinstance(value, float) else f"{indent}{key:32s} {value}")
 
 
 def _cmd_design(args) -> int:
     scenario = load_scenario(args.scenario)
     joint = isinstance(scenario, JointScenario)
-    summary = joint_jobs.joint_design_summary(joint_jobs.design_joint(scenario)) if joint \
-        else design_summary(jobs.design_scenario(scenario))
+    design = jobs.design_scenario(scenario)
+    summary = joint_jobs.joint_design_summary(design) if joint else design_summary(design)
     if args.json:
         print(io.dumps(summary | {"provenance": io.provenance({"scenario": str(args.scenario)})}), end="")
     else:

@@ -23,13 +23,23 @@ class ScenarioRun:
     metrics: TrackingMetrics
 
 
-def design_scenario(scenario: Scenario) -> PoleClusteringDesign:
-    """The robust pole-clustering design for the scenario's spec."""
+def design_scenario(scenario):
+    """The scenario's controller design: the robust pole-clustering design of an arm,
+    or a single joint's PID / state feedback (:func:`robustarm.joint_jobs.design_joint`)."""
+    if not isinstance(scenario, Scenario):
+        from .joint_jobs import design_joint  # single joints import the PID stack: only when needed
+
+        return design_joint(scenario)
     return design_pole_clustering(scenario.spec)
 
 
-def run_scenario(scenario: Scenario, design: PoleClusteringDesign | None = None) -> ScenarioRun:
-    """Design (unless given) and simulate the scenario's true plant."""
+def run_scenario(scenario, design=None):
+    """Design (unless given) and simulate the scenario: a :class:`ScenarioRun` for an arm,
+    a :class:`~robustarm.joint_jobs.JointRun` for a single joint."""
+    if not isinstance(scenario, Scenario):
+        from .joint_jobs import run_joint
+
+        return run_joint(scenario, design)
     design = design_scenario(scenario) if design is None else design
     law = ComputedTorqueLaw(scenario.nominal, design.K)
     result = simulate(scenario.plant, law, scenario.reference, scenario.q0, scenario.qdot0, scenario.options)
