@@ -30,7 +30,7 @@ def test_seed_scenario_fields():
 
 @pytest.mark.parametrize("path", sorted(SCENARIOS.glob("*.toml")), ids=lambda p: p.name)
 def test_every_shipped_scenario_loads(path):
-    assert load_scenario(path).source == str(path)
+    assert load_scenario(path).source == str(path)  # a [campaign] table is validated and set aside
 
 
 def test_true_plant_table_overrides_the_simulated_arm(tmp_path):

@@ -55,6 +55,13 @@ def _parser() -> argparse.ArgumentParser:
     opt.add_argument("--torque-limit", type=float, default=None, help="N m per joint (else the scenario's)")
     opt.add_argument("--max-evaluations", type=int, default=200)
     opt.add_argument("--json", action="store_true")
+    camp = sub.add_parser("campaign", help="Monte Carlo campaign over the scenario's [campaign] uncertainty")
+    camp.add_argument("scenario", type=Path)
+    camp.add_argument("--samples", type=int, required=True)
+    camp.add_argument("--seed", type=int, default=0)
+    camp.add_argument("--executor", default="local", help="local (all cores) or dask://HOST:PORT")
+    camp.add_argument("--out", type=Path, default=Path("out/campaign"))
+    camp.add_argument("--resume", action="store_true", help="continue an interrupted campaign in --out")
     repro = sub.add_parser("reproduce", help="reproduce the dissertation: report.html, results.json, figures")
     repro.add_argument("--out", type=Path, required=True)
     return parser
@@ -213,13 +220,24 @@ def _cmd_optimize(args) -> int:
     return 0
 
 
+def _cmd_campaign(args) -> int:
+    from .campaign import run_campaign, stderr_progress  # pyarrow and the pools only for this command
+
+    result = run_campaign(args.scenario, samples=args.samples, seed=args.seed, executor=args.executor,
+                          out_dir=args.out, resume=args.resume, progress=stderr_progress)
+    print(f"{result.samples} samples, {result.passed_fraction:.1%} passed; wrote {args.out}/ "
+          f"(summary.json, samples.parquet, histograms.png)")
+    return 0
+
+
 def _cmd_reproduce(args) -> int:
     path = reproduce(args.out, progress=_progress)
     print(f"wrote {path}")
     return 0
 
 
-COMMANDS = {"design": _cmd_design, "simulate": _cmd_simulate, "verify": _cmd_verify, "optimize": _cmd_optimize, "reproduce": _cmd_reproduce}
+COMMANDS = {"design": _cmd_design, "simulate": _cmd_simulate, "verify": _cmd_verify, "optimize": _cmd_optimize,
+            "campaign": _cmd_campaign, "reproduce": _cmd_reproduce}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -29,6 +29,11 @@ from .joint import (
 
 def parse_scenario(data: Mapping[str, Any], *, source: str = "<scenario>") -> Scenario | JointScenario:
     """Validate a parsed TOML document; the plant's model picks the kind of scenario."""
+    if "campaign" in data:
+        from ..campaign import parse_campaign  # the campaign stack (pyarrow) only when asked for
+
+        parse_campaign(data, source)
+        data = {k: v for k, v in data.items() if k != "campaign"}
     plant = data.get("plant")
     model = plant.get("model") if isinstance(plant, Mapping) else None
     if model in JOINT_MODELS:
@@ -39,15 +44,8 @@ def parse_scenario(data: Mapping[str, Any], *, source: str = "<scenario>") -> Sc
                         f"expected one of {list(ARM_MODELS + JOINT_MODELS)}")
 
 
-def load_scenario(path: str | Path) -> Scenario | JointScenario:
-    """Read and validate a TOML scenario file.
-
-    Raises
-    ------
-    ScenarioError
-        If the file cannot be read, is not TOML (the message gives the line),
-        or fails validation.
-    """
+def read_toml(path: str | Path) -> dict:
+    """The parsed TOML document at ``path``; a ScenarioError (with the line) when unreadable."""
     path = Path(path)
     try:
         text = path.read_bytes().decode("utf-8")
@@ -59,7 +57,22 @@ def load_scenario(path: str | Path) -> Scenario | JointScenario:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
-    return parse_scenario(data, source=str(path))
+    return data
+
+
+def load_scenario(path: str | Path) -> Scenario | JointScenario:
+    """Read and validate a TOML scenario file.
+
+    A ``[campaign]`` table is validated by :mod:`robustarm.campaign` and
+    otherwise ignored, so a campaign's scenario also designs and simulates.
+
+    Raises
+    ------
+    ScenarioError
+        If the file cannot be read, is not TOML (the message gives the line),
+        or fails validation.
+    """
+    return parse_scenario(read_toml(path), source=str(path))
 
 
 __all__ = [
@@ -71,4 +84,5 @@ __all__ = [
     "StateFeedbackSettings",
     "load_scenario",
     "parse_scenario",
+    "read_toml",
 ]

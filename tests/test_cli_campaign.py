@@ -1,0 +1,46 @@
+"""robustarm campaign: the command around robustarm.campaign.run_campaign."""
+
+from __future__ import annotations
+
+import json
+
+from conftest import SCENARIOS, run_cli
+
+CAMPAIGN = (SCENARIOS / "seed_two_link_campaign.toml").read_text()
+
+
+def _short(tmp_path):
+    path = tmp_path / "c.toml"
+    path.write_text(CAMPAIGN.replace("t_final = 10.0", "t_final = 1.0"))
+    return path
+
+
+def test_campaign_writes_summary_and_resumes(capsys, tmp_path):
+    scenario = _short(tmp_path)
+    code, out, err = run_cli(capsys, "campaign", scenario, "--samples", 4, "--seed", 7, "--out", tmp_path / "c")
+    assert code == 0, err
+    assert "4/4 samples" in err  # the progress bar, on stderr
+    summary = json.loads((tmp_path / "c" / "summary.json").read_text())
+    assert summary["samples"] == 4 and 0.0 <= summary["passed_fraction"] <= 1.0
+    assert set(summary["max_error"]) >= {"min", "p5", "p50", "p95", "max"}
+    # Re-running into the same DIR needs --resume; resuming a finished campaign recomputes nothing.
+    code, _, err = run_cli(capsys, "campaign", scenario, "--samples", 4, "--seed", 7, "--out", tmp_path / "c")
+    assert code == 2 and "--resume" in err and err.count("\n") == 1
+    code, _, err = run_cli(capsys, "campaign", scenario, "--samples", 4, "--seed", 7, "--out", tmp_path / "c",
+                           "--resume")
+    assert code == 0, err
+    assert json.loads((tmp_path / "c" / "summary.json").read_text())["max_error"] == summary["max_error"]
+
+
+def test_campaign_bad_input(capsys, tmp_path):
+    scenario = _short(tmp_path)
+    for argv, expected in (
+        (["--samples", 0], "--samples"),
+        (["--samples", 2, "--executor", "cloud"], "--executor"),
+    ):
+        code, _, err = run_cli(capsys, "campaign", scenario, *argv, "--out", tmp_path / "x")
+        assert code == 2 and expected in err and err.count("\n") == 1, err
+    bad = tmp_path / "bad.toml"
+    bad.write_text(CAMPAIGN.replace("mass = [0.0, 0.4]", "mass = [0.4, 0.0]"))
+    code, _, err = run_cli(capsys, "campaign", bad, "--samples", 2, "--out", tmp_path / "y")
+    assert code == 2 and "[campaign] mass" in err
