@@ -1,0 +1,311 @@
+"""The compiled batched simulator against the adaptive reference path, and its extras."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+import robustarm as ra
+from robustarm.models import PlanarArm, SeedTwoLinkArm
+from robustarm.simulate import _kernels as kernels
+from robustarm.simulate.batched import (
+    STATUS_DIVERGED, STATUS_OK, BatchSpec, batch_from_scenario, simulate_batch, simulate_one,
+)
+from robustarm.simulate.closed_loop import replace_options
+
+from conftest import EXACT, SCENARIOS
+
+# The brief's accuracy bound against the adaptive (Radau) reference, rad.
+BATCHED_ACCURACY = 1e-5
+# Reference path tolerances: at 1e-9/1e-11 Radau differs from a 1e-12/1e-14 run by
+# 3.6e-10 rad (seed) and 6e-11 rad (planar), far below BATCHED_ACCURACY.
+REFERENCE_TOLERANCES = dict(rtol=1e-9, atol=1e-11)
+# Seed 10 s manoeuvre: RK4 at 1 ms (the fast pole -985 rad/s puts RK4's stability edge
+# near 2.8 ms) errs by 1.3e-7 rad (2e-3 s: 5e-6); dopri5 at 1e-6/1e-8 by 1.5e-9 rad,
+# its steps being stability-limited rather than accuracy-limited.
+SEED_RK4_DT = 1e-3
+SEED_DOPRI5 = dict(rtol=1e-6, atol=1e-8)
+# Planar 3-link with its 1 kN m limit: the clipped torque has kinks, so RK4 drops to
+# low order through them: 1.2e-5 rad at 0.5 ms, 3.9e-6 at 0.25 ms; dopri5 at 1e-8/1e-10
+# 1.0e-7 rad (1e-7/1e-9: 6.2e-7).
+PLANAR_RK4_DT = 2.5e-4
+PLANAR_DOPRI5 = dict(rtol=1e-8, atol=1e-10)
+# RK4 order: halving dt in the asymptotic range divides the error by 2^4 = 16; measured
+# on a 1 s smooth run at dt = 5e-4 -> 2.5e-4 -> 1.25e-4 (ratios within 14-18 expected).
+RK4_RATIO_RANGE = (13.0, 19.5)
+# A member run in a batch repeats the same float operations as alone (prange only
+# splits the loop over members), so results agree to round-off at most.
+BATCH_EQUALS_ALONE = dict(rtol=0.0, atol=1e-12)
+# ZOH at 1 ms: the 1 ms hold lags the loop by ~Ts/2 against a 985 rad/s pole, moving q
+# by 1.9e-3 rad during the initial transient (measured) and leaving the settled error
+# within 1 % (2.01e-3 vs 2.01e-3 rad).
+ZOH_FAST_DEVIATION = 5e-3
+# Kinetic energy of the free (torque-free, g = 0) arm under RK4 at 0.1 ms over 2 s:
+# truncation ~dt^4 -> relative drift ~1e-12 observed; 1e-8 allows for the arm's speed.
+ENERGY_DRIFT = 1e-8
+
+
+@pytest.fixture(scope="module")
+def seed():
+    scenario = ra.load_scenario(SCENARIOS / "seed_two_link.toml")
+    K = ra.design_scenario(scenario).K
+    law = ra.ComputedTorqueLaw(scenario.nominal, K)
+    ref = ra.simulate(scenario.plant, law, scenario.reference, scenario.q0, scenario.qdot0,
+                      replace_options(scenario.options, **REFERENCE_TOLERANCES))
+    assert ref.ok
+    return scenario, K, ref
+
+
+@pytest.fixture(scope="module")
+def planar():
+    scenario = ra.load_scenario(SCENARIOS / "planar_three_link.toml")
+    K = ra.design_scenario(scenario).K
+    law = ra.ComputedTorqueLaw(scenario.nominal, K)
+    ref = ra.simulate(scenario.plant, law, scenario.reference, scenario.q0, scenario.qdot0,
+                      replace_options(scenario.options, **REFERENCE_TOLERANCES))
+    assert ref.ok
+    return scenario, K, ref
+
+
+# --- models in the kernels ------------------------------------------------------------
+
+def _kernel_terms(kind, masses, lengths, g, q, qd):
+    n = len(q)
+    M, h, N = np.empty((n, n)), np.empty(n), np.empty(n)
+    kernels.arm_terms(kind, np.asarray(masses, float), np.asarray(lengths, float), g, q, qd, M, h, N,
+                      np.empty(n), np.empty(n), np.empty(n), np.empty((n, n)))
+    return M, h, N
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 5])
+def test_planar_kernel_matches_model(n, rng):
+    masses, lengths = rng.uniform(0.5, 3.0, n), rng.uniform(0.3, 1.2, n)
+    arm = PlanarArm(masses=tuple(masses), lengths=tuple(lengths), gravity_acceleration=9.81)
+    for _ in range(5):
+        q, qd = rng.uniform(-3, 3, n), rng.uniform(-2, 2, n)
+        M, h, N = _kernel_terms(kernels.PLANAR, masses, lengths, 9.81, q, qd)
+        np.testing.assert_allclose(M, arm.mass_matrix(q), **EXACT)
+        np.testing.assert_allclose(h, arm.coriolis(q, qd) @ qd, rtol=1e-12, atol=1e-11)
+        np.testing.assert_allclose(N, arm.gravity(q), rtol=1e-12, atol=1e-11)
+
+
+def test_seed_kernel_matches_printed_model(rng):
+    arm = SeedTwoLinkArm()
+    for _ in range(5):
+        q, qd = rng.uniform(-3, 3, 2), rng.uniform(-2, 2, 2)
+        M, h, N = _kernel_terms(kernels.SEED, np.zeros(2), np.zeros(2), arm.gravity_acceleration, q, qd)
+        np.testing.assert_allclose(M, arm.mass_matrix(q), **EXACT)
+        np.testing.assert_allclose(h, arm.coriolis(q, qd) @ qd, **EXACT)
+        np.testing.assert_allclose(N, arm.gravity(q), **EXACT)
+
+
+# --- accuracy against the reference path -------------------------------------------------
+
+@pytest.mark.parametrize("method, kwargs", [("rk4", dict(dt=SEED_RK4_DT)), ("dopri5", SEED_DOPRI5)])
+def test_seed_manoeuvre_matches_reference(seed, method, kwargs):
+    scenario, K, ref = seed
+    res = simulate_batch(batch_from_scenario(scenario, K=K), method=method, **kwargs)
+    assert res.status[0] == STATUS_OK
+    np.testing.assert_array_equal(res.t, ref.t)
+    assert np.max(np.abs(res.q[0] - ref.q)) <= BATCHED_ACCURACY
+    assert np.max(np.abs(res.q_ref[0] - ref.q_ref)) <= 1e-12
+    err = np.abs(ref.q_ref - ref.q)
+    assert res.max_error[0] == pytest.approx(err.max(), abs=BATCHED_ACCURACY)
+    assert res.final_error[0] == pytest.approx(err[-1].max(), abs=BATCHED_ACCURACY)
+    assert res.rms_error[0] == pytest.approx(np.sqrt(np.mean(err**2, axis=0)).max(), abs=BATCHED_ACCURACY)
+    settled = ref.t >= scenario.settle_time - 1e-12
+    assert res.max_error_after_settle[0] == pytest.approx(err[settled].max(), abs=BATCHED_ACCURACY)
+
+
+@pytest.mark.parametrize("method, kwargs", [("rk4", dict(dt=PLANAR_RK4_DT)), ("dopri5", PLANAR_DOPRI5)])
+def test_planar_three_link_with_saturation_matches_reference(planar, method, kwargs):
+    scenario, K, ref = planar
+    batch = batch_from_scenario(scenario, K=K)
+    np.testing.assert_array_equal(batch.torque_limit, [1000.0] * 3)
+    res = simulate_batch(batch, method=method, **kwargs)
+    assert res.status[0] == STATUS_OK
+    assert np.max(np.abs(res.q[0] - ref.q)) <= BATCHED_ACCURACY
+    assert np.all(np.abs(res.tau[0]) <= 1000.0)
+    assert res.peak_torque[0] == pytest.approx(1000.0)
+    assert res.saturation_time[0] > 0
+
+
+def test_rk4_converges_with_order_four(seed):
+    scenario, K, _ = seed
+    batch = batch_from_scenario(scenario, K=K, t_final=1.0, output_dt=0.01, torque_limit=None)
+    exact = simulate_batch(batch, method="dopri5", rtol=1e-13, atol=1e-15).q[0]
+    errors = [np.max(np.abs(simulate_batch(batch, method="rk4", dt=dt).q[0] - exact))
+              for dt in (5e-4, 2.5e-4, 1.25e-4)]
+    ratios = [errors[0] / errors[1], errors[1] / errors[2]]
+    lo, hi = RK4_RATIO_RANGE
+    assert all(lo < r < hi for r in ratios), (errors, ratios)
+
+
+# --- batch semantics ------------------------------------------------------------------
+
+def _planar_batch(planar, **changes):
+    scenario, K, _ = planar
+    fields = dict(t_final=1.0, mass_error=np.array([0.3, 0.0, -0.2, 0.5]),
+                  coriolis_error=np.array([0.2, -0.1, 0.0, 0.3]), gravity_error=np.array([0.2, 0.1, -0.3, 0.0]),
+                  payload=np.array([0.0, 0.5, 1.0, 2.0]), viscous=np.array([[0.0, 0.1, 0.2], [1.0, 0.0, 0.0],
+                                                                           [0.5, 0.5, 0.5], [0.0, 0.0, 2.0]]),
+                  coulomb=np.array([0.0, 0.2, 0.0, 1.0]),
+                  q0=np.array([[-0.5, 0.0, 0.0], [0.0, 0.5, -0.5], [0.1, 0.4, -0.4], [-1.0, 1.0, 0.0]]))
+    fields.update(changes)
+    return batch_from_scenario(scenario, K=K, **fields)
+
+
+@pytest.mark.parametrize("method", ["rk4", "dopri5"])
+def test_batch_members_equal_members_alone(planar, method):
+    batch = _planar_batch(planar, control_period=2e-3, noise_q=1e-4, noise_qdot=np.array([1e-3, 0.0, 2e-3, 0.0]))
+    together = simulate_batch(batch, method=method, dt=5e-4)
+    assert batch.size == 4 and np.all(together.status == STATUS_OK)
+    assert len({round(float(e), 9) for e in together.max_error_after_settle}) == 4   # members differ
+    for b in range(batch.size):
+        alone = simulate_batch(batch.member(b), method=method, dt=5e-4)
+        for name in ("q", "qdot", "q_ref", "tau"):
+            np.testing.assert_allclose(getattr(alone, name)[0], getattr(together, name)[b], **BATCH_EQUALS_ALONE)
+        for name in ("max_error", "rms_error", "peak_torque", "saturation_time"):
+            np.testing.assert_allclose(getattr(alone, name)[0], getattr(together, name)[b], **BATCH_EQUALS_ALONE)
+
+
+def test_metrics_without_trajectories_are_the_same(planar):
+    batch = _planar_batch(planar)
+    full = simulate_batch(batch, dt=5e-4)
+    bare = simulate_batch(batch, dt=5e-4, store_trajectories=False)
+    assert bare.q is None and bare.tau is None
+    np.testing.assert_array_equal(full.max_error, bare.max_error)
+    np.testing.assert_array_equal(full.saturation_time, bare.saturation_time)
+
+
+def test_simulate_one_returns_a_simulation_result(seed):
+    scenario, K, ref = seed
+    one = simulate_one(scenario, K=K, dt=SEED_RK4_DT)
+    assert isinstance(one, ra.SimulationResult) and one.ok
+    assert np.max(np.abs(one.q - ref.q)) <= BATCHED_ACCURACY
+    np.testing.assert_allclose(one.qdot_ref, ref.qdot_ref, **EXACT)
+
+
+# --- saturation, sampling, noise, friction, divergence -----------------------------------
+
+def test_saturation_is_respected_and_timed(seed):
+    scenario, K, _ = seed
+    limit = np.array([3000.0, 2000.0])
+    res = simulate_batch(batch_from_scenario(scenario, K=K, t_final=2.0, torque_limit=limit), dt=SEED_RK4_DT)
+    assert res.status[0] == STATUS_OK
+    assert np.all(np.abs(res.tau[0]) <= limit)
+    assert res.saturation_time[0] > 0
+    free = simulate_batch(batch_from_scenario(scenario, K=K, t_final=2.0), dt=SEED_RK4_DT)
+    assert free.saturation_time[0] == 0 and free.peak_torque[0] > 3000.0
+
+
+def test_zero_order_hold(seed):
+    scenario, K, _ = seed
+    batch = batch_from_scenario(scenario, K=K, t_final=3.0, settle_time=2.0)
+    cont = simulate_batch(batch, dt=2.5e-4)
+    fast = simulate_batch(dataclasses.replace(batch, control_period=1e-3), dt=2.5e-4)
+    slow = simulate_batch(dataclasses.replace(batch, control_period=50e-3), dt=1e-3)
+    assert fast.status[0] == STATUS_OK
+    assert np.max(np.abs(fast.q[0] - cont.q[0])) < ZOH_FAST_DEVIATION
+    assert fast.max_error_after_settle[0] == pytest.approx(cont.max_error_after_settle[0], rel=0.05)
+    # 50 ms against a 985 rad/s pole: the sampled loop is unstable
+    assert slow.status[0] == STATUS_DIVERGED or slow.max_error_after_settle[0] > 10 * cont.max_error_after_settle[0]
+    # the held torque is constant between controller samples (20 ms hold, 10 ms outputs)
+    held = simulate_batch(dataclasses.replace(batch, control_period=2e-2, t_final=0.1, settle_time=None), dt=1e-3)
+    tau = held.tau[0]
+    assert np.array_equal(tau[0], tau[1]) and not np.array_equal(tau[1], tau[2])
+
+
+def test_measurement_noise_is_seeded(seed):
+    scenario, K, _ = seed
+    batch = batch_from_scenario(scenario, K=K, t_final=2.0, control_period=1e-3, noise_q=1e-4, noise_qdot=1e-3,
+                                seed=7)
+    a, b = simulate_batch(batch), simulate_batch(batch)
+    np.testing.assert_array_equal(a.q, b.q)
+    other = simulate_batch(dataclasses.replace(batch, seed=8))
+    clean = simulate_batch(dataclasses.replace(batch, noise_q=0.0, noise_qdot=0.0))
+    assert not np.array_equal(a.q, other.q)
+    assert np.max(np.abs(a.q - clean.q)) > 1e-7
+    assert np.max(np.abs(a.tau - clean.tau)) > 1.0
+
+
+def _kinetic_energy(arm, q, qd):
+    return np.array([0.5 * v @ arm.mass_matrix(x) @ v for x, v in zip(q, qd)])
+
+
+def test_viscous_and_coulomb_friction_dissipate():
+    arm = PlanarArm(masses=(2.0, 1.0, 0.5), lengths=(1.0, 0.8, 0.5), gravity_acceleration=0.0)
+    base = BatchSpec(nominal=arm, K=np.zeros((3, 6)), reference=ra.ConstantReference((0.0, 0.0, 0.0)),
+                     t_final=2.0, q0=np.array([0.1, 0.5, -0.3]), qdot0=np.array([1.0, -2.0, 3.0]),
+                     torque_limit=np.full(3, 1e-300))   # a vanishing limit: the free arm
+    free = simulate_batch(base, dt=1e-4)
+    energy = _kinetic_energy(arm, free.q[0], free.qdot[0])
+    assert np.max(np.abs(energy / energy[0] - 1)) < ENERGY_DRIFT
+    for friction in (dict(viscous=0.5), dict(coulomb=0.2)):
+        damped = simulate_batch(dataclasses.replace(base, **friction), dt=1e-4)
+        e = _kinetic_energy(arm, damped.q[0], damped.qdot[0])
+        assert e[-1] < 0.9 * energy[0]
+        assert np.all(np.diff(e) <= 1e-9 * energy[0])
+
+
+def test_payload_adds_mass_at_the_last_tip():
+    arm = PlanarArm(masses=(2.0, 1.0), lengths=(1.0, 0.5))
+    heavy = PlanarArm(masses=(2.0, 1.5), lengths=(1.0, 0.5))
+    q, qd = np.array([0.3, -0.4]), np.array([0.0, 0.0])
+    tau = np.array([5.0, 1.0])
+    ws = tuple(np.empty((2, 2)) if k in (0, 6, 7) else np.empty(2) for k in range(9))
+    acc = np.empty(2)
+    kernels.plant_accel(kernels.PLANAR, np.array([2.0, 1.5]), np.array([1.0, 0.5]), 9.81, 1.0, 1.0, 1.0,
+                        np.zeros(2), np.zeros(2), q, qd, tau, acc, ws)
+    np.testing.assert_allclose(acc, ra.forward_dynamics(heavy, q, qd, tau), **EXACT)
+    spec = BatchSpec(nominal=arm, K=np.zeros((2, 4)), reference=ra.ConstantReference((0.0, 0.0)), t_final=0.1,
+                     q0=q, qdot0=qd, payload=np.array([0.0, 0.5]))
+    res = simulate_batch(spec, dt=1e-3)
+    assert not np.array_equal(res.q[0], res.q[1])
+
+
+@pytest.mark.parametrize("method", ["rk4", "dopri5"])
+def test_divergence_is_reported_with_finite_arrays(seed, method):
+    scenario, K, _ = seed
+    res = simulate_batch(batch_from_scenario(scenario, K=-K, t_final=2.0), method=method, dt=SEED_RK4_DT)
+    assert res.status[0] == STATUS_DIVERGED
+    assert res.n_valid[0] < len(res.t)
+    for arr in (res.q, res.qdot, res.q_ref, res.tau):
+        assert np.all(np.isfinite(arr))
+    one = simulate_one(batch_from_scenario(scenario, K=-K, t_final=2.0), method=method, dt=SEED_RK4_DT)
+    assert one.status == "diverged" and len(one.t) == res.n_valid[0]
+
+
+# --- argument checks --------------------------------------------------------------------
+
+def test_bad_arguments_raise_clear_errors(seed):
+    scenario, K, _ = seed
+    batch = batch_from_scenario(scenario, K=K, t_final=1.0)
+    with pytest.raises(ValueError, match=r"K: expected shape \(2, 4\)"):
+        batch_from_scenario(scenario, K=np.zeros((2, 3)))
+    with pytest.raises(ValueError, match=r"q0: expected shape"):
+        batch_from_scenario(scenario, K=K, q0=np.zeros(3))
+    with pytest.raises(ValueError, match="batch size"):
+        batch_from_scenario(scenario, K=K, mass_error=np.zeros(3), coriolis_error=np.zeros(2))
+    with pytest.raises(ValueError, match="noise_q: expected values >= 0"):
+        batch_from_scenario(scenario, K=K, control_period=1e-3, noise_q=-1e-3)
+    with pytest.raises(ValueError, match="control_period > 0"):
+        batch_from_scenario(scenario, K=K, noise_qdot=1e-3)
+    with pytest.raises(ValueError, match="payload"):
+        batch_from_scenario(scenario, K=K, payload=1.0)
+    with pytest.raises(ValueError, match="mass_error: expected relative errors > -1"):
+        batch_from_scenario(scenario, K=K, mass_error=np.array([0.0, -1.0]))
+    with pytest.raises(ValueError, match="torque_limit"):
+        batch_from_scenario(scenario, K=K, torque_limit=np.array([1.0, -1.0]))
+    with pytest.raises(ValueError, match="dt = 0.0003 must divide control_period"):
+        simulate_batch(dataclasses.replace(batch, control_period=1e-3, output_dt=0.0003), dt=3e-4)
+    with pytest.raises(ValueError, match="must divide output_dt"):
+        simulate_batch(batch, dt=3e-3)
+    with pytest.raises(ValueError, match="method: expected one of"):
+        simulate_batch(batch, method="euler")
+    with pytest.raises(ValueError, match="rtol"):
+        simulate_batch(batch, method="dopri5", rtol=0.0)
+    with pytest.raises(ValueError, match="overrides: unknown"):
+        batch_from_scenario(scenario, K=K, bogus=1)
