@@ -44,3 +44,18 @@ def test_campaign_bad_input(capsys, tmp_path):
     bad.write_text(CAMPAIGN.replace("mass = [0.0, 0.4]", "mass = [0.4, 0.0]"))
     code, _, err = run_cli(capsys, "campaign", bad, "--samples", 2, "--out", tmp_path / "y")
     assert code == 2 and "[campaign] mass" in err
+
+
+def test_batched_engine_rows_match_the_reference_path(tmp_path):
+    # Same samples through both simulators: the compiled Dormand-Prince engine at rtol 1e-6 against the
+    # adaptive Radau path at rtol 1e-7; both are within ~1e-7 rad of a tight solution on this manoeuvre.
+    import numpy as np
+
+    from robustarm.campaign import run_campaign
+
+    scenario = _short(tmp_path)
+    tables = [run_campaign(scenario, samples=5, seed=11, executor="serial", out_dir=tmp_path / name,
+                           simulator=name).table for name in ("reference", "batched")]
+    for metric in ("max_error", "final_error", "rms_error", "max_error_after_settle"):
+        np.testing.assert_allclose(np.asarray(tables[1][metric]), np.asarray(tables[0][metric]), rtol=0, atol=1e-6)
+    np.testing.assert_allclose(np.asarray(tables[1]["peak_torque"]), np.asarray(tables[0]["peak_torque"]), rtol=1e-6)

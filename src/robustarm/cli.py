@@ -62,6 +62,8 @@ def _parser() -> argparse.ArgumentParser:
     camp.add_argument("--executor", default="local", help="local (all cores) or dask://HOST:PORT")
     camp.add_argument("--out", type=Path, default=Path("out/campaign"))
     camp.add_argument("--resume", action="store_true", help="continue an interrupted campaign in --out")
+    camp.add_argument("--engine", default="batched", choices=["batched", "reference"],
+                      help="batched: the compiled engine (default); reference: the adaptive SciPy path")
     repro = sub.add_parser("reproduce", help="reproduce the dissertation: report.html, results.json, figures")
     repro.add_argument("--out", type=Path, required=True)
     return parser
@@ -224,7 +226,7 @@ def _cmd_campaign(args) -> int:
     from .campaign import run_campaign, stderr_progress  # pyarrow and the pools only for this command
 
     result = run_campaign(args.scenario, samples=args.samples, seed=args.seed, executor=args.executor,
-                          out_dir=args.out, resume=args.resume, progress=stderr_progress)
+                          out_dir=args.out, resume=args.resume, progress=stderr_progress, simulator=args.engine)
     print(f"{result.samples} samples, {result.passed_fraction:.1%} passed; wrote {args.out}/ "
           f"(summary.json, samples.parquet, histograms.png)")
     return 0
