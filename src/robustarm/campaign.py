@@ -38,7 +38,9 @@ import threadpoolctl
 from .scenario import Scenario, ScenarioError, parse_scenario, read_toml
 from .scenario._tables import NUMBER, Table
 
-PARAMETERS = ("mass", "coriolis", "gravity", "q0_offset")
+PARAMETERS = ("mass", "coriolis", "gravity", "q0_offset", "payload", "viscous", "coulomb", "noise_q")
+ENGINE_ONLY = ("payload", "viscous", "coulomb", "noise_q")
+"""Parameters only the batched engine simulates."""
 METRICS = ("max_error", "final_error", "rms_error", "max_error_after_settle", "peak_torque", "saturation_time")
 METRIC_UNITS = {"max_error": "rad", "final_error": "rad", "rms_error": "rad", "max_error_after_settle": "rad",
                 "peak_torque": "N m", "saturation_time": "s"}
@@ -60,6 +62,10 @@ class CampaignSpec:
         Ranges of the true plant's relative errors (each > -1); equal ends fix the value.
     q0_offset : (float, float)
         Range of the offset added to every joint's initial angle, rad.
+    payload, viscous, coulomb, noise_q : (float, float)
+        Ranges (each >= 0) of the payload at the last tip (kg, planar arms), the
+        viscous (N m s/rad) and Coulomb (N m) friction of every joint, and the
+        angle-measurement noise (rad; needs ``[simulation] control_period``).
     pass_max_error_after_settle : float
         A sample passes if its max error after settling is at most this, rad ...
     pass_peak_torque : float or None
@@ -72,6 +78,10 @@ class CampaignSpec:
     coriolis: tuple[float, float]
     gravity: tuple[float, float]
     q0_offset: tuple[float, float] = (0.0, 0.0)
+    payload: tuple[float, float] = (0.0, 0.0)
+    viscous: tuple[float, float] = (0.0, 0.0)
+    coulomb: tuple[float, float] = (0.0, 0.0)
+    noise_q: tuple[float, float] = (0.0, 0.0)
     pass_max_error_after_settle: float = 5e-3
     pass_peak_torque: float | None = None
     chunk_size: int = 100
@@ -101,7 +111,8 @@ def _range(table: Table, key: str, default: tuple[float, float] | None = None, *
     if low > high:
         raise table.error(f"expected low <= high, got [{low!r}, {high!r}]", key)
     if above is not None and low <= above:
-        raise table.error(f"expected relative errors > {above:g}, got low = {low!r}", key)
+        what = f"relative errors > {above:g}" if above == -1.0 else "numbers >= 0"
+        raise table.error(f"expected {what}, got low = {low!r}", key)
     return low, high
 
 
@@ -128,6 +139,7 @@ def parse_campaign(data: Mapping[str, Any], source: str = "<scenario>") -> Campa
     table = Table(source, "campaign", data["campaign"])
     ranges = {key: _range(table, key, above=-1.0) for key in ("mass", "coriolis", "gravity")}
     q0_offset = _range(table, "q0_offset", (0.0, 0.0))
+    effects = {key: _range(table, key, (0.0, 0.0), above=-1e-300) for key in ENGINE_ONLY}
     pass_error = _positive(table, "pass_max_error_after_settle", 5e-3)
     pass_torque = _positive(table, "pass_peak_torque", None)
     chunk_size = table.get("chunk_size", 100, kind=int)
@@ -135,7 +147,7 @@ def parse_campaign(data: Mapping[str, Any], source: str = "<scenario>") -> Campa
         raise table.error(f"expected an integer >= 1, got {chunk_size!r}", "chunk_size")
     table.finish()
     return CampaignSpec(q0_offset=q0_offset, pass_max_error_after_settle=pass_error, pass_peak_torque=pass_torque,
-                        chunk_size=chunk_size, **ranges)
+                        chunk_size=chunk_size, **ranges, **effects)
 
 
 def split_scenario(data: Mapping[str, Any], source: str = "<scenario>") -> tuple[Scenario, CampaignSpec]:
@@ -191,6 +203,10 @@ def _simulate_chunk(scenario: Scenario, design, params: Mapping[str, np.ndarray]
     """
     from .jobs import run_scenario
 
+    used = [p for p in ENGINE_ONLY if np.any(np.asarray(params[p]) != 0)]
+    if used:
+        raise ValueError(f"[campaign] {used[0]}: only the batched engine simulates {', '.join(used)}; "
+                         "run with the batched engine (--engine batched)")
     n = len(params["sample"])
     out = {m: np.full(n, np.nan) for m in METRICS}
     status = []
@@ -222,11 +238,25 @@ def _simulate_chunk_batched(scenario: Scenario, design, params: Mapping[str, np.
     from .simulate.batched import STATUS_OK, batch_from_scenario, simulate_batch
 
     q0 = scenario.q0[None, :] + np.asarray(params["q0_offset"], dtype=float)[:, None]
+    effects = scenario.effects
+    n = scenario.n_joints
+
+    def per_member(name, fixed):  # the sampled value added to the scenario's own, one row per member
+        return np.asarray(params[name], dtype=float)[:, None] + np.broadcast_to(np.asarray(fixed, dtype=float), (n,))
+
     batch = batch_from_scenario(scenario, K=design.K, mass_error=np.asarray(params["mass"], dtype=float),
                                 coriolis_error=np.asarray(params["coriolis"], dtype=float),
                                 gravity_error=np.asarray(params["gravity"], dtype=float), q0=q0,
-                                qdot0=np.broadcast_to(scenario.qdot0, q0.shape).copy())
-    result = simulate_batch(batch, method="dopri5", rtol=BATCHED_RTOL, atol=BATCHED_ATOL, store_trajectories=False)
+                                qdot0=np.broadcast_to(scenario.qdot0, q0.shape).copy(),
+                                payload=np.asarray(params["payload"], dtype=float) + effects.payload,
+                                viscous=per_member("viscous", effects.viscous),
+                                coulomb=per_member("coulomb", effects.coulomb),
+                                noise_q=np.asarray(params["noise_q"], dtype=float) + effects.noise_q,
+                                noise_qdot=effects.noise_qdot, control_period=effects.control_period,
+                                seed=effects.noise_seed, noise_stream=np.asarray(params["sample"]))
+    method = "rk4" if effects.engine == "rk4" else "dopri5"  # the scenario's engine, Dormand-Prince by default
+    result = simulate_batch(batch, method=method, dt=effects.dt, rtol=BATCHED_RTOL, atol=BATCHED_ATOL,
+                            store_trajectories=False)
     out = {name: np.asarray(getattr(result, name), dtype=float) for name in METRICS}
     out["status"] = np.where(np.asarray(result.status) == STATUS_OK, "success", "diverged").astype(object)
     return out
@@ -258,7 +288,7 @@ def _one_blas_thread():
 
 
 def run_chunk(scenario_data: Mapping[str, Any], source: str, spec: CampaignSpec, seed: int, start: int, stop: int,
-              simulator: str = "reference") -> pa.Table:
+              simulator: str = "batched") -> pa.Table:
     """Samples ``start .. stop-1`` of a campaign as a table of :data:`SCHEMA`.
 
     Top level and with plain arguments (the TOML document, not objects) so
@@ -458,7 +488,7 @@ def histogram_figure(table: pa.Table, *, title: str = "Monte Carlo campaign"):
 def run_campaign(scenario_path_or_data: str | os.PathLike | Mapping[str, Any], *, samples: int, seed: int = 0,
                  executor: str = "local", out_dir: str | os.PathLike, resume: bool = False,
                  progress: Callable[[str], None] | None = None, chunk_size: int | None = None,
-                 simulator: str = "reference") -> CampaignResult:
+                 simulator: str = "batched") -> CampaignResult:
     """Run (or resume) a Monte Carlo campaign; write its chunks, samples.parquet, summary.json, histograms.png.
 
     Parameters

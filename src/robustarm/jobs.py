@@ -41,6 +41,17 @@ def run_scenario(scenario, design=None):
 
         return run_joint(scenario, design)
     design = design_scenario(scenario) if design is None else design
+    effects = scenario.effects
+    if effects.engine != "reference":
+        from .simulate.batched import simulate_one  # the compiled engine only when the scenario asks for it
+
+        result = simulate_one(scenario, method=effects.engine, dt=effects.dt, rtol=scenario.options.rtol,
+                              atol=scenario.options.atol, K=design.K, payload=effects.payload,
+                              viscous=np.asarray(effects.viscous, dtype=float),
+                              coulomb=np.asarray(effects.coulomb, dtype=float), noise_q=effects.noise_q,
+                              noise_qdot=effects.noise_qdot, control_period=effects.control_period,
+                              seed=effects.noise_seed)
+        return ScenarioRun(scenario, design, result, tracking_metrics(result, settle_time=scenario.settle_time))
     law = ComputedTorqueLaw(scenario.nominal, design.K)
     result = simulate(scenario.plant, law, scenario.reference, scenario.q0, scenario.qdot0, scenario.options)
     return ScenarioRun(scenario, design, result, tracking_metrics(result, settle_time=scenario.settle_time))

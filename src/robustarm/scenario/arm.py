@@ -17,6 +17,37 @@ from ..trajectories import ConstantReference, CosineReference, QuinticReference,
 from ._tables import NUMBER, ScenarioError, Table, vector
 
 
+ENGINES = ("reference", "rk4", "dopri5")
+
+
+@dataclass(frozen=True)
+class Effects:
+    """What a real arm adds, simulated by the batched engine (``[simulation] engine``).
+
+    ``payload`` (kg at the last link's tip, planar arms), ``viscous`` (N m s/rad)
+    and ``coulomb`` (N m) friction in the true plant come from
+    ``[plant.perturbation]``; ``control_period`` (s, zero-order hold; 0 is
+    continuous), ``noise_q`` (rad) and ``noise_qdot`` (rad/s) measurement-noise
+    standard deviations and ``noise_seed`` from ``[simulation]``.
+    """
+
+    engine: str = "reference"
+    dt: float = 1e-3
+    control_period: float = 0.0
+    noise_q: float = 0.0
+    noise_qdot: float = 0.0
+    noise_seed: int = 0
+    payload: float = 0.0
+    viscous: tuple[float, ...] | float = 0.0
+    coulomb: tuple[float, ...] | float = 0.0
+
+    @property
+    def active(self) -> bool:
+        """True when anything beyond the reference path's rigid, continuous, noise-free loop is asked for."""
+        return bool(self.control_period or self.noise_q or self.noise_qdot or self.payload
+                    or np.any(self.viscous) or np.any(self.coulomb))
+
+
 @dataclass(frozen=True)
 class Scenario:
     """A validated scenario.
@@ -50,6 +81,7 @@ class Scenario:
     settle_time: float
     source: str
     data: dict
+    effects: Effects = Effects()
 
     @property
     def n_joints(self) -> int:
@@ -66,12 +98,24 @@ def _arm(table: Table) -> ArmModel:
     raise table.error(f"unknown model {model!r}; expected one of {list(ARM_MODELS)}", "model")
 
 
-def _perturbed(source: str, plant: Table, base: ArmModel) -> ArmModel:
+def _non_negative(table: Table, key: str, n: int):
+    """A number >= 0, or one per joint."""
+    value = table.get(key, 0.0, kind=(int, float, list))
+    values = vector(table, key, n) if isinstance(value, list) else np.array([value], dtype=float)
+    if not np.all(np.isfinite(values)) or np.any(values < 0):
+        raise table.error(f"expected a finite number >= 0 (or one per joint), got {value!r}", key)
+    return tuple(values.tolist()) if isinstance(value, list) else float(value)
+
+
+def _perturbed(source: str, plant: Table, base: ArmModel) -> tuple[ArmModel, dict]:
     table = Table(source, "plant.perturbation", plant.data.get("perturbation"), required=False)
     model = table.build(ScaledArm, base=base, mass_error=table.get("mass", 0.0),
                         coriolis_error=table.get("coriolis", 0.0), gravity_error=table.get("gravity", 0.0))
+    extra = {key: _non_negative(table, key, base.n_joints) for key in ("viscous", "coulomb")}
+    payload = _non_negative(table, "payload", 1)
+    extra["payload"] = payload if isinstance(payload, float) else payload[0]
     table.finish()
-    return model
+    return model, extra
 
 
 def _spec(table: Table, n: int) -> PoleClusteringSpec:
@@ -120,8 +164,21 @@ def _options(table: Table, n: int) -> tuple[SimulationOptions, float]:
     settle = table.get("settle_time", 0.8 * options.t_final, kind=NUMBER)
     if not 0 <= settle <= options.t_final:
         raise table.error(f"expected a number in [0, t_final = {options.t_final:g}], got {settle!r}", "settle_time")
+    engine = table.get("engine", "reference", kind=str)
+    if engine not in ENGINES:
+        raise table.error(f"expected one of {list(ENGINES)}, got {engine!r}", "engine")
+    effects = {"engine": engine}
+    for key, default in (("dt", 1e-3), ("control_period", 0.0), ("noise_q", 0.0), ("noise_qdot", 0.0)):
+        value = table.get(key, default, kind=NUMBER)
+        if not np.isfinite(value) or value < 0 or (key == "dt" and value == 0):
+            raise table.error(f"expected a finite number {'> 0' if key == 'dt' else '>= 0'}, got {value!r}", key)
+        effects[key] = float(value)
+    seed = table.get("noise_seed", 0, kind=int)
+    if seed < 0:
+        raise table.error(f"expected an integer >= 0, got {seed!r}", "noise_seed")
+    effects["noise_seed"] = seed
     table.finish()
-    return options, float(settle)
+    return options, float(settle), effects
 
 
 ARM_MODELS = ("seed_two_link", "planar")
@@ -150,7 +207,7 @@ def parse_arm_scenario(data: Mapping[str, Any], *, source: str = "<scenario>") -
         true_table.finish()
         if true_base.n_joints != n:
             raise true_table.error(f"expected an arm of {n} joints like [plant], got {true_base.n_joints}")
-    true_plant = _perturbed(source, plant, true_base)
+    true_plant, plant_effects = _perturbed(source, plant, true_base)
     spec = _spec(Table(source, "controller", data.get("controller")), n)
     ref_table = Table(source, "reference", data.get("reference"))
     reference = _reference(ref_table)
@@ -160,6 +217,10 @@ def parse_arm_scenario(data: Mapping[str, Any], *, source: str = "<scenario>") -
     initial = Table(source, "initial", data.get("initial"), required=False)
     q0, qdot0 = vector(initial, "q", n, q_ref), vector(initial, "qdot", n, qdot_ref)
     initial.finish()
-    options, settle = _options(Table(source, "simulation", data.get("simulation")), n)
+    options, settle, sim_effects = _options(Table(source, "simulation", data.get("simulation")), n)
+    effects = Effects(**sim_effects, **plant_effects)
+    if effects.active and effects.engine == "reference":
+        raise ScenarioError(f"{source}: [simulation] engine: friction, payload, measurement noise and control_period "
+                            "are simulated by the batched engine: set engine = 'rk4' or 'dopri5'")
     return Scenario(nominal=nominal, plant=true_plant, spec=spec, reference=reference, q0=q0, qdot0=qdot0,
-                    options=options, settle_time=settle, source=source, data=dict(data))
+                    options=options, settle_time=settle, source=source, data=dict(data), effects=effects)

@@ -1,0 +1,65 @@
+"""Real-arm effects from scenario files: friction, payload, zero-order hold, measurement noise."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from conftest import SCENARIOS
+from robustarm import ScenarioError, load_scenario, run_scenario
+from robustarm.campaign import run_campaign
+
+SEED = (SCENARIOS / "seed_two_link.toml").read_text()
+PLANAR = (SCENARIOS / "planar_three_link.toml").read_text()
+EFFECTS = ('t_final = 10.0\noutput_dt = 0.01\ntorque_limit = 1000.0          # N m, each joint; saturates during '
+           'the first instants')
+
+
+def _write(tmp_path, text, name="s.toml"):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def test_effects_run_on_the_engine_and_change_the_result(tmp_path):
+    base = run_scenario(load_scenario(SCENARIOS / "planar_three_link.toml"))
+    text = PLANAR.replace("gravity = 0.2\n", "gravity = 0.2\npayload = 0.5\nviscous = 2.0\ncoulomb = [1.0, 1.0, 0.5]\n", 1)
+    text = text.replace("t_final = 10.0\n", 't_final = 10.0\nengine = "rk4"\ndt = 2.5e-4\ncontrol_period = 1e-3\n'
+                        "noise_q = 1e-5\nnoise_qdot = 1e-4\nnoise_seed = 5\n")
+    scenario = load_scenario(_write(tmp_path, text))
+    assert scenario.effects.active and scenario.effects.payload == 0.5
+    first, second = run_scenario(scenario), run_scenario(scenario)
+    assert first.result.ok
+    np.testing.assert_array_equal(first.result.q, second.result.q)  # seeded noise: reproducible
+    assert np.max(np.abs(first.result.q - base.result.q)) > 1e-4   # the effects act
+    assert max(first.metrics.max_error_after_settle) < 0.05        # and the robust loop still tracks
+
+
+def test_effects_need_the_batched_engine(tmp_path):
+    text = SEED.replace("gravity = 0.2\n", "gravity = 0.2\nviscous = 1.0\n", 1)
+    with pytest.raises(ScenarioError, match=r"\[simulation\] engine: friction, payload, measurement noise"):
+        load_scenario(_write(tmp_path, text))
+
+
+@pytest.mark.parametrize(("old", "new", "message"), [
+    ("t_final = 10.0\n", 't_final = 10.0\nengine = "euler"\n', r"\[simulation\] engine: expected one of"),
+    ("gravity = 0.2\n", "gravity = 0.2\nviscous = -1.0\n", r"\[plant.perturbation\] viscous: expected a finite number >= 0"),
+    ("t_final = 10.0\n", 't_final = 10.0\nengine = "rk4"\nnoise_q = -1e-5\n', r"\[simulation\] noise_q: expected"),
+])
+def test_bad_effects(tmp_path, old, new, message):
+    with pytest.raises(ScenarioError, match=message):
+        load_scenario(_write(tmp_path, SEED.replace(old, new, 1)))
+
+
+def test_campaign_samples_friction_and_payload(tmp_path):
+    text = PLANAR.replace("t_final = 10.0\n", "t_final = 2.0\n") + (
+        "\n[campaign]\nmass = [0.0, 0.3]\ncoriolis = [0.0, 0.0]\ngravity = [0.0, 0.2]\npayload = [0.0, 1.0]\n"
+        "viscous = [0.0, 3.0]\ncoulomb = [0.0, 1.0]\npass_max_error_after_settle = 0.5\n")
+    result = run_campaign(_write(tmp_path, text), samples=6, seed=4, executor="serial", out_dir=tmp_path / "c")
+    table = result.table
+    assert np.all((np.asarray(table["payload"]) >= 0) & (np.asarray(table["payload"]) <= 1.0))
+    assert len(set(np.asarray(table["viscous"]).round(12))) == 6  # sampled, not fixed
+    assert np.all(np.asarray(table["status"]) == "success")
+    with pytest.raises(ValueError, match=r"\[campaign\] payload: only the batched engine"):
+        run_campaign(_write(tmp_path, text, "r.toml"), samples=2, seed=4, executor="serial", out_dir=tmp_path / "r",
+                     simulator="reference")
