@@ -12,6 +12,11 @@ from robustarm import PlanarArm, ScaledArm, SeedTwoLinkArm, load_scenario
 from robustarm.report.reproduce import seed_scenario
 
 
+def test_packaged_campaign_scenario_is_the_one_in_scenarios():
+    packaged = resources.files("robustarm.data").joinpath("seed_two_link_campaign.toml").read_text()
+    assert packaged == (SCENARIOS / "seed_two_link_campaign.toml").read_text()
+
+
 def test_packaged_seed_scenario_is_the_one_in_scenarios():
     packaged = resources.files("robustarm.data").joinpath("seed_two_link.toml").read_text()
     assert packaged == (SCENARIOS / "seed_two_link.toml").read_text()

@@ -12,11 +12,12 @@ from . import html, io
 from .chapter2 import chapter2
 from .chapter3 import chapter3
 from .chapter4 import chapter4, seed_scenario
+from .campaign_section import campaign_section
 from .robustness import robustness
 
 __all__ = ["reproduce", "seed_scenario"]
 
-CHAPTERS = (("2", chapter2), ("3", chapter3), ("4", chapter4), ("5", robustness))
+CHAPTERS = (("2", chapter2), ("3", chapter3), ("4", chapter4), ("5", robustness), ("campaign", campaign_section))
 
 
 def reproduce(out_dir: str | Path, *, progress=print) -> Path:
@@ -29,7 +30,7 @@ def reproduce(out_dir: str | Path, *, progress=print) -> Path:
         chapter_sections, chapter_figs, chapter_results = chapter(progress=progress)
         sections += chapter_sections
         figs += chapter_figs
-        results[f"chapter{number}"] = chapter_results
+        results[number if not number.isdigit() else f"chapter{number}"] = chapter_results
     report = html.Report(
         title="robustarm — the dissertation reproduced",
         subtitle="“Design of Robust controller for Robotic arm” (Nikhil K P, IIT Roorkee, 2016): every printed "
