@@ -1,101 +1,136 @@
-"""Benchmarks, side by side with the peer library in the same run.
+"""Benchmarks, side by side with the peer libraries in the same run.
 
 1. The robust design: robustarm's full design (Riccati + certificate + H-inf)
    against the bare Riccati solves of SciPy and python-control.
-2. The chapter-4 closed loop over 10 s: robustarm.simulate against
-   python-control's ``input_output_response`` on the same nonlinear system.
+2. The chapter-4 closed loop over 10 s, each simulator with its time per
+   simulation and its max |q error| against a tight reference (Radau at
+   rtol 1e-12): robustarm's batched engine (RK4, Dormand-Prince; single and a
+   batch of 1000 perturbed plants), robustarm's adaptive reference path,
+   SciPy ``solve_ivp`` (RK45, LSODA, Radau) and python-control's
+   ``input_output_response`` on the same right-hand side.
 
-Writes bench/results.md (date, machine, versions) and prints it.
-Run: make bench
+Writes bench/results.md and bench/results.json (date, machine, versions) and
+prints the table. Run: make bench
 """
 
 from __future__ import annotations
 
 import datetime
+import json
 import os
 import platform
-import statistics
+import sys
 import time
 from pathlib import Path
 
 import control
+import numba
 import numpy as np
 import scipy
+import scipy.integrate
 import scipy.linalg
 
 import robustarm as ra
 from robustarm.models import forward_dynamics
+from robustarm.simulate.batched import batch_from_scenario, simulate_batch
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+MATCHED = dict(rtol=1e-7, atol=1e-9)  # peers' tolerances: each lands within ~1e-6 rad of the tight reference
+BATCH = 10_000
 
 
-def best_of(fn, repeat: int) -> float:
-    times = []
+def timed(fn, repeat: int):
+    best, out = float("inf"), None
     for _ in range(repeat):
         start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return min(times), statistics.median(times)
+        out = fn()
+        best = min(best, time.perf_counter() - start)
+    return best, out
 
 
-def main() -> None:
-    scenario = ra.load_scenario(Path(__file__).resolve().parents[1] / "scenarios" / "seed_two_link.toml")
+def design_rows(scenario):
     spec = scenario.spec
-    design = ra.design_pole_clustering(spec)
     A, B = ra.error_dynamics(2)
     gamma = 1 - 0.5 - 0.012 * 40 - 0.0015 / 0.1
     Aa, Qt, R = A + 0.1 * np.eye(4), (40 / 0.012 + 1 / 0.00015 + 1) * np.eye(4), np.eye(2) / gamma
+    return [
+        ("design: robustarm.design_pole_clustering (Riccati + certificate + H-inf)",
+         timed(lambda: ra.design_pole_clustering(spec), 30)[0], None),
+        ("design: scipy.linalg.solve_continuous_are (Riccati only)",
+         timed(lambda: scipy.linalg.solve_continuous_are(Aa, B, Qt, R), 30)[0], None),
+        ("design: control.care (Riccati only)", timed(lambda: control.care(Aa, B, Qt, R), 30)[0], None),
+    ]
+
+
+def simulation_rows(scenario, progress):
+    design = ra.design_scenario(scenario)
+    law = ra.ComputedTorqueLaw(scenario.nominal, design.K)
+    plant, ref, options = scenario.plant, scenario.reference, scenario.options
+    t_out = options.output_times()
+    x0 = np.concatenate([scenario.q0, scenario.qdot0])
+    progress("tight reference (Radau, rtol 1e-12)")
+    tight = ra.simulate(plant, law, ref, scenario.q0, scenario.qdot0,
+                        ra.SimulationOptions(t_final=options.t_final, rtol=1e-12, atol=1e-14)).q
+
+    def err(q):
+        return float(np.max(np.abs(np.asarray(q) - tight)))
+
+    def rhs(t, x):
+        q, qdot = x[:2], x[2:]
+        return np.concatenate([qdot, forward_dynamics(plant, q, qdot, law.torque(t, q, qdot, *ref.evaluate(t)))])
 
     rows = []
-    rows.append(("design: robustarm.design_pole_clustering (Riccati + certificate + H-inf)",
-                 *best_of(lambda: ra.design_pole_clustering(spec), 30)))
-    rows.append(("design: scipy.linalg.solve_continuous_are (Riccati only)",
-                 *best_of(lambda: scipy.linalg.solve_continuous_are(Aa, B, Qt, R), 30)))
-    rows.append(("design: control.care (Riccati only)", *best_of(lambda: control.care(Aa, B, Qt, R), 30)))
+    single = batch_from_scenario(scenario, K=design.K)
+    simulate_batch(single, method="rk4", dt=1e-3)  # compile (or load the cache) outside the timing
+    simulate_batch(single, method="dopri5", rtol=1e-6, atol=1e-8)
+    for name, kwargs in (("RK4, dt 1e-3", dict(method="rk4", dt=1e-3)),
+                         ("Dormand-Prince 5(4), rtol 1e-6", dict(method="dopri5", rtol=1e-6, atol=1e-8))):
+        seconds, result = timed(lambda: simulate_batch(single, **kwargs), 5)
+        rows.append((f"robustarm batched engine, single: {name}", seconds, err(result.q[0])))
+    rng = np.random.default_rng(0)
+    members = batch_from_scenario(scenario, K=design.K, mass_error=rng.uniform(0, 0.4, BATCH),
+                                  coriolis_error=rng.uniform(-0.2, 0.2, BATCH),
+                                  gravity_error=rng.uniform(-0.2, 0.2, BATCH))
+    for name, kwargs in (("RK4, dt 1e-3", dict(method="rk4", dt=1e-3)),
+                         ("Dormand-Prince 5(4), rtol 1e-6", dict(method="dopri5", rtol=1e-6, atol=1e-8))):
+        progress(f"batch of {BATCH}: {name}")
+        seconds, _ = timed(lambda: simulate_batch(members, store_trajectories=False, **kwargs), 1)
+        rows.append((f"robustarm batched engine, batch of {BATCH} ({numba.get_num_threads()} threads): {name} "
+                     f"— {seconds:.2f} s for the whole batch", seconds / BATCH, None))
+    progress("reference path and peers")
+    seconds, result = timed(lambda: ra.simulate(plant, law, ref, scenario.q0, scenario.qdot0, options), 3)
+    rows.append((f"robustarm.simulate reference path (Radau, rtol {options.rtol:g})", seconds, err(result.q)))
+    for method in ("RK45", "LSODA", "Radau"):
+        seconds, sol = timed(lambda: scipy.integrate.solve_ivp(rhs, (0.0, options.t_final), x0, method=method,
+                                                               t_eval=t_out, **MATCHED), 3)
+        rows.append((f"scipy.integrate.solve_ivp ({method}, rtol 1e-7)", seconds, err(sol.y[:2].T)))
+    sys_nl = control.nlsys(lambda t, x, u, params: rhs(t, x), None, inputs=0, states=4, outputs=4)
+    seconds, res = timed(lambda: control.input_output_response(sys_nl, t_out, 0, x0,
+                                                               solve_ivp_kwargs=MATCHED), 2)
+    rows.append(("control.input_output_response (RK45 default, rtol 1e-7)", seconds, err(res.states[:2].T)))
+    return rows
 
-    law = ra.ComputedTorqueLaw(scenario.nominal, design.K)
-    plant, ref = scenario.plant, scenario.reference
-    options = scenario.options
-    t_out = options.output_times()
 
-    def updfcn(t, x, u, params):
-        q, qdot = x[:2], x[2:]
-        tau = law.torque(t, q, qdot, *ref.evaluate(t))
-        return np.concatenate([qdot, forward_dynamics(plant, q, qdot, tau)])
+def main() -> None:
+    def progress(text):
+        print(f"bench: {text}", file=sys.stderr, flush=True)
 
-    sys = control.nlsys(updfcn, None, inputs=0, states=4, outputs=4)
-    x0 = np.concatenate([scenario.q0, scenario.qdot0])
-    ours = ra.simulate(plant, law, ref, scenario.q0, scenario.qdot0, options)
-    for method in ("Radau", "LSODA"):
-        opts = scenario.options.__class__(**{**options.__dict__, "method": method})
-        rows.append((f"simulate 10 s: robustarm.simulate ({method}, rtol 1e-7)",
-                     *best_of(lambda: ra.simulate(plant, law, ref, scenario.q0, scenario.qdot0, opts), 3)))
-    errs = {}
-    for method in ("Radau", "LSODA"):
-        def peer(method=method):
-            return control.input_output_response(sys, t_out, 0, x0, solve_ivp_method=method,
-                                                 solve_ivp_kwargs={"rtol": 1e-7, "atol": 1e-9})
-        res = peer()
-        errs[method] = float(np.max(np.abs(res.states[:2].T - ours.q)))
-        rows.append((f"simulate 10 s: control.input_output_response ({method}, rtol 1e-7)", *best_of(peer, 3)))
-
+    scenario = ra.load_scenario(ROOT / "scenarios" / "seed_two_link.toml")
+    rows = design_rows(scenario) + simulation_rows(scenario, progress)
     now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
-    lines = [
-        "# Benchmarks",
-        "",
-        f"Run {now} on {platform.machine()} ({os.cpu_count()} cores), {platform.platform()}; "
-        f"Python {platform.python_version()}, robustarm {ra.__version__}, NumPy {np.__version__}, "
-        f"SciPy {scipy.__version__}, python-control {control.__version__}.",
-        "",
-        "| case | best (ms) | median (ms) |",
-        "| --- | ---: | ---: |",
-        *[f"| {name} | {best * 1e3:.2f} | {median * 1e3:.2f} |" for name, best, median in rows],
-        "",
-        "Both simulators integrate the same right-hand side; max |q difference| against robustarm's Radau run: "
-        + ", ".join(f"{k} {v:.1e} rad" for k, v in errs.items()) + ".",
-        "",
-    ]
-    text = "\n".join(lines)
-    (Path(__file__).with_name("results.md")).write_text(text)
-    print(text)
+    machine = (f"{platform.machine()} ({os.cpu_count()} cores), {platform.platform()}; Python "
+               f"{platform.python_version()}, robustarm {ra.__version__}, NumPy {np.__version__}, SciPy "
+               f"{scipy.__version__}, python-control {control.__version__}, numba {numba.__version__}")
+    lines = ["# Benchmarks", "", f"Run {now} on {machine}.", "",
+             "The dissertation's 10 s chapter-4 manoeuvre (1.4 M0, 1.2 V0, 1.2 N0); accuracy is the max |q error| "
+             "against Radau at rtol 1e-12. Times are per simulation, best of a few warm runs.", "",
+             "| case | time (ms) | max \\|Δq\\| (rad) |", "| --- | ---: | ---: |"]
+    lines += [f"| {name} | {seconds * 1e3:.3f} | {'' if e is None else f'{e:.1e}'} |" for name, seconds, e in rows]
+    (HERE / "results.md").write_text("\n".join(lines) + "\n")
+    (HERE / "results.json").write_text(json.dumps({"created": now, "machine": machine, "rows": [
+        {"case": name, "seconds": seconds, "max_q_error": e} for name, seconds, e in rows]}, indent=2) + "\n")
+    print("\n".join(lines))
 
 
 if __name__ == "__main__":
