@@ -38,6 +38,7 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 MATCHED = dict(rtol=1e-7, atol=1e-9)  # peers' tolerances: each lands within ~1e-6 rad of the tight reference
 BATCH = 10_000
+CHECKED = 3  # batch members checked against their own tight reference
 
 
 def timed(fn, repeat: int):
@@ -86,18 +87,29 @@ def simulation_rows(scenario, progress):
     simulate_batch(single, method="dopri5", rtol=1e-6, atol=1e-8)
     for name, kwargs in (("RK4, dt 1e-3", dict(method="rk4", dt=1e-3)),
                          ("Dormand-Prince 5(4), rtol 1e-6", dict(method="dopri5", rtol=1e-6, atol=1e-8))):
-        seconds, result = timed(lambda: simulate_batch(single, **kwargs), 5)
+        seconds, result = timed(lambda: simulate_batch(single, **kwargs), 20)
         rows.append((f"robustarm batched engine, single: {name}", seconds, err(result.q[0])))
     rng = np.random.default_rng(0)
     members = batch_from_scenario(scenario, K=design.K, mass_error=rng.uniform(0, 0.4, BATCH),
                                   coriolis_error=rng.uniform(-0.2, 0.2, BATCH),
                                   gravity_error=rng.uniform(-0.2, 0.2, BATCH))
+    progress(f"tight references of {CHECKED} batch members")
+    member_refs = []
+    for i in range(CHECKED):
+        member = members.member(i)
+        true_plant = ra.ScaledArm(scenario.nominal, float(member.mass_error[0]), float(member.coriolis_error[0]),
+                                  float(member.gravity_error[0]))
+        member_refs.append((member, ra.simulate(true_plant, law, ref, scenario.q0, scenario.qdot0, ra.SimulationOptions(
+            t_final=options.t_final, rtol=1e-12, atol=1e-14)).q))
     for name, kwargs in (("RK4, dt 1e-3", dict(method="rk4", dt=1e-3)),
                          ("Dormand-Prince 5(4), rtol 1e-6", dict(method="dopri5", rtol=1e-6, atol=1e-8))):
         progress(f"batch of {BATCH}: {name}")
         seconds, _ = timed(lambda: simulate_batch(members, store_trajectories=False, **kwargs), 1)
+        # Members are independent (tests/test_batched.py: batch == alone), so check a few alone.
+        accuracy = max(float(np.max(np.abs(simulate_batch(m, **kwargs).q[0] - q))) for m, q in member_refs)
         rows.append((f"robustarm batched engine, batch of {BATCH} ({numba.get_num_threads()} threads): {name} "
-                     f"— {seconds:.2f} s for the whole batch", seconds / BATCH, None))
+                     f"— {seconds:.2f} s for the whole batch (accuracy: worst of {CHECKED} members)",
+                     seconds / BATCH, accuracy))
     progress("reference path and peers")
     seconds, result = timed(lambda: ra.simulate(plant, law, ref, scenario.q0, scenario.qdot0, options), 3)
     rows.append((f"robustarm.simulate reference path (Radau, rtol {options.rtol:g})", seconds, err(result.q)))
