@@ -169,6 +169,13 @@ def test_usage_errors_exit_2_with_one_line(capsys, argv):
     assert code == 2 and err.count("\n") == 1
 
 
+def test_version_and_help(capsys):
+    code, out, _ = run(capsys, "--version")
+    assert code == 0 and out.startswith("robustarm ")
+    code, out, _ = run(capsys, "--help")
+    assert code == 0 and "reproduce" in out and "campaign" in out
+
+
 def test_installed_entry_point_runs():
     # The console script and `python -m robustarm` go through the same main().
     proc = subprocess.run([sys.executable, "-m", "robustarm", "design", str(SCENARIOS / "seed_two_link.toml"), "--json"],

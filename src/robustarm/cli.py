@@ -32,8 +32,15 @@ class _Parser(argparse.ArgumentParser):
         raise _UsageError(message)
 
 
+def _version() -> str:
+    from . import __version__
+
+    return __version__
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="robustarm", description="Design, certify and simulate robust controllers for robot arms.")
+    parser.add_argument("--version", action="version", version=f"robustarm {_version()}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     design = sub.add_parser("design", help="gains and certificate of a scenario's controller")
     design.add_argument("scenario", type=Path)
@@ -247,6 +254,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         args = _parser().parse_args(argv)
         return COMMANDS[args.command](args)
+    except SystemExit as exc:  # --help and --version print and exit through argparse
+        return int(exc.code or 0)
     except _UsageError as exc:
         print(f"robustarm: error: {exc} (see robustarm --help)", file=sys.stderr)
         return 2
