@@ -131,9 +131,9 @@ BAD = {
     "not TOML": (_edit("delta = 0.1", "delta = = 0.1"), "not valid TOML"),
     "missing key": (_edit("delta_f = 0.5\n", ""), "[controller] delta_f: missing required key"),
     "infeasible epsilon1": (_edit("epsilon1 = 0.012", "epsilon1 = 0.02"),
-                            "epsilon1 = 0.02 violates (4.15): need 0 < epsilon1 < (1 - delta_f)/delta_e = 0.0125"),
-    "printed r": (_edit("r = 0.6", "r = 0.2"), "r = 0.2 violates (4.19): need r >= 0.5"),
-    "bad perturbation": (_edit("mass = 0.4", "mass = -1.5"), "[plant.perturbation] mass_error: expected a relative error > -1"),
+                            "[controller] epsilon1 = 0.02 violates (4.15): need 0 < epsilon1 < (1 - delta_f)/delta_e = 0.0125"),
+    "printed r": (_edit("r = 0.6", "r = 0.2"), "[controller] r = 0.2 violates (4.19): need r >= 0.5"),
+    "bad perturbation": (_edit("mass = 0.4", "mass = -1.5"), "[plant.perturbation] mass: expected a relative error > -1"),
     "bad solver": (_edit("t_final = 10.0", 't_final = 10.0\nmethod = "euler"'), "[simulation] method: expected one of"),
     "boolean as number": (_edit("delta = 0.1", "delta = true"), "[controller] delta: expected a number, got True"),
 }

@@ -80,7 +80,7 @@ BAD = {
     "unknown tuning": (_edit(PID, 'tuning = "ziegler_nichols"', 'tuning = "guess"'), "[controller] tuning: unknown tuning"),
     "bad anti-windup": (_edit(PID, 'anti_windup = "back_calculation"', 'anti_windup = "magic"'), "[controller] anti_windup"),
     "negative limit": (_edit(PID, "output_limit = 12.0", "output_limit = -12.0"), "output_limit: expected a number > 0"),
-    "pole count": (_edit(SF, "poles = [-10.0, -10.0, -10.0]", "poles = [-10.0, -10.0]"), "poles"),
+    "pole count": (_edit(SF, "poles = [-10.0, -10.0, -10.0]", "poles = [-10.0, -10.0]"), "[controller] poles"),
     "integral pole count": (_edit(SF, "integral = false", "integral = true"), "poles"),
     "negative resistance": (_edit(SF, "R = 4.0", "R = -4.0"), "[plant] resistance: expected a number > 0"),
     "missing inductance": (_edit(SF, "L = 2.75e-6\n", ""), "[plant] L: missing required key"),

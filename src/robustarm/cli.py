@@ -107,17 +107,18 @@ def _print_joint_design(summary: dict, indent: str = "") -> None:
 def _cmd_design(args) -> int:
     scenario = load_scenario(args.scenario)
     joint = isinstance(scenario, JointScenario)
-    design = jobs.design_scenario(scenario)
+    design = _design(scenario, args.scenario)
     summary = joint_jobs.joint_design_summary(design) if joint else design_summary(design)
     if args.json:
-        print(io.dumps(summary | {"provenance": io.provenance({"scenario": str(args.scenario)})}), end="")
+        print(io.dumps(summary | {"provenance": io.provenance({"scenario": str(args.scenario),
+                                                                "data": scenario.data})}), end="")
     else:
         (_print_joint_design if joint else _print_design)(summary)
     return 0
 
 
 def _simulate_joint(args, scenario: JointScenario) -> int:
-    run = joint_jobs.run_joint(scenario)
+    run = _run(scenario, args.scenario)
     header, columns = joint_jobs.joint_trajectory_columns(run.result)
     metrics = {"metrics": run.summary(),
                "design": joint_jobs.joint_design_summary(run.design), "noise_gain": run.noise_gain,
@@ -145,7 +146,7 @@ def _cmd_simulate(args) -> int:
     scenario = load_scenario(args.scenario)
     if isinstance(scenario, JointScenario):
         return _simulate_joint(args, scenario)
-    run = run_scenario(scenario)
+    run = _run(scenario, args.scenario)
     header, columns = trajectory_columns(run.result)
     metrics = {"metrics": run.metrics.as_dict(), "design": design_summary(run.design),
                "rhs_evaluations": run.result.rhs_evaluations,
@@ -167,6 +168,23 @@ def _cmd_simulate(args) -> int:
     return 0
 
 
+def _design(scenario, path: Path):
+    """The scenario's design; a design-time ValueError names the file and [controller]."""
+    try:
+        return jobs.design_scenario(scenario)
+    except ValueError as exc:
+        raise ValueError(f"{path}: [controller] {exc}") from None
+
+
+def _run(scenario, path: Path, design=None):
+    """Design and simulate; a ValueError from the engine names the file (its message names the key)."""
+    design = _design(scenario, path) if design is None else design
+    try:
+        return run_scenario(scenario, design)
+    except ValueError as exc:
+        raise ValueError(f"{path}: {exc}") from None
+
+
 def _arm_scenario(path: Path) -> Scenario:
     scenario = load_scenario(path)
     if not isinstance(scenario, Scenario):
@@ -181,20 +199,20 @@ def _cmd_verify(args) -> int:
         raise ValueError(f"--samples: expected an integer >= 1, got {args.samples}")
     if args.delta_w is not None and not (np.isfinite(args.delta_w) and args.delta_w > 0):
         raise ValueError(f"--delta-w: expected a number > 0, got {args.delta_w}")
-    design = jobs.design_scenario(scenario)
+    design = _design(scenario, args.scenario)
     check = verification.verify_design(design, samples=args.samples, seed=args.seed, progress=_progress)
-    run = run_scenario(scenario, design)
+    run = _run(scenario, args.scenario, design)
     use = verification.plant_bound_use(scenario.plant, scenario.nominal, run.result, scenario.reference,
                                        scenario.spec, delta_w=args.delta_w)
     summary = check.as_dict() | {"plant_bound_use": use.as_dict()}
     if args.out is not None:
         with io.atomic_output(args.out) as out:
             out.write_text("verification.json", io.dumps(summary | {"provenance": io.provenance(
-                {"scenario": str(args.scenario), "samples": args.samples, "seed": args.seed})}))
+                {"scenario": str(args.scenario), "data": scenario.data, "samples": args.samples, "seed": args.seed})}))
             out.path("pole_cloud.png").write_bytes(figures.png_bytes(verification_figures.pole_cloud_figure(check)))
             out.path("bound_use.png").write_bytes(figures.png_bytes(verification_figures.bound_use_figure(use)))
     if args.json:
-        print(io.dumps(summary | {"provenance": io.provenance({"scenario": str(args.scenario),
+        print(io.dumps(summary | {"provenance": io.provenance({"scenario": str(args.scenario), "data": scenario.data,
                                                                 "samples": args.samples, "seed": args.seed})}), end="")
     else:
         print(check.verdict)
@@ -218,7 +236,7 @@ def _cmd_optimize(args) -> int:
         summary = design_summary(result.design) | result.as_dict()
     summary |= {"method": args.method}
     if args.json:
-        print(io.dumps(summary | {"provenance": io.provenance({"scenario": str(args.scenario),
+        print(io.dumps(summary | {"provenance": io.provenance({"scenario": str(args.scenario), "data": scenario.data,
                                                                 "objective": args.objective})}), end="")
     else:
         print(f"{args.method} design, objective {args.objective}: value {summary['value']:.6g}; peak torque "

@@ -102,7 +102,9 @@ def lmi_summary(run: LmiRun) -> dict:
     """Plain data for ``optimize --method lmi --json``, shaped like ``design --json``."""
     d = run.design
     return {
+        "P": np.linalg.inv(d.X),
         "K": d.K,
+        "hinf_norm": d.nominal_hinf_norm,
         "closed_loop_poles": [[float(p.real), float(p.imag)] for p in d.closed_loop_poles],
         "hinf_norm_bound": d.gamma,
         "gain_bound": d.gain_bound,

@@ -173,9 +173,9 @@ def optimize_strip(scenario: Scenario, *, objective: str = "min_peak_torque", to
             progress(f"optimize: {count} candidates, best {objective} cost {best['cost']:.6g}")
         return value
 
-    cost(z0)
+    cost(z0)  # the starting design counts against the budget
     scipy.optimize.minimize(cost, z0, method="Nelder-Mead",
-                            options={"maxfev": max_evaluations, "xatol": 1e-3, "fatol": 1e-6, "initial_simplex":
+                            options={"maxfev": max(max_evaluations - 1, 1), "xatol": 1e-3, "fatol": 1e-6, "initial_simplex":
                                      z0 + np.vstack([np.zeros(6), 0.7 * np.eye(6)])})
     value, design, _ = search.evaluate(best["z"])
     if design is None or not np.isfinite(value):

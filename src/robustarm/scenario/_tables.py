@@ -40,12 +40,20 @@ class Table:
             raise self.error(f"expected {names}, got {value!r}", key)
         return value
 
-    def build(self, factory: Callable[..., Any], **kwargs: Any) -> Any:
-        """Call a library constructor; its ValueError/TypeError names the key."""
+    def build(self, factory: Callable[..., Any], *, rename: Mapping[str, str] | None = None, **kwargs: Any) -> Any:
+        """Call a library constructor; its ValueError/TypeError names the key.
+
+        ``rename`` maps the library's argument names to the file's keys, so the
+        message names what the user wrote (``mass``, not ``mass_error``).
+        """
         try:
             return factory(**kwargs)
         except (ValueError, TypeError) as exc:
-            raise ScenarioError(f"{self.source}: [{self.name}] {exc}") from None
+            text = str(exc)
+            for argument, key in (rename or {}).items():
+                if text.startswith(argument):
+                    text = key + text[len(argument):]
+            raise ScenarioError(f"{self.source}: [{self.name}] {text}") from None
 
     def finish(self, allowed_tables: tuple[str, ...] = ()) -> None:
         unknown = sorted(set(self.data) - self.used - set(allowed_tables))

@@ -91,9 +91,11 @@ class Scenario:
 def _arm(table: Table) -> ArmModel:
     model = table.get("model", kind=str)
     if model == "seed_two_link":
-        return table.build(SeedTwoLinkArm, gravity_acceleration=table.get("gravity", STANDARD_GRAVITY))
+        return table.build(SeedTwoLinkArm, rename={"gravity_acceleration": "gravity"},
+                           gravity_acceleration=table.get("gravity", STANDARD_GRAVITY))
     if model == "planar":
-        return table.build(PlanarArm, masses=table.get("masses", kind=list), lengths=table.get("lengths", kind=list),
+        return table.build(PlanarArm, rename={"gravity_acceleration": "gravity"},
+                           masses=table.get("masses", kind=list), lengths=table.get("lengths", kind=list),
                            gravity_acceleration=table.get("gravity", STANDARD_GRAVITY))
     raise table.error(f"unknown model {model!r}; expected one of {list(ARM_MODELS)}", "model")
 
@@ -109,7 +111,9 @@ def _non_negative(table: Table, key: str, n: int):
 
 def _perturbed(source: str, plant: Table, base: ArmModel) -> tuple[ArmModel, dict]:
     table = Table(source, "plant.perturbation", plant.data.get("perturbation"), required=False)
-    model = table.build(ScaledArm, base=base, mass_error=table.get("mass", 0.0),
+    model = table.build(ScaledArm, rename={"mass_error": "mass", "coriolis_error": "coriolis",
+                                           "gravity_error": "gravity"},
+                        base=base, mass_error=table.get("mass", 0.0),
                         coriolis_error=table.get("coriolis", 0.0), gravity_error=table.get("gravity", 0.0))
     extra = {key: _non_negative(table, key, base.n_joints) for key in ("viscous", "coulomb")}
     payload = _non_negative(table, "payload", 1)
