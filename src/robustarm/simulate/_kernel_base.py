@@ -112,6 +112,20 @@ def cholesky_solve(M, b, L, out):
 # --- reference and control ------------------------------------------------------
 
 @njit(cache=True)
+def quintic_time_law(t, dur, t_start):
+    """``s, s', s''`` of ``s = 10 tau^3 - 15 tau^4 + 6 tau^5``, ``tau = (t - t_start)/dur`` clipped to [0, 1]."""
+    tau = (t - t_start) / dur
+    if tau < 0.0:
+        tau = 0.0
+    elif tau > 1.0:
+        tau = 1.0
+    moving = tau > 0.0 and tau < 1.0
+    s = tau ** 3 * (10.0 - 15.0 * tau + 6.0 * tau * tau)
+    ds = 30.0 * tau * tau * (1.0 - tau) ** 2 / dur if moving else 0.0
+    dds = 60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau) / (dur * dur) if moving else 0.0
+    return s, ds, dds
+
+@njit(cache=True)
 def reference(kind, ra, rb, rc, rs, t, qd, vd, ad):
     n = qd.shape[0]
     if kind == COSINE:
@@ -127,16 +141,7 @@ def reference(kind, ra, rb, rc, rs, t, qd, vd, ad):
             vd[i] = 0.0
             ad[i] = 0.0
     else:
-        dur = rs[0]
-        tau = (t - rs[1]) / dur
-        if tau < 0.0:
-            tau = 0.0
-        elif tau > 1.0:
-            tau = 1.0
-        moving = tau > 0.0 and tau < 1.0
-        s = tau ** 3 * (10.0 - 15.0 * tau + 6.0 * tau * tau)
-        ds = 30.0 * tau * tau * (1.0 - tau) ** 2 / dur if moving else 0.0
-        dds = 60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau) / (dur * dur) if moving else 0.0
+        s, ds, dds = quintic_time_law(t, rs[0], rs[1])
         for i in range(n):
             span = rb[i] - ra[i]
             qd[i] = ra[i] + span * s

@@ -8,6 +8,7 @@ import numpy as np
 from numba import njit
 
 from ._kernel_base import (  # noqa: F401
+    quintic_time_law,
     CONSTANT,
     COSINE,
     DIVERGED,
@@ -86,15 +87,7 @@ def _ref2(rkind, rp, t):
                 -a0 * b0 * b0 * cs0, -a1 * b1 * b1 * cs1)
     if rkind == CONSTANT:
         return (a0, a1, 0.0, 0.0, 0.0, 0.0)
-    tau = (t - tst) / dur
-    if tau < 0.0:
-        tau = 0.0
-    elif tau > 1.0:
-        tau = 1.0
-    moving = tau > 0.0 and tau < 1.0
-    s = tau ** 3 * (10.0 - 15.0 * tau + 6.0 * tau * tau)
-    ds = 30.0 * tau * tau * (1.0 - tau) ** 2 / dur if moving else 0.0
-    dds = 60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau) / (dur * dur) if moving else 0.0
+    s, ds, dds = quintic_time_law(t, dur, tst)
     sp0 = b0 - a0
     sp1 = b1 - a1
     return (a0 + sp0 * s, a1 + sp1 * s, sp0 * ds, sp1 * ds, sp0 * dds, sp1 * dds)
