@@ -13,6 +13,10 @@ where ``U_aj = 1`` for ``a >= j`` maps joint rates to link rates, and the
 potential energy is ``V = g sum_a l_a mu_a sin(phi_a)``. Coriolis terms
 follow from the Christoffel symbols of ``M``, so ``M' - 2C`` is
 skew-symmetric.
+
+Kinematically the arm is the standard DH chain ``a_i = l_i``,
+``alpha_i = d_i = theta_i = 0`` with the world as its base (:attr:`PlanarArm.chain`),
+so it meets :class:`~robustarm.kinematics.KinematicModel`.
 """
 
 from __future__ import annotations
@@ -22,13 +26,38 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import _validate
+from ..kinematics.dh import DhChain, DhLink
 
 STANDARD_GRAVITY = 9.81
 """m/s^2, the value used throughout the dissertation's examples."""
 
 
+class ChainKinematics:
+    """Kinematics from a planar DH chain kept in ``self._chain`` (base frame = the arm's plane, z out of it)."""
+
+    _chain: DhChain
+
+    @property
+    def chain(self) -> DhChain:
+        """The arm's kinematics as a standard DH chain (``a = lengths``, the rest 0)."""
+        return self._chain
+
+    @property
+    def joint_limits(self) -> np.ndarray:
+        """(n, 2), all +/-inf: the joints turn freely."""
+        return self._chain.joint_limits
+
+    def link_frames(self, q: np.ndarray) -> np.ndarray:
+        """World poses of the base, of each link's tip frame and of the tip, shape (n + 2, 4, 4)."""
+        return self._chain.link_frames(q)
+
+    def jacobian(self, q: np.ndarray) -> np.ndarray:
+        """Geometric Jacobian of the tip, (6, n), rows ``[v; omega]`` in world axes."""
+        return self._chain.jacobian(q)
+
+
 @dataclass(frozen=True)
-class PlanarArm:
+class PlanarArm(ChainKinematics):
     """A planar serial arm of ``len(masses)`` revolute joints.
 
     Parameters
@@ -53,6 +82,7 @@ class PlanarArm:
     gravity_acceleration: float = STANDARD_GRAVITY
     _mu: np.ndarray = field(init=False, repr=False, compare=False)
     _lower: np.ndarray = field(init=False, repr=False, compare=False)
+    _chain: DhChain = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         masses = _validate.positive_vector("masses", self.masses)
@@ -63,6 +93,7 @@ class PlanarArm:
         object.__setattr__(self, "gravity_acceleration", g)
         object.__setattr__(self, "_mu", np.cumsum(masses[::-1])[::-1].copy())
         object.__setattr__(self, "_lower", np.tril(np.ones((len(masses), len(masses)))))
+        object.__setattr__(self, "_chain", planar_chain(self.lengths))
 
     @property
     def n_joints(self) -> int:
@@ -122,3 +153,9 @@ class PlanarArm:
         phi = self._link_angles(q)
         lengths = np.asarray(self.lengths)
         return np.cumsum(np.column_stack([lengths * np.cos(phi), lengths * np.sin(phi)]), axis=0)
+
+
+def planar_chain(lengths) -> DhChain:
+    """The standard DH chain of a planar arm of revolute joints about z: ``a_i = lengths[i]``, the rest 0."""
+    lengths = _validate.positive_vector("lengths", lengths)
+    return DhChain(tuple(DhLink(a=float(length)) for length in lengths))

@@ -14,16 +14,20 @@ model to reproduce the dissertation, the planar arm for real work.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from .. import _validate
-from .planar import STANDARD_GRAVITY
+from ..kinematics.dh import DhChain
+from .planar import STANDARD_GRAVITY, ChainKinematics, planar_chain
+
+LENGTHS = (1.0, 1.0)
+"""m, the link lengths behind the printed matrices."""
 
 
 @dataclass(frozen=True)
-class SeedTwoLinkArm:
+class SeedTwoLinkArm(ChainKinematics):
     """The printed M0, V0, N0 of section 4.2.
 
     Parameters
@@ -33,14 +37,20 @@ class SeedTwoLinkArm:
     """
 
     gravity_acceleration: float = STANDARD_GRAVITY
+    _chain: DhChain = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         g = _validate.positive_number("gravity_acceleration", self.gravity_acceleration, allow_zero=True)
         object.__setattr__(self, "gravity_acceleration", g)
+        object.__setattr__(self, "_chain", planar_chain(LENGTHS))
 
     @property
     def n_joints(self) -> int:
         return 2
+
+    def tip_positions(self, q: np.ndarray) -> np.ndarray:
+        """Positions of the two link tips in the plane, m, shape (2, 2)."""
+        return self._chain.link_frames(q)[1:3, :2, 3].copy()
 
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
         q = _validate.state_vector("q", q, 2)
