@@ -3,12 +3,14 @@
 from .manipulator import ArmModel, ScaledArm, forward_dynamics, inverse_dynamics, validate_arm
 from .planar import STANDARD_GRAVITY, PlanarArm
 from .seed import SeedTwoLinkArm
+from .pinocchio_arm import PinocchioArm  # Pinocchio itself is imported when an arm is built
 
 from .dc_motor import DcMotorJoint, chapter2_joint, chapter2_printed_plant, ctms_motor, transfer_function_plant
 
 __all__ = [
     "ArmModel",
     "DcMotorJoint",
+    "PinocchioArm",
     "PlanarArm",
     "STANDARD_GRAVITY",
     "ScaledArm",

@@ -49,7 +49,10 @@ def inverse_dynamics(model: ArmModel, q: np.ndarray, qdot: np.ndarray, qddot: np
 
 
 def forward_dynamics(model: ArmModel, q: np.ndarray, qdot: np.ndarray, tau: np.ndarray) -> np.ndarray:
-    """Acceleration ``q'' = M^-1 (tau - C q' - N)``."""
+    """Acceleration ``q'' = M^-1 (tau - C q' - N)``; a model's own ``forward_dynamics`` (e.g. ABA) when it has one."""
+    own = getattr(model, "forward_dynamics", None)
+    if own is not None:
+        return own(q, qdot, tau)
     rhs = tau - model.coriolis(q, qdot) @ qdot - model.gravity(q)
     return np.linalg.solve(model.mass_matrix(q), rhs)
 

@@ -1,0 +1,343 @@
+"""Arms whose dynamics and kinematics come from Pinocchio.
+
+:class:`PinocchioArm` wraps a ``pinocchio.Model`` and meets both
+:class:`~robustarm.models.manipulator.ArmModel` (``M``, ``C``, ``g``, ABA
+forward dynamics) and :class:`~robustarm.kinematics.KinematicModel` (link
+frames, end-effector Jacobian, joint limits). Build one from a DH chain, a
+URDF file or a robot of ``example_robot_data`` by name (the builders live in
+:mod:`robustarm.models.robots`). SI units throughout: m, rad, kg, kg m^2,
+m/s^2, N m.
+
+The Coriolis matrix is Pinocchio's ``computeCoriolisMatrix``. It is the
+Christoffel-symbol matrix ``C_kj = sum_i Gamma_kij qdot_i`` with
+``Gamma_kij = 1/2 (dM_kj/dq_i + dM_ki/dq_j - dM_ij/dq_k)``: ``M' - 2C`` is
+skew-symmetric and ``C(q, x) y == C(q, y) x`` (the bilinear form is
+symmetric), which, together with ``C(q, x) x = h(q, x)``, pins ``C`` down
+uniquely (see :meth:`PinocchioArm.regressor` and the tests).
+
+Pinocchio is imported only when an arm is built, so importing this module
+(or :mod:`robustarm`) does not need it.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .. import _validate
+from . import robots
+
+if TYPE_CHECKING:  # pragma: no cover
+    import pinocchio
+
+    from ..kinematics.dh import DhChain
+
+UNBOUNDED = 1e10
+"""A position limit at least this large in magnitude (rad or m) is reported as +/-inf."""
+
+
+@dataclass(frozen=True)
+class PinocchioArm:
+    """A serial arm of revolute/prismatic joints modelled by Pinocchio.
+
+    Parameters
+    ----------
+    model : pinocchio.Model
+        Copied on construction; treat ``arm.model`` as read-only. Every joint
+        must have as many configuration coordinates as velocities
+        (``nq == nv``: no continuous, spherical or floating joints), so ``q``
+        and ``qdot`` both have ``n_joints`` entries.
+    end_effector : str or None
+        Name of the model frame used as end effector. ``None``: the default
+        of a known robot (by ``model.name``: ``tool0`` for UR3/5/10,
+        ``panda_hand_tcp`` for the Panda), otherwise the model's last BODY
+        frame (its last frame if it has no BODY frame).
+    link_frame_names : sequence of str or None
+        The ``n + 2`` frames :meth:`link_frames` returns. ``None``:
+        ``universe`` (identity), each joint's frame (its pose ``oMi``),
+        then the end effector. DH-built arms use their DH frames instead.
+    source : tuple or None
+        How to rebuild the arm (set by the builders); pickling rebuilds from
+        it (URDF text, DH chain or robot name), else pickles the model.
+
+    Notes
+    -----
+    Each arm owns one ``pinocchio.Data`` workspace that every method
+    overwrites: an arm is not safe to use from several threads at once. Give
+    each thread its own :meth:`copy`. Process pools are fine: the arm pickles.
+    Every method returns fresh numpy arrays.
+    """
+
+    model: pinocchio.Model
+    end_effector: str | None = None
+    link_frame_names: tuple[str, ...] | None = None
+    source: tuple | None = field(default=None, repr=False, compare=False)
+    _data: Any = field(init=False, repr=False, compare=False)
+    _ee_id: int = field(init=False, repr=False, compare=False)
+    _frame_ids: tuple[int, ...] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        pin = robots.pinocchio_module()
+        if not isinstance(self.model, pin.Model):
+            raise TypeError(f"model: expected a pinocchio.Model, got {type(self.model).__name__}")
+        model = pin.Model(self.model)
+        robots.check_joints(model, "model")
+        object.__setattr__(self, "model", model)
+        ee = self.end_effector if self.end_effector is not None else _default_end_effector(pin, model)
+        ee_id = _frame_id("end_effector", model, ee)
+        if self.link_frame_names is None:
+            names = ("universe", *model.names[1:], ee)
+            joint_ids = []
+            for joint in model.names[1:]:
+                frame = model.getFrameId(joint, pin.FrameType.JOINT)
+                if frame >= len(model.frames):
+                    raise ValueError(f"model: joint {joint!r} has no JOINT frame (model.addJointFrame); "
+                                     "add one or pass link_frame_names")
+                joint_ids.append(frame)
+            frame_ids = (0, *joint_ids, ee_id)
+        else:
+            if isinstance(self.link_frame_names, str):
+                raise TypeError(f"link_frame_names: expected a sequence of frame names, got {self.link_frame_names!r}")
+            names = tuple(self.link_frame_names)
+            if len(names) != model.nv + 2:
+                raise ValueError(f"link_frame_names: expected {model.nv + 2} names (base, one per joint, "
+                                 f"end effector), got {len(names)}")
+            frame_ids = tuple(_frame_id(f"link_frame_names[{k}]", model, name) for k, name in enumerate(names))
+        object.__setattr__(self, "end_effector", ee)
+        object.__setattr__(self, "link_frame_names", names)
+        object.__setattr__(self, "_ee_id", ee_id)
+        object.__setattr__(self, "_frame_ids", frame_ids)
+        object.__setattr__(self, "_data", model.createData())
+
+    def __hash__(self) -> int:
+        return hash((self.end_effector, self.link_frame_names, tuple(self.model.names)))
+
+    def __repr__(self) -> str:
+        return (f"PinocchioArm(model={self.model.name!r}, n_joints={self.n_joints}, "
+                f"end_effector={self.end_effector!r}, joint_names={self.joint_names!r})")
+
+    # -- builders ---------------------------------------------------------
+
+    @classmethod
+    def from_dh(cls, chain: DhChain, gravity=robots.DEFAULT_GRAVITY,
+                end_effector: str = robots.DH_EE_FRAME) -> PinocchioArm:
+        """The arm of a DH chain (see :func:`robustarm.models.robots.build_dh_model`).
+
+        ``gravity`` is the world gravity acceleration, m/s^2 (default
+        ``(0, 0, -9.81)``); ``end_effector`` the name given to the frame at
+        DH frame n @ tool. ``link_frames(q)`` equals ``chain.link_frames(q)``
+        and ``jacobian(q)`` ``chain.jacobian(q)``, for both conventions.
+        """
+        model, names = robots.build_dh_model(chain, gravity, end_effector)
+        source = ("dh", {"chain": chain, "gravity": tuple(model.gravity.linear.tolist()),
+                         "end_effector": end_effector})
+        return cls(model, end_effector, names, source=source)
+
+    @classmethod
+    def from_urdf(cls, path: str | os.PathLike, end_effector: str | None = None, gravity=None,
+                  locked_joints=()) -> PinocchioArm:
+        """The arm of a URDF file (see :func:`robustarm.models.robots.build_urdf_model`).
+
+        ``gravity`` (m/s^2) replaces Pinocchio's default ``(0, 0, -9.81)``
+        when given; ``locked_joints`` names joints fixed at 0 (e.g. gripper
+        fingers). Raises FileNotFoundError for a missing file and ValueError
+        naming the file when it is not a usable URDF.
+        """
+        path = os.fspath(path)
+        try:
+            with open(path, encoding="utf-8") as stream:
+                text = stream.read()
+        except FileNotFoundError:
+            raise FileNotFoundError(2, "URDF file not found", path) from None
+        except UnicodeDecodeError as exc:
+            raise ValueError(f"{path}: not a text (UTF-8) URDF file ({exc})") from None
+        return cls._from_urdf_text(text, path, end_effector, gravity, locked_joints)
+
+    @classmethod
+    def _from_urdf_text(cls, text: str, label: str, end_effector, gravity, locked_joints) -> PinocchioArm:
+        if isinstance(locked_joints, str):
+            raise TypeError(f"locked_joints: expected a sequence of joint names, got the string {locked_joints!r}")
+        locked = tuple(locked_joints)
+        model = robots.build_urdf_model(text, label, gravity, locked)
+        arm = cls(model, end_effector)
+        source = ("urdf", {"text": text, "label": label, "end_effector": arm.end_effector,
+                           "gravity": tuple(arm.gravity_vector.tolist()), "locked_joints": locked})
+        object.__setattr__(arm, "source", source)
+        return arm
+
+    @classmethod
+    def from_robot(cls, name: str, end_effector: str | None = None, gravity=None,
+                   locked_joints=None) -> PinocchioArm:
+        """A robot of ``example_robot_data`` by name: one of ``robots.ROBOTS``.
+
+        ``"ur3"``, ``"ur5"``, ``"ur10"`` (6 DoF, end effector ``tool0``) and
+        ``"panda"`` (7 DoF: the two finger joints locked closed; end effector
+        ``panda_hand_tcp``, the tool centre point). ``locked_joints=None``
+        keeps each robot's default; ``gravity`` as in :meth:`from_urdf`.
+        """
+        model, spec, _ = robots.load_robot(name, gravity, locked_joints)
+        ee = spec.end_effector if end_effector is None else end_effector
+        arm = cls(model, ee)
+        source = ("robot", {"name": name, "end_effector": ee, "gravity": tuple(arm.gravity_vector.tolist()),
+                            "locked_joints": None if locked_joints is None else tuple(locked_joints)})
+        object.__setattr__(arm, "source", source)
+        return arm
+
+    def copy(self) -> PinocchioArm:
+        """An equal arm with its own model and data (e.g. one per thread)."""
+        return PinocchioArm(self.model, self.end_effector, self.link_frame_names, source=self.source)
+
+    def __reduce__(self):
+        if self.source is not None:
+            return (_rebuild, self.source)
+        default = ("universe", *self.model.names[1:], self.end_effector)
+        names = None if self.link_frame_names == default else self.link_frame_names
+        return (PinocchioArm, (self.model, self.end_effector, names))
+
+    # -- properties -------------------------------------------------------
+
+    @property
+    def n_joints(self) -> int:
+        return self.model.nv
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        return tuple(self.model.names[1:])
+
+    @property
+    def gravity_vector(self) -> np.ndarray:
+        """World gravity acceleration, m/s^2, shape (3,)."""
+        return np.array(self.model.gravity.linear, dtype=float)
+
+    @property
+    def joint_limits(self) -> np.ndarray:
+        """(n, 2) position limits, rad or m; +/-inf where Pinocchio reports none (|limit| >= 1e10)."""
+        lower = np.array(self.model.lowerPositionLimit, dtype=float)
+        upper = np.array(self.model.upperPositionLimit, dtype=float)
+        lower[lower <= -UNBOUNDED] = -np.inf
+        upper[upper >= UNBOUNDED] = np.inf
+        return np.column_stack([lower, upper])
+
+    # -- dynamics (ArmModel) ----------------------------------------------
+
+    def _vector(self, name: str, value) -> np.ndarray:
+        return np.ascontiguousarray(_validate.state_vector(name, value, self.n_joints))
+
+    def mass_matrix(self, q) -> np.ndarray:
+        """Joint-space inertia ``M(q)``, kg m^2 (CRBA, symmetrised)."""
+        pin = robots.pinocchio_module()
+        upper = np.triu(pin.crba(self.model, self._data, self._vector("q", q)))
+        return upper + np.triu(upper, 1).T
+
+    def coriolis(self, q, qdot) -> np.ndarray:
+        """Christoffel Coriolis matrix ``C(q, qdot)``; ``C @ qdot`` is the Coriolis/centripetal torque, N m."""
+        pin = robots.pinocchio_module()
+        return np.array(pin.computeCoriolisMatrix(self.model, self._data, self._vector("q", q),
+                                                  self._vector("qdot", qdot)))
+
+    def gravity(self, q) -> np.ndarray:
+        """Gravity torque ``g(q)``, N m (the torque that holds the arm still)."""
+        pin = robots.pinocchio_module()
+        return np.array(pin.computeGeneralizedGravity(self.model, self._data, self._vector("q", q)))
+
+    def forward_dynamics(self, q, qdot, tau) -> np.ndarray:
+        """Joint acceleration ``M^-1 (tau - C qdot - g)`` by ABA, rad/s^2 or m/s^2 (needs ``M`` > 0)."""
+        pin = robots.pinocchio_module()
+        return np.array(pin.aba(self.model, self._data, self._vector("q", q), self._vector("qdot", qdot),
+                                self._vector("tau", tau)))
+
+    def inverse_dynamics(self, q, qdot, qddot) -> np.ndarray:
+        """Torque ``M qddot + C qdot + g`` by RNEA, N m."""
+        pin = robots.pinocchio_module()
+        return np.array(pin.rnea(self.model, self._data, self._vector("q", q), self._vector("qdot", qdot),
+                                 self._vector("qddot", qddot)))
+
+    def parameters(self) -> np.ndarray:
+        """The 10 inertial parameters of each joint's body, concatenated, shape (10 n,).
+
+        Per joint, Pinocchio's ``Inertia.toDynamicParameters`` order:
+        ``[m, m c_x, m c_y, m c_z, I_xx, I_xy, I_yy, I_xz, I_yz, I_zz]`` (kg,
+        kg m, kg m^2) in the joint's frame, the inertia about the joint
+        frame's origin (not the centre of mass). Bodies fixed to one joint
+        (and locked joints) are lumped into that joint's entry.
+        """
+        return np.concatenate([np.array(self.model.inertias[j].toDynamicParameters())
+                               for j in range(1, self.model.njoints)])
+
+    def regressor(self, q, qdot, v, a) -> np.ndarray:
+        """Slotine-Li regressor ``Y``, shape (n, 10 n), with ``Y @ parameters() == M a + C(q, qdot) v + g``.
+
+        ``C`` is :meth:`coriolis`'s Christoffel matrix. Pinocchio's
+        ``computeJointTorqueRegressor(q, x, a)`` gives ``Y0`` with
+        ``Y0 theta = M a + h(q, x) + g`` where ``h(q, x) = C(q, x) x`` is the
+        quadratic Coriolis form. The Christoffel ``C`` makes
+        ``B(x, y) = C(q, x) y`` symmetric bilinear, so by polarisation
+        ``C(q, qdot) v = [h(qdot + v) - h(qdot - v)] / 4``: exact, no finite
+        differences. ``qdot`` and ``v`` are first rescaled to equal norms
+        (``B(s x, y / s) = B(x, y)``) to keep the difference well conditioned.
+        """
+        pin = robots.pinocchio_module()
+        q = self._vector("q", q)
+        qdot = self._vector("qdot", qdot)
+        v = self._vector("v", v)
+        a = self._vector("a", a)
+        zero = np.zeros(self.n_joints)
+        norm_x, norm_y = np.linalg.norm(qdot), np.linalg.norm(v)
+        out = np.array(pin.computeJointTorqueRegressor(self.model, self._data, q, zero, a))
+        if norm_x == 0.0 or norm_y == 0.0:
+            return out
+        scale = np.sqrt(norm_y / norm_x)
+        x, y = scale * qdot, v / scale
+        plus = np.array(pin.computeJointTorqueRegressor(self.model, self._data, q, x + y, zero))
+        minus = np.array(pin.computeJointTorqueRegressor(self.model, self._data, q, x - y, zero))
+        return out + 0.25 * (plus - minus)
+
+    # -- kinematics (KinematicModel) ---------------------------------------
+
+    def link_frames(self, q) -> np.ndarray:
+        """World poses of ``link_frame_names``, shape (n + 2, 4, 4): base, one frame per joint, end effector."""
+        pin = robots.pinocchio_module()
+        pin.framesForwardKinematics(self.model, self._data, self._vector("q", q))
+        return np.stack([np.array(self._data.oMf[i].homogeneous) for i in self._frame_ids])
+
+    def forward_kinematics(self, q) -> np.ndarray:
+        """The end effector's 4x4 world pose."""
+        return self.link_frames(q)[-1]
+
+    def jacobian(self, q) -> np.ndarray:
+        """End-effector geometric Jacobian, (6, n): rows ``[v; omega]`` in world axes (LOCAL_WORLD_ALIGNED)."""
+        pin = robots.pinocchio_module()
+        return np.array(pin.computeFrameJacobian(self.model, self._data, self._vector("q", q), self._ee_id,
+                                                 pin.ReferenceFrame.LOCAL_WORLD_ALIGNED))
+
+
+def _rebuild(kind: str, options: dict) -> PinocchioArm:
+    """Unpickle an arm from its source (see :meth:`PinocchioArm.__reduce__`)."""
+    if kind == "dh":
+        return PinocchioArm.from_dh(options["chain"], options["gravity"], options["end_effector"])
+    if kind == "urdf":
+        return PinocchioArm._from_urdf_text(options["text"], options["label"], options["end_effector"],
+                                            options["gravity"], options["locked_joints"])
+    if kind == "robot":
+        return PinocchioArm.from_robot(options["name"], options["end_effector"], options["gravity"],
+                                       options["locked_joints"])
+    raise ValueError(f"source: expected 'dh', 'urdf' or 'robot', got {kind!r}")
+
+
+def _default_end_effector(pin, model) -> str:
+    known = robots.KNOWN_END_EFFECTORS.get(model.name)
+    if known is not None and model.existFrame(known):
+        return known
+    body = [frame.name for frame in model.frames if frame.type == pin.FrameType.BODY]
+    return body[-1] if body else model.frames[len(model.frames) - 1].name
+
+
+def _frame_id(name: str, model, frame: object) -> int:
+    if not isinstance(frame, str) or not model.existFrame(frame):
+        names = [f.name for f in model.frames]
+        shown = names if len(names) <= 40 else names[:20] + ["..."] + names[-20:]
+        raise ValueError(f"{name}: expected the name of a frame of the model (one of {shown}), got {frame!r}")
+    return model.getFrameId(frame)
