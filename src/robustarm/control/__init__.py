@@ -1,6 +1,6 @@
 """Run-time control laws."""
 
-from .computed_torque import ComputedTorqueLaw, ControlLaw
+from .computed_torque import ComputedTorqueLaw, ControlLaw, StatefulControlLaw
 
 from .pid import PidController
 
@@ -8,4 +8,5 @@ __all__ = [
     "ComputedTorqueLaw",
     "ControlLaw",
     "PidController",
+    "StatefulControlLaw",
 ]

@@ -29,6 +29,27 @@ class ControlLaw(Protocol):
                q_d: np.ndarray, qdot_d: np.ndarray, qddot_d: np.ndarray) -> np.ndarray: ...
 
 
+@runtime_checkable
+class StatefulControlLaw(Protocol):
+    """A law with internal state ``z`` (an integrator, parameter estimates ...).
+
+    The simulator integrates ``z`` with the arm:
+    ``torque_and_rate(t, q, qdot, q_d, qdot_d, qddot_d, z) -> (tau, zdot)``,
+    starting from ``initial_state()`` of length ``n_states``.
+    """
+
+    @property
+    def n_joints(self) -> int: ...
+
+    @property
+    def n_states(self) -> int: ...
+
+    def initial_state(self) -> np.ndarray: ...
+
+    def torque_and_rate(self, t: float, q: np.ndarray, qdot: np.ndarray, q_d: np.ndarray, qdot_d: np.ndarray,
+                        qddot_d: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
+
+
 @dataclass(frozen=True)
 class ComputedTorqueLaw:
     """Computed torque on ``nominal`` with ``u = -K [e; edot]``.

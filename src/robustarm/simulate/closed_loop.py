@@ -15,7 +15,7 @@ import numpy as np
 import scipy.integrate
 
 from .. import _validate
-from ..control.computed_torque import ControlLaw
+from ..control.computed_torque import ControlLaw, StatefulControlLaw
 from ..models.manipulator import ArmModel, forward_dynamics, validate_arm
 from ..trajectories import Reference
 
@@ -105,6 +105,11 @@ class SimulationResult:
     rhs_evaluations: int
     saturated: np.ndarray
     options: SimulationOptions
+    controller_state: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        if self.controller_state is None:
+            object.__setattr__(self, "controller_state", np.zeros((len(self.t), 0)))
 
     @property
     def ok(self) -> bool:
@@ -133,8 +138,10 @@ def simulate(plant: ArmModel, law: ControlLaw, reference: Reference, q0, qdot0,
     ----------
     plant : ArmModel
         The true arm.
-    law : ControlLaw
-        E.g. :class:`~robustarm.control.ComputedTorqueLaw` on a nominal model.
+    law : ControlLaw or StatefulControlLaw
+        E.g. :class:`~robustarm.control.ComputedTorqueLaw` on a nominal model;
+        a stateful law's state is integrated with the arm's (and counted in
+        the divergence bound).
     reference : Reference
     q0, qdot0 : array_like, rad and rad/s
         Initial state.
@@ -156,10 +163,18 @@ def simulate(plant: ArmModel, law: ControlLaw, reference: Reference, q0, qdot0,
     if limit is not None and limit.shape != (n,):
         raise ValueError(f"torque_limit: expected {n} entries, got {limit.shape[0]}")
 
-    def torque(t, y):
-        q, qdot = y[:n], y[n:]
-        tau = law.torque(t, q, qdot, *reference.evaluate(t))
-        return tau if limit is None else np.clip(tau, -limit, limit)
+    stateful = isinstance(law, StatefulControlLaw)
+    z0 = np.asarray(law.initial_state(), dtype=float).reshape(-1) if stateful else np.zeros(0)
+    if stateful and z0.shape != (law.n_states,):
+        raise ValueError(f"law: initial_state() has {z0.size} entries, expected n_states = {law.n_states}")
+
+    def torque_and_rate(t, y):
+        q, qdot = y[:n], y[n:2 * n]
+        if stateful:
+            tau, zdot = law.torque_and_rate(t, q, qdot, *reference.evaluate(t), y[2 * n:])
+        else:
+            tau, zdot = law.torque(t, q, qdot, *reference.evaluate(t)), z0
+        return (tau if limit is None else np.clip(tau, -limit, limit)), zdot
 
     evaluations = 0
 
@@ -170,11 +185,12 @@ def simulate(plant: ArmModel, law: ControlLaw, reference: Reference, q0, qdot0,
             raise _Stop(MAX_EVALUATIONS, f"stopped after {options.max_rhs_evaluations} right-hand-side evaluations")
         if not np.all(np.isfinite(y)) or np.max(np.abs(y)) > options.divergence_bound:
             raise _Stop(DIVERGED, f"state left |x| <= {options.divergence_bound:g} near t = {t:.6g} s")
-        return np.concatenate([y[n:], forward_dynamics(plant, y[:n], y[n:], torque(t, y))])
+        tau, zdot = torque_and_rate(t, y)
+        return np.concatenate([y[n:2 * n], forward_dynamics(plant, y[:n], y[n:2 * n], tau), zdot])
 
     t_out = options.output_times()
-    states = np.empty((len(t_out), 2 * n))
-    states[0] = np.concatenate([q0, qdot0])
+    states = np.empty((len(t_out), 2 * n + z0.size))
+    states[0] = np.concatenate([q0, qdot0, z0])
     filled, status, message = 1, SUCCESS, "reached t_final"
     try:
         solver = METHODS[options.method](rhs, 0.0, states[0].copy(), options.t_final,
@@ -202,14 +218,14 @@ def simulate(plant: ArmModel, law: ControlLaw, reference: Reference, q0, qdot0,
         states, t_out = states[:keep], t_out[:keep]
     q_ref, qdot_ref, _ = reference.evaluate(t_out)
     q_ref, qdot_ref = q_ref.reshape(len(t_out), n), qdot_ref.reshape(len(t_out), n)
-    tau = np.array([torque(t, y) for t, y in zip(t_out, states)]).reshape(len(t_out), n)
+    tau = np.array([torque_and_rate(t, y)[0] for t, y in zip(t_out, states)]).reshape(len(t_out), n)
     if limit is None or len(t_out) == 0:
         saturated = np.zeros(n)
     else:
         saturated = np.mean(np.abs(tau) >= limit * (1 - 1e-12), axis=0)
-    return SimulationResult(t=t_out, q=states[:, :n], qdot=states[:, n:], q_ref=q_ref, qdot_ref=qdot_ref,
+    return SimulationResult(t=t_out, q=states[:, :n], qdot=states[:, n:2 * n], q_ref=q_ref, qdot_ref=qdot_ref,
                             tau=tau, status=status, message=message, rhs_evaluations=evaluations,
-                            saturated=saturated, options=options)
+                            saturated=saturated, options=options, controller_state=states[:, 2 * n:])
 
 
 def replace_options(options: SimulationOptions, **changes) -> SimulationOptions:
