@@ -14,6 +14,8 @@ from ..models.planar import STANDARD_GRAVITY, PlanarArm
 from ..models.seed import SeedTwoLinkArm
 from ..simulate.closed_loop import SimulationOptions
 from ..trajectories import ConstantReference, CosineReference, QuinticReference, Reference
+from . import robots
+from .compare import CompareSettings, parse_compare
 from ._tables import NUMBER, ScenarioError, Table, vector
 
 
@@ -65,6 +67,8 @@ class Scenario:
     options : SimulationOptions
     settle_time : float
         Start of the "after settling" metrics window, s.
+    compare : CompareSettings
+        The ``[compare]`` table (its defaults when absent).
     source : str
         Where the scenario came from.
     data : dict
@@ -82,6 +86,7 @@ class Scenario:
     source: str
     data: dict
     effects: Effects = Effects()
+    compare: CompareSettings = CompareSettings()
 
     @property
     def n_joints(self) -> int:
@@ -97,6 +102,10 @@ def _arm(table: Table) -> ArmModel:
         return table.build(PlanarArm, rename={"gravity_acceleration": "gravity"},
                            masses=table.get("masses", kind=list), lengths=table.get("lengths", kind=list),
                            gravity_acceleration=table.get("gravity", STANDARD_GRAVITY))
+    if model == "dh":
+        return robots.dh_arm(table)
+    if model == "urdf":
+        return robots.urdf_arm(table)
     raise table.error(f"unknown model {model!r}; expected one of {list(ARM_MODELS)}", "model")
 
 
@@ -185,8 +194,8 @@ def _options(table: Table, n: int) -> tuple[SimulationOptions, float]:
     return options, float(settle), effects
 
 
-ARM_MODELS = ("seed_two_link", "planar")
-TOP_LEVEL = ("plant", "true_plant", "controller", "reference", "initial", "simulation")
+ARM_MODELS = ("seed_two_link", "planar", "dh", "urdf")
+TOP_LEVEL = ("plant", "true_plant", "controller", "reference", "initial", "simulation", "compare")
 
 
 def parse_arm_scenario(data: Mapping[str, Any], *, source: str = "<scenario>") -> Scenario:
@@ -226,5 +235,10 @@ def parse_arm_scenario(data: Mapping[str, Any], *, source: str = "<scenario>") -
     if effects.active and effects.engine == "reference":
         raise ScenarioError(f"{source}: [simulation] engine: friction, payload, measurement noise and control_period "
                             "are simulated by the batched engine: set engine = 'rk4' or 'dopri5'")
+    if effects.engine != "reference" and not isinstance(nominal, (PlanarArm, SeedTwoLinkArm)):
+        raise ScenarioError(f"{source}: [simulation] engine: the batched engine simulates planar and seed arms; "
+                            f"a {type(nominal).__name__} needs engine = 'reference'")
+    compare = parse_compare(Table(source, "compare", data.get("compare"), required=False))
     return Scenario(nominal=nominal, plant=true_plant, spec=spec, reference=reference, q0=q0, qdot0=qdot0,
-                    options=options, settle_time=settle, source=source, data=dict(data), effects=effects)
+                    options=options, settle_time=settle, source=source, data=dict(data), effects=effects,
+                    compare=compare)

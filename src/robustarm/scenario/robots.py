@@ -1,0 +1,116 @@
+"""General serial arms in scenario files: ``model = "dh"`` and ``model = "urdf"``.
+
+::
+
+    [plant]
+    model = "dh"
+    convention = "standard"          # or "modified" (Craig)
+    gravity = [0.0, 0.0, -9.81]      # m/s^2, world frame (default)
+    [[plant.links]]                  # one table per joint, base to tip
+    a = 0.0                          # m
+    alpha = 1.5707963267948966       # rad
+    d = 0.0                          # m
+    theta = 0.0                      # rad (offset added to q for a revolute joint)
+    joint = "revolute"               # or "prismatic"
+    mass = 1.0                       # kg
+    com = [0.0, 0.0, 0.0]            # m, in the link's DH frame
+    inertia = [0.01, 0.01, 0.01]     # kg m^2 about the COM: 3 (diagonal), 6 (xx yy zz xy xz yz) or 3x3
+    limits = [-3.14, 3.14]           # optional
+
+    [plant]
+    model = "urdf"
+    robot = "ur5"                    # a robot example-robot-data ships, or
+    path = "arm.urdf"                # a URDF file, relative to the scenario file
+    end_effector = "tool0"           # optional frame name
+    locked_joints = ["finger"]       # optional joints held at zero
+
+Both are built through Pinocchio (:class:`~robustarm.models.pinocchio_arm.PinocchioArm`).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..kinematics.dh import DhChain, DhLink
+from ._tables import NUMBER, ScenarioError, Table, vector
+
+DH_LINK_KEYS = ("a", "alpha", "d", "theta", "joint", "mass", "com", "inertia", "limits")
+DEFAULT_GRAVITY = (0.0, 0.0, -9.81)
+
+
+def _gravity(table: Table) -> tuple[float, float, float]:
+    value = vector(table, "gravity", 3, None, per=" (x, y, z in m/s^2)") if "gravity" in table.data else None
+    table.used.add("gravity")
+    return DEFAULT_GRAVITY if value is None else tuple(value.tolist())
+
+
+def _link(source: str, index: int, data: object) -> DhLink:
+    table = Table(source, f"plant.links[{index}]", data)
+    values = {}
+    for key in ("a", "alpha", "d", "theta", "mass"):
+        if key in table.data:
+            values[key] = table.get(key, kind=NUMBER)
+    if "joint" in table.data:
+        values["joint"] = table.get("joint", kind=str)
+    for key, n in (("com", 3), ("limits", 2)):
+        if key in table.data:
+            values[key] = tuple(vector(table, key, n, per="").tolist())
+    if "inertia" in table.data:
+        values["inertia"] = table.get("inertia", kind=list)
+    link = table.build(DhLink, **values)
+    unknown = sorted(set(table.data) - set(DH_LINK_KEYS))
+    if unknown:
+        raise table.error(f"unknown key {unknown[0]!r}; expected one of {list(DH_LINK_KEYS)}")
+    return link
+
+
+def dh_chain(table: Table) -> DhChain:
+    """The ``[[plant.links]]`` DH table of a ``model = "dh"`` plant."""
+    rows = table.get("links", kind=list)
+    if not rows:
+        raise table.error("expected at least one [[plant.links]] table, got none", "links")
+    links = tuple(_link(table.source, i, row) for i, row in enumerate(rows))
+    convention = table.get("convention", "standard", kind=str)
+    return table.build(DhChain, links=links, convention=convention)
+
+
+def dh_arm(table: Table):
+    """A ``model = "dh"`` plant as a Pinocchio arm."""
+    from ..models.pinocchio_arm import PinocchioArm
+
+    chain = dh_chain(table)
+    if all(link.mass == 0 for link in chain.links):
+        raise table.error("every link has mass 0: give each link a mass (kg), com and inertia", "links")
+    return table.build(PinocchioArm.from_dh, chain=chain, gravity=_gravity(table))
+
+
+def urdf_arm(table: Table):
+    """A ``model = "urdf"`` plant: a named robot or a URDF file."""
+    from ..models.pinocchio_arm import PinocchioArm
+
+    robot, path = table.get("robot", None, kind=str), table.get("path", None, kind=str)
+    if (robot is None) == (path is None):
+        raise table.error("expected exactly one of 'robot' (e.g. 'ur5') or 'path' (a URDF file)")
+    options = {"gravity": _gravity(table) if "gravity" in table.data else None}
+    end_effector = table.get("end_effector", None, kind=str)
+    if end_effector is not None:
+        options["end_effector"] = end_effector
+    locked = table.get("locked_joints", [], kind=list)
+    if any(not isinstance(name, str) for name in locked):
+        raise table.error(f"expected a list of joint names, got {locked!r}", "locked_joints")
+    if locked:
+        options["locked_joints"] = tuple(locked)
+    if robot is not None:
+        try:
+            return table.build(PinocchioArm.from_robot, rename={"name": "robot"}, name=robot, **options)
+        except ImportError as exc:
+            raise ScenarioError(f"{table.source}: [plant] robot: {exc}") from None
+    file = Path(path)
+    if not file.is_absolute() and table.source not in ("<scenario>", ""):
+        file = Path(table.source).parent / file
+    try:
+        return table.build(PinocchioArm.from_urdf, path=file, **options)
+    except FileNotFoundError:
+        raise table.error(f"no URDF file at {str(file)!r}", "path") from None
+    except ImportError as exc:
+        raise ScenarioError(f"{table.source}: [plant] {exc}") from None

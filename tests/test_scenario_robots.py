@@ -1,0 +1,182 @@
+"""Scenario forms for general arms: ``model = "dh"`` tables and ``model = "urdf"`` robots and files."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from conftest import EXACT, SCENARIOS, run_cli
+from robustarm import PlanarArm, ScaledArm, load_scenario
+from robustarm.kinematics import DhChain, DhLink
+from robustarm.scenario import ScenarioError
+
+pytest.importorskip("pinocchio")
+
+from robustarm.models.pinocchio_arm import PinocchioArm  # noqa: E402
+
+CONTROLLER = """
+[controller]
+type = "pole_clustering"
+delta_f = 0.5
+delta_e = 40.0
+delta = 0.1
+alpha1 = 0.1
+alpha2 = 2000.0
+"""
+
+
+def _write(tmp_path, text: str, name: str = "s.toml"):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def _two_link_dh(extra_link: str = "", *, joint_keys: str = "") -> str:
+    links = "".join(f"""
+[[plant.links]]
+a = 1.0
+mass = {m}
+{joint_keys}
+""" for m in (2.0, 10.0))
+    return f"""
+[plant]
+model = "dh"
+gravity = [0.0, -9.81, 0.0]
+{links}{extra_link}
+{CONTROLLER}
+[reference]
+type = "constant"
+value = [0.3, 0.4]
+[simulation]
+t_final = 1.0
+"""
+
+
+def test_puma_dh_scenario_builds_the_table_it_lists():
+    s = load_scenario(SCENARIOS / "puma560_dh.toml")
+    assert isinstance(s.nominal, PinocchioArm) and s.n_joints == 6
+    assert isinstance(s.plant, ScaledArm) and s.plant.mass_error == 0.4
+    # Corke's p560 standard table: a2 = 0.4318, d3 = 0.15005, d4 = 0.4318 (m); at q = 0 the flange sits at
+    # x = a2 + a3 = 0.4521, y = -d3 = -0.15005 (z1 = -y0 after alpha1 = pi/2), z = d4 = 0.4318: Corke's
+    # p560.fkine(qz) prints t = (0.4521, -0.1500, 0.4318) (Robotics, Vision and Control, sec. 7.2).
+    pose = s.nominal.link_frames(np.zeros(6))[-1]
+    np.testing.assert_allclose(pose[:3, 3], [0.4521, -0.15005, 0.4318], **EXACT)
+
+
+def test_dh_scenario_of_the_planar_arm_has_the_planar_arms_dynamics(tmp_path):
+    # Point masses at the DH frame origins (the link tips), gravity along -y: the foundation's planar arm.
+    s = load_scenario(_write(tmp_path, _two_link_dh()))
+    planar = PlanarArm(masses=(2.0, 10.0), lengths=(1.0, 1.0))
+    q = np.array([0.3, -0.8])
+    np.testing.assert_allclose(s.nominal.mass_matrix(q), planar.mass_matrix(q), rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(s.nominal.gravity(q), planar.gravity(q), rtol=1e-12, atol=1e-11)
+
+
+def test_dh_scenario_runs_the_robust_design(capsys, tmp_path):
+    path = _write(tmp_path, _two_link_dh())
+    code, out, err = run_cli(capsys, "simulate", path, "--out", tmp_path / "sim")
+    assert code == 0, err
+    assert (tmp_path / "sim" / "arm.png").stat().st_size > 1000  # a drawing of the arm, issue 6 item 5
+
+
+@pytest.mark.parametrize("edit, message", [
+    ("joint_keys", "[plant.links[0]] joint: expected 'revolute' or 'prismatic', got 'ball'"),
+    ("inertia", "[plant.links[0]] inertia: expected 3 (diagonal), 6 (xx, yy, zz, xy, xz, yz) or 3x3 entries"),
+    ("unknown", "[plant.links[0]]: unknown key 'length'"),
+    ("limits", "[plant.links[0]] limits: expected lower < upper"),
+    ("no_links", "[plant] links: missing required key"),
+    ("convention", "[plant] convention: expected one of ['standard', 'modified'], got 'craig'"),
+    ("gravity", "[plant] gravity: expected 3 entries (x, y, z in m/s^2), got 2"),
+    ("massless", "[plant] links: every link has mass 0"),
+])
+def test_malformed_dh_tables_name_the_key(tmp_path, edit, message):
+    text = _two_link_dh()
+    first = "[[plant.links]]\na = 1.0\nmass = 2.0\n"
+    replacements = {
+        "joint_keys": first + 'joint = "ball"\n',
+        "inertia": first + "inertia = [1.0, 2.0]\n",
+        "unknown": first + "length = 1.0\n",
+        "limits": first + "limits = [1.0, -1.0]\n",
+    }
+    if edit in replacements:
+        text = text.replace(first, replacements[edit], 1)
+    elif edit == "no_links":
+        text = text.replace("[[plant.links]]", "[unused]").replace("[unused]", "", 2)
+        text = text.replace("a = 1.0\nmass = 2.0\n", "").replace("a = 1.0\nmass = 10.0\n", "")
+    elif edit == "convention":
+        text = text.replace('model = "dh"', 'model = "dh"\nconvention = "craig"')
+    elif edit == "gravity":
+        text = text.replace("gravity = [0.0, -9.81, 0.0]", "gravity = [0.0, -9.81]")
+    elif edit == "massless":
+        text = text.replace("mass = 2.0", "mass = 0.0").replace("mass = 10.0", "mass = 0.0")
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(_write(tmp_path, text))
+    assert message in str(info.value) and str(tmp_path) in str(info.value)
+
+
+def _urdf_scenario(plant: str) -> str:
+    return f"""
+[plant]
+model = "urdf"
+{plant}
+{CONTROLLER}
+[reference]
+type = "constant"
+value = [0.0, -1.2, 1.5, -1.9, -1.57, 0.0]
+[simulation]
+t_final = 0.5
+"""
+
+
+def test_urdf_robot_by_name_and_by_path_are_the_same_arm(tmp_path):
+    from robustarm.models.robots import robot_urdf_path
+
+    by_name = load_scenario(_write(tmp_path, _urdf_scenario('robot = "ur5"'), "a.toml")).nominal
+    urdf = robot_urdf_path("ur5")
+    by_path = load_scenario(_write(tmp_path, _urdf_scenario(f'path = "{urdf}"'), "b.toml")).nominal
+    q = np.array([0.1, -1.0, 1.2, -1.5, -1.4, 0.3])
+    assert by_name.n_joints == by_path.n_joints == 6
+    np.testing.assert_array_equal(by_name.mass_matrix(q), by_path.mass_matrix(q))
+    np.testing.assert_array_equal(by_name.link_frames(q)[-1], by_path.link_frames(q)[-1])
+
+
+def test_urdf_path_is_relative_to_the_scenario_file(tmp_path):
+    from robustarm.models.robots import robot_urdf_path
+
+    (tmp_path / "robots").mkdir()
+    (tmp_path / "robots" / "arm.urdf").write_text(open(robot_urdf_path("ur5")).read())
+    s = load_scenario(_write(tmp_path, _urdf_scenario('path = "robots/arm.urdf"')))
+    assert s.n_joints == 6
+
+
+@pytest.mark.parametrize("plant, message", [
+    ('path = "missing.urdf"', "[plant] path: no URDF file at"),
+    ('robot = "r2d2"', "[plant] robot: expected one of ['panda', 'ur10', 'ur3', 'ur5'], got 'r2d2'"),
+    ('robot = "ur5"\npath = "x.urdf"', "[plant]: expected exactly one of 'robot'"),
+    ("", "[plant]: expected exactly one of 'robot'"),
+    ('robot = "ur5"\nend_effector = "nowhere"', "end_effector"),
+])
+def test_bad_urdf_plants_name_the_key(tmp_path, plant, message):
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(_write(tmp_path, _urdf_scenario(plant)))
+    assert message in str(info.value)
+
+
+def test_malformed_urdf_file_is_one_clear_cli_line(capsys, tmp_path):
+    (tmp_path / "bad.urdf").write_text("<robot name='x'><link name='a'></robot")
+    path = _write(tmp_path, _urdf_scenario('path = "bad.urdf"'))
+    code, out, err = run_cli(capsys, "design", path)
+    assert code == 2 and err.count("\n") == 1 and "bad.urdf" in err and "Traceback" not in err
+
+
+def test_batched_engine_refuses_a_pinocchio_arm(tmp_path):
+    text = _urdf_scenario('robot = "ur5"').replace("t_final = 0.5", 't_final = 0.5\nengine = "rk4"')
+    with pytest.raises(ScenarioError, match="the batched engine simulates planar and seed arms"):
+        load_scenario(_write(tmp_path, text))
+
+
+def test_dh_chain_link_and_pinocchio_frames_agree_for_the_scenario_form(tmp_path):
+    s = load_scenario(_write(tmp_path, _two_link_dh()))
+    chain = DhChain((DhLink(a=1.0, mass=2.0), DhLink(a=1.0, mass=10.0)))
+    q = np.array([0.7, 1.1])
+    np.testing.assert_allclose(s.nominal.link_frames(q), chain.link_frames(q), **EXACT)
