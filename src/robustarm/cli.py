@@ -16,7 +16,7 @@ import numpy as np
 from . import jobs, joint_jobs
 from .jobs import design_summary, run_scenario, trajectory_columns
 from .analysis import verification
-from .report import figures, io, joint_figures, verification_figures
+from .report import figures, io, joint_figures, pictures, verification_figures
 from .report.reproduce import reproduce
 from .scenario import JointScenario, Scenario, load_scenario
 from .lmi_optimization import lmi_summary, optimize_lmi
@@ -48,6 +48,7 @@ def _parser() -> argparse.ArgumentParser:
     simulate = sub.add_parser("simulate", help="simulate a scenario; write trajectory.csv, metrics.json, figures")
     simulate.add_argument("scenario", type=Path)
     simulate.add_argument("--out", type=Path, required=True)
+    simulate.add_argument("--animate", action="store_true", help="also write motion.gif (arms with kinematics)")
     ver = sub.add_parser("verify", help="check the robust guarantee by sampling, adversarial search and the real plant")
     ver.add_argument("scenario", type=Path)
     ver.add_argument("--samples", type=int, default=1000)
@@ -71,6 +72,15 @@ def _parser() -> argparse.ArgumentParser:
     camp.add_argument("--resume", action="store_true", help="continue an interrupted campaign in --out")
     camp.add_argument("--engine", default="batched", choices=["batched", "reference"],
                       help="batched: the compiled engine (default); reference: the adaptive SciPy path")
+    comp = sub.add_parser("compare", help="PID, PD+gravity, computed torque, adaptive, sliding mode and the robust "
+                                          "law on the same plant, reference and perturbations")
+    comp.add_argument("scenario", type=Path)
+    comp.add_argument("--controllers", default=None,
+                      help="comma-separated names (default: the scenario's [compare] controllers, else all)")
+    comp.add_argument("--json", action="store_true", help="print one JSON object")
+    comp.add_argument("--out", type=Path, default=None,
+                      help="write report.html, comparison.json, comparison.csv and figures here")
+    comp.add_argument("--animate", action="store_true", help="with --out: also write motion.gif of the robust run")
     repro = sub.add_parser("reproduce", help="reproduce the dissertation: report.html, results.json, figures")
     repro.add_argument("--out", type=Path, required=True)
     return parser
@@ -158,6 +168,7 @@ def _cmd_simulate(args) -> int:
             out.path("joint_angles.png").write_bytes(figures.png_bytes(figures.tracking_figure(run.result)))
             out.path("errors.png").write_bytes(figures.png_bytes(figures.error_figure(run.result)))
             out.path("torques.png").write_bytes(figures.png_bytes(figures.torque_figure(run.result)))
+            pictures.write_pictures(out, scenario, run.result, animate=args.animate)
     m = run.metrics
     print(f"{run.result.status}: max |e| after {m.settle_time:g} s = "
           + ", ".join(f"{v:.3e}" for v in m.max_error_after_settle) + " rad; peak |tau| = "
@@ -189,7 +200,7 @@ def _arm_scenario(path: Path) -> Scenario:
     scenario = load_scenario(path)
     if not isinstance(scenario, Scenario):
         raise ValueError(f"{path}: [plant] model: this command needs an arm scenario "
-                         f"(model = 'seed_two_link' or 'planar')")
+                         f"(model = 'seed_two_link', 'planar', 'dh' or 'urdf')")
     return scenario
 
 
@@ -257,6 +268,37 @@ def _cmd_campaign(args) -> int:
     return 0
 
 
+def _cmd_compare(args) -> int:
+    from .controller_comparison import METRICS, compare_controllers
+    from .report import compare_report
+    from .report.controller_figures import LABELS
+
+    scenario = _arm_scenario(args.scenario)
+    names = None if args.controllers is None else tuple(n.strip() for n in args.controllers.split(",") if n.strip())
+    design = _design(scenario, args.scenario)
+    comparison = compare_controllers(scenario, names, design=design, progress=_progress)
+    settings = {"scenario": str(args.scenario), "data": scenario.data,
+                "controllers": [o.name for o in comparison.outcomes]}
+    if args.out is not None:
+        compare_report.write_comparison(comparison, args.out, settings=settings, animate=args.animate)
+    if args.json:
+        print(io.dumps(comparison.as_dict() | {"provenance": io.provenance(settings)}), end="")
+    else:
+        print(f"{'controller':24s} {'status':10s} " + " ".join(f"{m:>22s}" for m in METRICS))
+        for outcome in comparison.outcomes:
+            if outcome.figures is None:
+                print(f"{LABELS[outcome.name]:24s} skipped: {outcome.skipped}")
+                continue
+            print(f"{LABELS[outcome.name]:24s} {outcome.figures.status:10s} "
+                  + " ".join(f"{getattr(outcome.figures, m):22.4g}" for m in METRICS))
+        if args.out is not None:
+            print(f"wrote {args.out}/")
+    failed = [o.name for o in comparison.outcomes if o.figures is not None and o.figures.status != "success"]
+    if failed:
+        print(f"robustarm: runs stopped early for: {', '.join(failed)}", file=sys.stderr)
+    return 0
+
+
 def _cmd_reproduce(args) -> int:
     path = reproduce(args.out, progress=_progress)
     print(f"wrote {path}")
@@ -264,7 +306,7 @@ def _cmd_reproduce(args) -> int:
 
 
 COMMANDS = {"design": _cmd_design, "simulate": _cmd_simulate, "verify": _cmd_verify, "optimize": _cmd_optimize,
-            "campaign": _cmd_campaign, "reproduce": _cmd_reproduce}
+            "campaign": _cmd_campaign, "compare": _cmd_compare, "reproduce": _cmd_reproduce}
 
 
 def main(argv: list[str] | None = None) -> int:

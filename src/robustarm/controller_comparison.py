@@ -1,0 +1,181 @@
+"""The controllers the dissertation weighs against robust control, on the same plant, reference and perturbations.
+
+``compare_controllers(scenario)`` tunes each controller by its stated rule
+(:mod:`robustarm.control.tuning`), runs it on the scenario's true plant and on
+every plant of the ``[compare]`` sweep, and summarises each run by
+:class:`RunFigures`. Nothing is tuned by hand; every controller sees the same
+torque limit, initial state and reference.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from .analysis.metrics import tracking_metrics
+from .control import tuning
+from .design.pole_clustering import PoleClusteringDesign, design_pole_clustering
+from .models.manipulator import ScaledArm
+from .scenario import Scenario
+from .simulate.closed_loop import SimulationResult, simulate
+
+METRICS = ("max_error_after_settle", "final_error", "rms_error", "peak_torque", "torque_roughness")
+"""The scalar figures of a run, each the worst over the joints: rad, rad, rad, N m, N m/s."""
+
+UNITS = {"max_error_after_settle": "rad", "final_error": "rad", "rms_error": "rad", "peak_torque": "N m",
+         "torque_roughness": "N m/s"}
+
+
+@dataclass(frozen=True)
+class RunFigures:
+    """One run summarised: each metric the worst over the joints.
+
+    ``torque_roughness`` is the torque's total variation per second,
+    ``sum_k |tau_{k+1} - tau_k| / T`` over the output samples, the worst
+    joint's: chattering and fast gains raise it. Metrics are NaN when the run
+    stopped before they could be measured; ``status`` says why.
+    """
+
+    plant: tuple[float, float, float] | None
+    status: str
+    message: str
+    max_error_after_settle: float
+    final_error: float
+    rms_error: float
+    peak_torque: float
+    torque_roughness: float
+
+    def as_dict(self) -> dict:
+        return dict(self.__dict__)
+
+
+def run_figures(result: SimulationResult, settle_time: float, plant=None) -> RunFigures:
+    """The :class:`RunFigures` of ``result`` (``plant``: the sweep row it ran on, or None)."""
+    metrics = tracking_metrics(result, settle_time=settle_time)
+    reached = result.ok
+    worst = (lambda values: float(np.max(values)) if reached else float("nan"))
+    if len(result.t) > 1 and reached:
+        roughness = float(np.max(np.sum(np.abs(np.diff(result.tau, axis=0)), axis=0) / (result.t[-1] - result.t[0])))
+    else:
+        roughness = float("nan")
+    return RunFigures(plant=plant, status=result.status, message=result.message,
+                      max_error_after_settle=worst(metrics.max_error_after_settle),
+                      final_error=worst(metrics.final_error),
+                      rms_error=worst(metrics.rms_error), peak_torque=worst(metrics.peak_torque),
+                      torque_roughness=roughness)
+
+
+@dataclass(frozen=True)
+class ControllerOutcome:
+    """One controller: its rule, its run on the scenario's plant, and its runs over the sweep."""
+
+    name: str
+    rule: str
+    result: SimulationResult | None
+    figures: RunFigures | None
+    sweep: tuple[RunFigures, ...]
+    skipped: str = ""
+
+    def spread(self, metric: str) -> tuple[float, float]:
+        """(best, worst) of ``metric`` over the sweep; NaN when a sweep run failed."""
+        values = np.array([getattr(f, metric) for f in self.sweep], dtype=float)
+        if len(values) == 0 or np.any(np.isnan(values)):
+            return float("nan"), float("nan")
+        return float(values.min()), float(values.max())
+
+    def as_dict(self) -> dict:
+        out = {"name": self.name, "rule": self.rule, "skipped": self.skipped}
+        if self.figures is not None:
+            out |= {"figures": self.figures.as_dict(), "sweep": [f.as_dict() for f in self.sweep],
+                    "spread": {m: list(self.spread(m)) for m in METRICS}}
+        return out
+
+
+@dataclass(frozen=True)
+class ControllerComparison:
+    """Every compared controller of a scenario, the robust design they share their stiffness with."""
+
+    scenario: Scenario
+    design: PoleClusteringDesign
+    outcomes: tuple[ControllerOutcome, ...]
+
+    def outcome(self, name: str) -> ControllerOutcome:
+        for item in self.outcomes:
+            if item.name == name:
+                return item
+        raise KeyError(name)
+
+    def as_dict(self) -> dict:
+        settings = self.scenario.compare
+        return {"controllers": [o.as_dict() for o in self.outcomes],
+                "settings": {"controllers": list(settings.controllers), "sweep": [list(r) for r in settings.sweep],
+                             "boundary_layer": settings.boundary_layer, "adaptation_gain": settings.adaptation_gain,
+                             "settle_time": self.scenario.settle_time},
+                "tuning_rule": tuning.RULE, "metrics": {m: UNITS[m] for m in METRICS}}
+
+
+def _sweep_base(scenario: Scenario):
+    plant = scenario.plant
+    return plant.base if isinstance(plant, ScaledArm) else plant
+
+
+def compare_controllers(scenario: Scenario, controllers=None, *, design: PoleClusteringDesign | None = None,
+                        progress: Callable[[str], None] | None = None) -> ControllerComparison:
+    """Tune, run and summarise each controller on the scenario's plant and its ``[compare]`` sweep.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        An arm scenario; its ``[compare]`` table gives the defaults.
+    controllers : sequence of str, optional
+        Names out of :data:`robustarm.scenario.compare.CONTROLLERS` (default: the scenario's).
+    design : PoleClusteringDesign, optional
+        The robust design (computed from ``[controller]`` when absent).
+    progress : callable, optional
+        Receives one line per simulation.
+
+    Returns
+    -------
+    ControllerComparison
+        A controller that cannot be built for this arm (adaptive control without
+        a regressor) is listed with ``skipped`` saying why; a run that diverges
+        keeps its status and NaN figures.
+    """
+    if not isinstance(scenario, Scenario):
+        raise TypeError(f"scenario: expected an arm Scenario, got {type(scenario).__name__}")
+    settings = scenario.compare
+    names = tuple(settings.controllers if controllers is None else controllers)
+    if not names:
+        raise ValueError("controllers: expected at least one controller name, got none")
+    for name in names:
+        if name not in tuning.CONTROLLER_NAMES:
+            raise ValueError(f"controllers: unknown controller {name!r}; "
+                             f"expected some of {list(tuning.CONTROLLER_NAMES)}")
+    design = design_pole_clustering(scenario.spec) if design is None else design
+    say = progress or (lambda text: None)
+    base = _sweep_base(scenario)
+    outcomes = []
+    for name in names:
+        rule = tuning.RULES[name]
+        try:
+            law = tuning.tune_controllers(scenario.nominal, design.K, scenario.reference, scenario.q0, names=(name,),
+                                          boundary_layer=settings.boundary_layer,
+                                          adaptation_gain=settings.adaptation_gain,
+                                          horizon=scenario.options.t_final)[name]
+        except TypeError as exc:
+            outcomes.append(ControllerOutcome(name, rule, None, None, (), skipped=str(exc)))
+            say(f"compare: {name} skipped: {exc}")
+            continue
+        say(f"compare: {name} on the scenario's plant")
+        result = simulate(scenario.plant, law, scenario.reference, scenario.q0, scenario.qdot0, scenario.options)
+        figures = run_figures(result, scenario.settle_time)
+        sweep = []
+        for row in settings.sweep:
+            say(f"compare: {name} on the plant with errors (mass, coriolis, gravity) = {row}")
+            plant = ScaledArm(base, *row)
+            run = simulate(plant, law, scenario.reference, scenario.q0, scenario.qdot0, scenario.options)
+            sweep.append(run_figures(run, scenario.settle_time, plant=row))
+        outcomes.append(ControllerOutcome(name, rule, result, figures, tuple(sweep)))
+    return ControllerComparison(scenario=scenario, design=design, outcomes=tuple(outcomes))

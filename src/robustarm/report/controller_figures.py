@@ -1,0 +1,80 @@
+"""Figures of a controller comparison: errors, torques, and the spread over the perturbation sweep."""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .figures import COLOURS  # noqa: E402
+
+LABELS = {"pid": "independent-joint PID", "pd_gravity": "PD + gravity", "computed_torque": "computed torque",
+          "adaptive": "Slotine–Li adaptive", "sliding_mode": "sliding mode", "robust": "robust pole clustering"}
+STYLES = {"robust": dict(lw=2.0, color="#111111")}
+
+
+def _style(index: int, name: str) -> dict:
+    return STYLES.get(name, dict(lw=1.2, color=COLOURS[index % len(COLOURS)]))
+
+
+def _ran(comparison):
+    return [(i, o) for i, o in enumerate(comparison.outcomes) if o.result is not None and len(o.result.t) > 1]
+
+
+def _worst_joint_figure(comparison, signal, *, title, ylabel, floor, marks):
+    """``max_i |signal_i(t)|`` of each controller on a log scale, with horizontal/vertical ``marks``."""
+    fig, ax = plt.subplots(figsize=(8.0, 3.8))
+    fig.suptitle(title, fontsize=11)
+    for index, outcome in _ran(comparison):
+        worst = np.max(np.abs(signal(outcome.result)), axis=1)
+        ax.semilogy(outcome.result.t, np.maximum(worst, floor), label=LABELS[outcome.name],
+                    **_style(index, outcome.name))
+    for kind, value, label in marks:
+        (ax.axvline if kind == "t" else ax.axhline)(value, color="0.4", ls=":" if kind == "t" else "--", lw=0.9,
+                                                    label=label)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel(ylabel)
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    return fig
+
+
+def errors_figure(comparison, *, title="Tracking error on the scenario's plant, worst joint"):
+    """max_i |e_i(t)| of each controller on a log scale, the settle time dotted."""
+    return _worst_joint_figure(comparison, lambda r: r.error, title=title, ylabel="max |e_i| (rad, log)",
+                               floor=1e-12, marks=[("t", comparison.scenario.settle_time, "settle time")])
+
+
+def torques_figure(comparison, *, title="Torque on the scenario's plant, largest joint"):
+    """max_i |tau_i(t)| of each controller on a log scale, the torque limit dashed."""
+    limit = comparison.scenario.options.torque_limit
+    marks = [] if limit is None else [("tau", max(limit), "torque limit")]
+    return _worst_joint_figure(comparison, lambda r: r.tau, title=title, ylabel="max |τ_i| (N m, log)",
+                               floor=1e-6, marks=marks)
+
+
+def spread_figure(comparison, *, title="Over the perturbation sweep: error after settling against peak torque"):
+    """Each sweep plant a marker, each controller a colour; the scenario's own plant a star."""
+    fig, ax = plt.subplots(figsize=(8.0, 4.2))
+    fig.suptitle(title, fontsize=11)
+    for index, outcome in enumerate(comparison.outcomes):
+        if outcome.figures is None:
+            continue
+        style = _style(index, outcome.name)
+        points = np.array([(f.peak_torque, f.max_error_after_settle) for f in outcome.sweep], dtype=float)
+        good = np.all(np.isfinite(points), axis=1) & (points[:, 1] > 0) if len(points) else np.zeros(0, bool)
+        ax.scatter(points[good, 0], points[good, 1], s=22, color=style["color"], alpha=0.7, label=LABELS[outcome.name])
+        own = outcome.figures
+        if np.isfinite(own.peak_torque) and own.max_error_after_settle > 0:
+            ax.plot(own.peak_torque, own.max_error_after_settle, marker="*", ms=13, color=style["color"], ls="")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("peak |τ| (N m, log)")
+    ax.set_ylabel("max |e| after settling (rad, log)")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=7, ncol=2, title="dots: sweep plants; stars: the scenario's plant", title_fontsize=7)
+    fig.tight_layout()
+    return fig
