@@ -33,6 +33,16 @@ def _shape(values: tuple[np.ndarray, ...], scalar: bool) -> tuple[np.ndarray, np
     return tuple(v[0] if scalar else v for v in values)  # type: ignore[return-value]
 
 
+def quintic_time_law(tau: np.ndarray, duration: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``s = 10 tau^3 - 15 tau^4 + 6 tau^5`` and its time derivatives, ``tau`` clipped to [0, 1]."""
+    tau = np.clip(tau, 0.0, 1.0)
+    moving = (tau > 0.0) & (tau < 1.0)
+    s = tau**3 * (10.0 - 15.0 * tau + 6.0 * tau**2)
+    ds = np.where(moving, 30.0 * tau**2 * (1.0 - tau) ** 2, 0.0) / duration
+    dds = np.where(moving, 60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau), 0.0) / duration**2
+    return s, ds, dds
+
+
 @dataclass(frozen=True)
 class CosineReference:
     """``q_i(t) = amplitude_i cos(omega_i t) + offset_i`` (the dissertation's, sec. 4.2).
@@ -119,10 +129,6 @@ class QuinticReference:
 
     def evaluate(self, t):
         tt, scalar = _times(t)
-        tau = np.clip((tt - self.t_start) / self.duration, 0.0, 1.0)
-        moving = (tau > 0.0) & (tau < 1.0)
-        s = tau**3 * (10.0 - 15.0 * tau + 6.0 * tau**2)
-        ds = np.where(moving, 30.0 * tau**2 * (1.0 - tau) ** 2, 0.0) / self.duration
-        dds = np.where(moving, 60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau), 0.0) / self.duration**2
+        s, ds, dds = quintic_time_law((tt - self.t_start) / self.duration, self.duration)
         span = np.asarray(self.goal) - np.asarray(self.start)
         return _shape((np.asarray(self.start) + span * s, span * ds, span * dds), scalar)
