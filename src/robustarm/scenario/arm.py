@@ -16,6 +16,7 @@ from ..simulate.closed_loop import SimulationOptions
 from ..trajectories import ConstantReference, CosineReference, QuinticReference, Reference
 from . import robots
 from .compare import CompareSettings, parse_compare
+from .task import TASK_TYPES, task_reference
 from ._tables import NUMBER, ScenarioError, Table, vector
 
 
@@ -154,7 +155,7 @@ def _reference(table: Table) -> Reference:
                                        t_start=table.get("t_start", 0.0)),
     }
     if kind not in builders:
-        raise table.error(f"unknown type {kind!r}; expected one of {sorted(builders)}", "type")
+        raise table.error(f"unknown type {kind!r}; expected one of {sorted(builders) + list(TASK_TYPES)}", "type")
     reference = builders[kind]()
     table.finish()
     return reference
@@ -223,11 +224,15 @@ def parse_arm_scenario(data: Mapping[str, Any], *, source: str = "<scenario>") -
     true_plant, plant_effects = _perturbed(source, plant, true_base)
     spec = _spec(Table(source, "controller", data.get("controller")), n)
     ref_table = Table(source, "reference", data.get("reference"))
-    reference = _reference(ref_table)
-    if reference.n_joints != n:
-        raise ref_table.error(f"expected {n} entries per vector (one per joint), got {reference.n_joints}")
-    q_ref, qdot_ref, _ = reference.evaluate(0.0)
     initial = Table(source, "initial", data.get("initial"), required=False)
+    if ref_table.data.get("type") in TASK_TYPES:  # a Cartesian path starts from the arm's initial pose
+        q0 = vector(initial, "q", n)
+        reference = task_reference(ref_table, nominal, q0)
+    else:
+        reference = _reference(ref_table)
+        if reference.n_joints != n:
+            raise ref_table.error(f"expected {n} entries per vector (one per joint), got {reference.n_joints}")
+    q_ref, qdot_ref, _ = reference.evaluate(0.0)
     q0, qdot0 = vector(initial, "q", n, q_ref), vector(initial, "qdot", n, qdot_ref)
     initial.finish()
     options, settle, sim_effects = _options(Table(source, "simulation", data.get("simulation")), n)
@@ -238,6 +243,10 @@ def parse_arm_scenario(data: Mapping[str, Any], *, source: str = "<scenario>") -
     if effects.engine != "reference" and not isinstance(nominal, (PlanarArm, SeedTwoLinkArm)):
         raise ScenarioError(f"{source}: [simulation] engine: the batched engine simulates planar and seed arms; "
                             f"a {type(nominal).__name__} needs engine = 'reference'")
+    if effects.engine != "reference" and not isinstance(reference, (CosineReference, ConstantReference,
+                                                                    QuinticReference)):
+        raise ScenarioError(f"{source}: [simulation] engine: the batched engine follows cosine, constant and "
+                            f"quintic joint references; a Cartesian path needs engine = 'reference'")
     compare = parse_compare(Table(source, "compare", data.get("compare"), required=False))
     return Scenario(nominal=nominal, plant=true_plant, spec=spec, reference=reference, q0=q0, qdot0=qdot0,
                     options=options, settle_time=settle, source=source, data=dict(data), effects=effects,

@@ -1,0 +1,101 @@
+"""Cartesian references in scenario files: ``[reference] type = "line" | "circle" | "via_points"``.
+
+::
+
+    [reference]
+    type = "line"
+    goal = [0.5, 0.2, 0.4]          # m; 2 entries for a planar arm's (x, y)
+    start = [...]                   # optional: default the end effector at [initial] q
+    duration = 3.0                  # s, quintic time law
+    t_start = 0.0
+    orientation = "hold"            # optional: keep the end effector's orientation
+
+    type = "circle"                 # starts at the end effector at [initial] q
+    center = [0.4, 0.0, 0.4]        # m; moved along the normal into the plane through the start
+    normal = [0.0, 0.0, 1.0]        # 3-D only (default z)
+    duration = 4.0
+    turns = 1.0
+    profile = "quintic"             # or "constant" (constant speed)
+
+    type = "via_points"             # from the end effector at [initial] q at t = 0
+    points = [[...], [...], ...]    # m, the points after the start
+    times = [1.5, 3.0]              # s, one per point, increasing
+    profile = "smooth"              # or "stop" (rest at each point)
+
+Each becomes a :class:`~robustarm.task_space.TaskSpaceReference` through the
+inverse kinematics of the controller's model; ``[initial] q`` is required.
+A path that leaves the workspace, meets a singularity or a joint limit is a
+:class:`ScenarioError` naming the time and the point.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._tables import NUMBER, ScenarioError, Table, vector
+
+TASK_TYPES = ("line", "circle", "via_points")
+COMMON = ("type", "orientation", "samples_per_second")
+
+
+def _tip(model, q0: np.ndarray, dimension: int) -> np.ndarray:
+    return model.link_frames(q0)[-1][:dimension, 3].copy()
+
+
+def _dimension(table: Table, key: str) -> int:
+    value = table.data.get(key)
+    length = len(value[0]) if key == "points" and isinstance(value, list) and value and isinstance(value[0], list) \
+        else (len(value) if isinstance(value, list) else 0)
+    if length not in (2, 3):
+        raise table.error(f"expected 2 (x, y) or 3 (x, y, z) coordinates in m, got {value!r}", key)
+    return length
+
+
+def task_reference(table: Table, model, q0: np.ndarray):
+    """The ``[reference]`` of a Cartesian path as a joint reference for ``model`` from ``q0``."""
+    from ..kinematics import KinematicModel
+    from ..task_space import CirclePath, LinePath, PathError, TaskSpaceReference, ViaPointPath
+
+    kind = table.get("type", kind=str)
+    if not isinstance(model, KinematicModel):
+        raise table.error(f"a {kind} path needs an arm whose kinematics robustarm knows; "
+                          f"got {type(model).__name__}", "type")
+    orientation = table.get("orientation", None, kind=str)
+    if orientation not in (None, "hold"):
+        raise table.error(f"expected 'hold' (or no key for position only), got {orientation!r}", "orientation")
+    rate = table.get("samples_per_second", 200.0, kind=NUMBER)
+    if kind == "line":
+        dim = _dimension(table, "goal")
+        start = vector(table, "start", dim, _tip(model, q0, dim), per=" (coordinates, m)")
+        path = table.build(LinePath, start=tuple(start.tolist()),
+                           goal=tuple(vector(table, "goal", dim, per=" (coordinates, m)").tolist()),
+                           duration=table.get("duration"), t_start=table.get("t_start", 0.0))
+    elif kind == "circle":
+        dim = _dimension(table, "center")
+        options = {"duration": table.get("duration"), "turns": table.get("turns", 1.0, kind=NUMBER),
+                   "t_start": table.get("t_start", 0.0), "profile": table.get("profile", "quintic", kind=str)}
+        start, center = _tip(model, q0, dim), vector(table, "center", dim, per=" (coordinates, m)")
+        if "normal" in table.data:
+            normal = vector(table, "normal", 3, per=" (x, y, z)")
+            options["normal"] = tuple(normal.tolist())
+            if dim == 3 and np.linalg.norm(normal) > 0:  # the circle's plane passes through the start
+                unit = normal / np.linalg.norm(normal)
+                center = center - np.dot(center - start, unit) * unit
+        path = table.build(CirclePath.starting_at, start=tuple(start.tolist()), center=tuple(center.tolist()),
+                           **options)
+    else:
+        dim = _dimension(table, "points")
+        points = table.get("points", kind=list)
+        for i, point in enumerate(points):
+            if not isinstance(point, list) or len(point) != dim:
+                raise table.error(f"expected {dim} coordinates (m) like points[0], got {point!r}", f"points[{i}]")
+        times = vector(table, "times", len(points), per=" (one per point, s)")
+        path = table.build(ViaPointPath, points=(tuple(_tip(model, q0, dim).tolist()), *map(tuple, points)),
+                           times=(0.0, *times.tolist()), profile=table.get("profile", "smooth", kind=str))
+    table.finish()
+    try:
+        return TaskSpaceReference(model, path, q0, orientation=orientation, samples_per_second=rate)
+    except PathError as exc:
+        raise ScenarioError(f"{table.source}: [reference] {exc}") from None
+    except (ValueError, TypeError) as exc:
+        raise table.error(str(exc)) from None
