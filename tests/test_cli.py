@@ -103,8 +103,17 @@ def test_reproduce_writes_report_and_results(capsys, tmp_path):
     assert ch5["lmi"]["certificate"]["holds"] is True
     for name in ("fig_verify_pole_cloud.png", "fig_verify_bound_use.png", "fig_pareto.png",
                  "fig_2_5_pid_step.png", "fig_3_2_open_loop.png", "fig_3_3_state_feedback.png",
-                 "fig_3_4_integral.png", "fig_3_5_6_noise.png", "fig_3_noise_vs_poles.png"):
+                 "fig_3_4_integral.png", "fig_3_5_6_noise.png", "fig_3_noise_vs_poles.png",
+                 "fig_alternatives_errors.png", "fig_puma560_dh.png", "fig_ur5_circle.png", "fig_ur5_motion.gif"):
         assert (tmp_path / "rep" / name).exists(), name
+    # Issue 6: chapter 1's alternatives run, and the design on general arms through Pinocchio.
+    alternatives = {c["name"]: c for c in results["alternatives"]["controllers"]}
+    assert set(alternatives) == {"pid", "pd_gravity", "computed_torque", "adaptive", "sliding_mode", "robust"}
+    assert all(c["figures"]["status"] == "success" for c in alternatives.values())
+    arms = results["general_arms"]
+    assert all(v < 1e-12 for v in arms["pinocchio_against_planar"].values())  # round-off: the same physics
+    assert all(a["certificate_holds"] and a["metrics"]["status"] == "success" for a in arms["arms"].values())
+    assert "data:image/gif;base64," in html
 
 
 def _edit(old: str, new: str) -> str:

@@ -12,9 +12,11 @@ from robustarm import PlanarArm, ScaledArm, SeedTwoLinkArm, load_scenario
 from robustarm.report.reproduce import seed_scenario
 
 
-def test_packaged_campaign_scenario_is_the_one_in_scenarios():
-    packaged = resources.files("robustarm.data").joinpath("seed_two_link_campaign.toml").read_text()
-    assert packaged == (SCENARIOS / "seed_two_link_campaign.toml").read_text()
+@pytest.mark.parametrize("name", ["seed_two_link_campaign.toml", "seed_two_link_compare.toml", "puma560_dh.toml",
+                                  "ur5_circle.toml", "planar_two_link_via_points.toml"])
+def test_packaged_scenarios_are_the_ones_in_scenarios(name):
+    packaged = resources.files("robustarm.data").joinpath(name).read_text()
+    assert packaged == (SCENARIOS / name).read_text()
 
 
 def test_packaged_seed_scenario_is_the_one_in_scenarios():

@@ -17,7 +17,18 @@ from .analysis import (
     verify_design,
     verify_gain,
 )
-from .control import ComputedTorqueLaw, ControlLaw, PidController
+from .control import (
+    ComputedTorqueLaw,
+    ControlLaw,
+    IndependentJointPid,
+    PdGravityLaw,
+    PidController,
+    SlidingModeLaw,
+    SlotineLiAdaptiveLaw,
+    StatefulControlLaw,
+    tune_controllers,
+)
+from .controller_comparison import ControllerComparison, compare_controllers
 from .design import (
     PoleClusteringCertificate,
     PoleClusteringDesign,
@@ -35,9 +46,12 @@ from .design import (
 from .design.pid_adjust import PidAdjustment, adjust_pid
 from .design.lmi_strip import LmiDesign, LmiStripSpec, design_lmi_strip
 from .jobs import ScenarioRun, design_scenario, run_scenario
+from .kinematics import DhChain, DhLink, KinematicModel, forward_kinematics
+from .kinematics.ik import IkResult, inverse_kinematics
 from .models import (
     ArmModel,
     DcMotorJoint,
+    PinocchioArm,
     PlanarArm,
     ScaledArm,
     SeedTwoLinkArm,
@@ -58,6 +72,7 @@ from .simulate import (
     simulate_state_feedback,
 )
 from .trajectories import ConstantReference, CosineReference, QuinticReference, Reference
+from .task_space import CirclePath, LinePath, PathError, TaskSpaceReference, ViaPointPath
 
 try:
     __version__ = _metadata.version("robustarm")
@@ -66,21 +81,32 @@ except _metadata.PackageNotFoundError:  # running from a source tree
 
 __all__ = [
     "ArmModel",
+    "CirclePath",
     "ComputedTorqueLaw",
     "ConstantReference",
     "ControlLaw",
+    "ControllerComparison",
     "CosineReference",
     "DcMotorJoint",
+    "DhChain",
+    "DhLink",
+    "IkResult",
+    "IndependentJointPid",
     "JointRun",
     "JointScenario",
+    "KinematicModel",
+    "LinePath",
     "LmiDesign",
     "LmiRun",
     "LmiStripSpec",
     "OptimizedDesign",
+    "PathError",
+    "PdGravityLaw",
     "PidAdjustment",
     "PidController",
     "PidDesign",
     "PidGains",
+    "PinocchioArm",
     "PlanarArm",
     "PlantBoundUse",
     "PoleClusteringCertificate",
@@ -96,19 +122,27 @@ __all__ = [
     "SimulationOptions",
     "SimulationResult",
     "SisoResult",
+    "SlidingModeLaw",
+    "SlotineLiAdaptiveLaw",
     "StateFeedbackDesign",
+    "StatefulControlLaw",
     "StepMetrics",
+    "TaskSpaceReference",
     "TrackingMetrics",
     "VerificationResult",
+    "ViaPointPath",
     "adjust_pid",
+    "compare_controllers",
     "design_joint",
     "design_lmi_strip",
     "design_pole_clustering",
     "design_scenario",
     "error_dynamics",
     "forward_dynamics",
+    "forward_kinematics",
     "hinf_norm",
     "inverse_dynamics",
+    "inverse_kinematics",
     "load_scenario",
     "optimize_lmi",
     "optimize_strip",
@@ -124,6 +158,7 @@ __all__ = [
     "step_metrics",
     "tracking_metrics",
     "transfer_function_plant",
+    "tune_controllers",
     "tune_reaction_curve",
     "tune_ultimate",
     "ultimate_gain",

@@ -27,10 +27,13 @@ def _worst_joint_figure(comparison, signal, *, title, ylabel, floor, marks):
     """``max_i |signal_i(t)|`` of each controller on a log scale, with horizontal/vertical ``marks``."""
     fig, ax = plt.subplots(figsize=(8.0, 3.8))
     fig.suptitle(title, fontsize=11)
+    top = floor
     for index, outcome in _ran(comparison):
         worst = np.max(np.abs(signal(outcome.result)), axis=1)
+        top = max(top, float(np.max(worst)))
         ax.semilogy(outcome.result.t, np.maximum(worst, floor), label=LABELS[outcome.name],
                     **_style(index, outcome.name))
+    ax.set_ylim(bottom=max(floor, 1e-4 * top))  # four decades below the largest: the start transient off-scale
     for kind, value, label in marks:
         (ax.axvline if kind == "t" else ax.axhline)(value, color="0.4", ls=":" if kind == "t" else "--", lw=0.9,
                                                     label=label)

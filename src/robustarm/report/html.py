@@ -10,8 +10,10 @@ from dataclasses import dataclass, field
 @dataclass(frozen=True)
 class Figure:
     png: bytes
+    """The image's bytes: PNG, or another format named by ``mime`` (an animated GIF)."""
     caption: str
     filename: str
+    mime: str = "image/png"
 
 
 @dataclass(frozen=True)
@@ -56,7 +58,7 @@ code{background:#f1f4f6;padding:0 .25em;border-radius:3px}
 def _item(item: Table | Figure) -> str:
     if isinstance(item, Figure):
         data = base64.b64encode(item.png).decode("ascii")
-        return (f'<figure><img alt="{html.escape(item.caption)}" src="data:image/png;base64,{data}">'
+        return (f'<figure><img alt="{html.escape(item.caption)}" src="data:{item.mime};base64,{data}">'
                 f"<figcaption>{html.escape(item.caption)}</figcaption></figure>")
     head = "".join(f"<th>{html.escape(h)}</th>" for h in item.header)
     body = []

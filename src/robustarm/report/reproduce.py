@@ -13,11 +13,13 @@ from .chapter2 import chapter2
 from .chapter3 import chapter3
 from .chapter4 import chapter4, seed_scenario
 from .campaign_section import campaign_section
+from .general_arms import alternatives, general_arms
 from .robustness import robustness
 
 __all__ = ["reproduce", "seed_scenario"]
 
-CHAPTERS = (("2", chapter2), ("3", chapter3), ("4", chapter4), ("5", robustness), ("campaign", campaign_section))
+CHAPTERS = (("2", chapter2), ("3", chapter3), ("4", chapter4), ("5", robustness), ("campaign", campaign_section),
+            ("alternatives", alternatives), ("general_arms", general_arms))
 
 
 def reproduce(out_dir: str | Path, *, progress=print) -> Path:
