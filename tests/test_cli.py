@@ -110,6 +110,11 @@ def test_reproduce_writes_report_and_results(capsys, tmp_path):
     alternatives = {c["name"]: c for c in results["alternatives"]["controllers"]}
     assert set(alternatives) == {"pid", "pd_gravity", "computed_torque", "adaptive", "sliding_mode", "robust"}
     assert all(c["figures"]["status"] == "success" for c in alternatives.values())
+    after = {name: c["figures"]["max_error_after_settle"] for name, c in alternatives.items()}
+    # README's claims: the robust law at 2.4e-3 rad mid-field; PID and sliding mode tighter; PD + gravity worst.
+    assert after["robust"] == pytest.approx(2.4e-3, rel=0.05)
+    assert after["pid"] < after["robust"] and after["sliding_mode"] < after["robust"]
+    assert max(after, key=after.get) == "pd_gravity"
     arms = results["general_arms"]
     assert all(v < 1e-12 for v in arms["pinocchio_against_planar"].values())  # round-off: the same physics
     assert all(a["certificate_holds"] and a["metrics"]["status"] == "success" for a in arms["arms"].values())
