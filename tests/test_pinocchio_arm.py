@@ -358,6 +358,40 @@ def test_small_urdf_defaults_and_gravity(tmp_path):
     assert locked.n_joints == 1 and locked.joint_names == ("shoulder",)
 
 
+def test_dh_built_and_urdf_built_two_link_arms_agree(tmp_path):
+    # The same distributed-mass arm written both ways: the URDF's link frames sit at the joints, the standard
+    # DH frames at the link tips (a1 = 1 m; a2 = 0.8 m is an arbitrary tip), so the DH centres of mass are the
+    # URDF's shifted by -a along x, and the inertia axes coincide (alpha = 0).
+    path = tmp_path / "two_link.urdf"
+    path.write_text(TWO_LINK_URDF.format(elbow="revolute"))
+    urdf = PinocchioArm.from_urdf(path, gravity=(0.0, -9.81, 0.0))
+    chain = DhChain((DhLink(a=1.0, mass=2.0, com=(-0.5, 0.0, 0.0), inertia=(0.01, 0.1, 0.1)),
+                     DhLink(a=0.8, mass=1.0, com=(-0.4, 0.0, 0.0), inertia=(0.005, 0.05, 0.05))))
+    dh = PinocchioArm.from_dh(chain, gravity=(0.0, -9.81, 0.0))
+    rng = np.random.default_rng(6)
+    for _ in range(20):
+        q, qdot = rng.uniform(-1.5, 1.5, 2), rng.uniform(-2.0, 2.0, 2)
+        np.testing.assert_allclose(dh.mass_matrix(q), urdf.mass_matrix(q), **ALGORITHMS)
+        np.testing.assert_allclose(dh.coriolis(q, qdot), urdf.coriolis(q, qdot), **ALGORITHMS)
+        np.testing.assert_allclose(dh.gravity(q), urdf.gravity(q), **ALGORITHMS)
+        # The elbow: URDF joint frame 2 and DH frame 1 share their origin.
+        np.testing.assert_allclose(dh.link_frames(q)[1][:3, 3], urdf.link_frames(q)[2][:3, 3], **FRAMES)
+
+
+def test_ur5_urdf_is_its_published_dh_table(ur5):
+    # Universal Robots' published standard DH parameters of the UR5 (d1 = 0.089159, a2 = -0.425,
+    # a3 = -0.39225, d4 = 0.10915, d5 = 0.09465, d6 = 0.0823 m); the URDF's base_link is the DH base turned by
+    # pi about z, and tool0 is the DH flange frame. The URDF lists the same decimals, so they agree to round-off.
+    chain = DhChain(tuple(DhLink(a=a, d=d, alpha=alpha) for a, d, alpha in zip(
+        (0.0, -0.425, -0.39225, 0.0, 0.0, 0.0), (0.089159, 0.0, 0.0, 0.10915, 0.09465, 0.0823),
+        (np.pi / 2, 0.0, 0.0, np.pi / 2, -np.pi / 2, 0.0))), base=np.diag([-1.0, -1.0, 1.0, 1.0]))
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        q = rng.uniform(-np.pi, np.pi, 6)
+        np.testing.assert_allclose(ur5.link_frames(q)[-1], chain.forward_kinematics(q), rtol=0, atol=1e-10)
+        np.testing.assert_allclose(ur5.jacobian(q), chain.jacobian(q), rtol=0, atol=1e-10)
+
+
 def test_bare_model_needs_joint_frames_and_a_known_end_effector():
     model = pin.Model()
     joint = model.addJoint(0, pin.JointModelRZ(), pin.SE3.Identity(), "hinge")
