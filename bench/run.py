@@ -8,6 +8,9 @@
    batch of 1000 perturbed plants), robustarm's adaptive reference path,
    SciPy ``solve_ivp`` (RK45, LSODA, Radau) and python-control's
    ``input_output_response`` on the same right-hand side.
+3. General arms (bench/general_arms.py): DH and Pinocchio kinematics, the
+   UR5's dynamics per call against Pinocchio's own calls, IK, and a UR5
+   closed loop.
 
 Writes bench/results.md and bench/results.json (date, machine, versions) and
 prints the table. Run: make bench
@@ -130,6 +133,9 @@ def main() -> None:
 
     scenario = ra.load_scenario(ROOT / "scenarios" / "seed_two_link.toml")
     rows = design_rows(scenario) + simulation_rows(scenario, progress)
+    from general_arms import general_rows  # bench/ is on sys.path when run as a script
+
+    general = general_rows(progress)
     now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     machine = (f"{platform.machine()} ({os.cpu_count()} cores), {platform.platform()}; Python "
                f"{platform.python_version()}, robustarm {ra.__version__}, NumPy {np.__version__}, SciPy "
@@ -139,9 +145,15 @@ def main() -> None:
              "against Radau at rtol 1e-12. Times are per simulation, best of a few warm runs.", "",
              "| case | time (ms) | max \\|Δq\\| (rad) |", "| --- | ---: | ---: |"]
     lines += [f"| {name} | {seconds * 1e3:.3f} | {'' if e is None else f'{e:.1e}'} |" for name, seconds, e in rows]
+    lines += ["", "## General arms", "",
+              "Per call at one random state (best of 5 loops), against Pinocchio's own calls; the difference column "
+              "is the largest entry-wise difference from the peer's result (for IK: the position error, m).", "",
+              "| case | time (µs) | max difference |", "| --- | ---: | ---: |"]
+    lines += [f"| {name} | {seconds * 1e6:.1f} | {'' if e is None else f'{e:.1e}'} |" for name, seconds, e in general]
     (HERE / "results.md").write_text("\n".join(lines) + "\n")
     (HERE / "results.json").write_text(json.dumps({"created": now, "machine": machine, "rows": [
-        {"case": name, "seconds": seconds, "max_q_error": e} for name, seconds, e in rows]}, indent=2) + "\n")
+        {"case": name, "seconds": seconds, "max_q_error": e} for name, seconds, e in rows], "general_arms": [
+        {"case": name, "seconds": seconds, "max_difference": e} for name, seconds, e in general]}, indent=2) + "\n")
     print("\n".join(lines))
 
 
