@@ -92,6 +92,6 @@ def general_rows(progress) -> list[tuple[str, float, float | None]]:
     law = ra.ComputedTorqueLaw(scenario.nominal, design.K)
     run = lambda: ra.simulate(scenario.plant, law, scenario.reference, scenario.q0, scenario.qdot0,  # noqa: E731
                               scenario.options)
-    rows.append(("UR5 circle, 5 s closed loop, robust law: robustarm.simulate (LSODA, rtol 1e-7)",
+    rows.append(("UR5 circle, 5 s closed loop, robust law: robustarm.simulate (Radau, rtol 1e-7)",
                  per_call(run, calls=1, repeat=3), None))
     return rows

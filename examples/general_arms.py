@@ -25,7 +25,7 @@ spec = ra.PoleClusteringSpec(n_joints=6, delta_f=0.5, delta_e=40.0, delta=0.1, a
 design = ra.design_pole_clustering(spec)
 law = ra.ComputedTorqueLaw(ur5, design.K)
 true_arm = ra.ScaledArm(ur5, mass_error=0.4, coriolis_error=0.2, gravity_error=0.2)
-run = ra.simulate(true_arm, law, reference, q0, np.zeros(6), ra.SimulationOptions(t_final=5.0, method="LSODA"))
+run = ra.simulate(true_arm, law, reference, q0, np.zeros(6), ra.SimulationOptions(t_final=5.0))
 metrics = ra.tracking_metrics(run, settle_time=1.0)
 tip = np.array([ra.forward_kinematics(ur5, q)[:3, 3] for q in run.q])
 tip_ref = np.array([ra.forward_kinematics(ur5, q)[:3, 3] for q in run.q_ref])

@@ -141,3 +141,27 @@ def test_quintic_starts_and_ends_at_rest():
 def test_options_validation(kwargs, message):
     with pytest.raises(ValueError, match=message):
         SimulationOptions(**kwargs)
+
+
+@pytest.mark.parametrize("method", ["Radau", "BDF"])
+def test_implicit_solvers_integrate_an_adaptive_law_with_unidentifiable_parameters(method):
+    # The UR5's first-body mass (and its other parameters but I_zz) never enters the regressor, so
+    # d(rhs)/d(theta_hat[0]) is identically zero. SciPy's num_jac multiplied that column's probe step by 10
+    # at every Jacobian until theta_hat[0] + step left the 1e6 divergence bound: Radau stopped "diverged"
+    # near t = 1.17 s and BDF near t = 2.46 s on a smooth run. The bounded RADAU5 step does not grow.
+    pytest.importorskip("pinocchio")
+    pytest.importorskip("example_robot_data")
+    from robustarm.control.tuning import tune_controllers
+
+    scenario = load_scenario(SCENARIOS / "ur5_circle.toml")
+    design = design_pole_clustering(scenario.spec)
+    law = tune_controllers(scenario.nominal, design.K, scenario.reference, scenario.q0, names=("adaptive",),
+                           horizon=5.0)["adaptive"]
+    assert np.all(law.regressor_model.regressor(scenario.q0, scenario.q0, scenario.q0, scenario.q0)[:, 0] == 0.0)
+    t_final = 1.3 if method == "Radau" else 2.6
+    options = dataclasses.replace(scenario.options, method=method, t_final=t_final)
+    result = simulate(scenario.nominal, law, scenario.reference, scenario.q0, scenario.qdot0, options)
+    assert result.ok, result.message
+    assert result.t[-1] == pytest.approx(t_final)
+    assert np.max(np.abs(result.error)) < 1e-6
+    np.testing.assert_array_equal(result.controller_state[:, 0], law.theta0[0])

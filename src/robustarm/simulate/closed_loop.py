@@ -30,6 +30,33 @@ METHODS = {
 
 SUCCESS, DIVERGED, MAX_EVALUATIONS, SOLVER_FAILED = "success", "diverged", "max_evaluations", "solver_failed"
 
+_TAKES_JACOBIAN = ("Radau", "BDF")
+"""Solvers given :func:`_forward_difference_jacobian` instead of SciPy's ``num_jac``."""
+
+
+def _forward_difference_jacobian(fun, t: float, y: np.ndarray, f: np.ndarray) -> np.ndarray:
+    """``d fun / d y`` at ``(t, y)`` by forward differences, ``f = fun(t, y)``.
+
+    Column ``j`` uses the step ``sqrt(eps max(1e-5, |y_j|))`` of Hairer and
+    Wanner's RADAU5: fixed by the state, so it never grows. SciPy's
+    ``num_jac`` (Radau's and BDF's default) instead multiplies a column's
+    step by 10 at every Jacobian evaluation while the column's difference
+    stays at round-off level, without bound; a column that is identically
+    zero never stops growing. A stateful law has such columns -- e.g. the
+    Slotine-Li estimate of a parameter the regressor never sees (a UR5's
+    first-body mass: Pinocchio's regressor columns 0-8 are zero) -- and the
+    probe ``y_j + step`` then leaves the divergence bound (1e6 after 15
+    Jacobians) or overflows, stopping a run whose solution is smooth.
+    """
+    step = np.sqrt(np.finfo(float).eps * np.maximum(1e-5, np.abs(y)))
+    step = (y + step) - y  # the increment actually applied
+    jac = np.empty((f.size, y.size))
+    for j in range(y.size):
+        probe = y.copy()
+        probe[j] += step[j]
+        jac[:, j] = (fun(t, probe) - f) / step[j]
+    return jac
+
 
 @dataclass(frozen=True)
 class SimulationOptions:
@@ -177,6 +204,7 @@ def simulate(plant: ArmModel, law: ControlLaw, reference: Reference, q0, qdot0,
         return (tau if limit is None else np.clip(tau, -limit, limit)), zdot
 
     evaluations = 0
+    last = [None, None, None]  # t, y, rhs(t, y) of the latest evaluation
 
     def rhs(t, y):
         nonlocal evaluations
@@ -186,15 +214,27 @@ def simulate(plant: ArmModel, law: ControlLaw, reference: Reference, q0, qdot0,
         if not np.all(np.isfinite(y)) or np.max(np.abs(y)) > options.divergence_bound:
             raise _Stop(DIVERGED, f"state left |x| <= {options.divergence_bound:g} near t = {t:.6g} s")
         tau, zdot = torque_and_rate(t, y)
-        return np.concatenate([y[n:2 * n], forward_dynamics(plant, y[:n], y[n:2 * n], tau), zdot])
+        value = np.concatenate([y[n:2 * n], forward_dynamics(plant, y[:n], y[n:2 * n], tau), zdot])
+        last[:] = t, np.array(y, dtype=float), value.copy()
+        return value
+
+    def jacobian(t, y):
+        # Radau and BDF ask for J at the state they just evaluated; reuse that value.
+        y = np.asarray(y, dtype=float)
+        if last[0] == t and np.array_equal(last[1], y):
+            f = last[2]
+        else:
+            f = rhs(t, y)
+        return _forward_difference_jacobian(rhs, t, y, f)
 
     t_out = options.output_times()
     states = np.empty((len(t_out), 2 * n + z0.size))
     states[0] = np.concatenate([q0, qdot0, z0])
     filled, status, message = 1, SUCCESS, "reached t_final"
     try:
+        extra = {"jac": jacobian} if options.method in _TAKES_JACOBIAN else {}
         solver = METHODS[options.method](rhs, 0.0, states[0].copy(), options.t_final,
-                                         rtol=options.rtol, atol=options.atol)
+                                         rtol=options.rtol, atol=options.atol, **extra)
         while solver.status == "running":
             failure = solver.step()
             if solver.status == "failed":
