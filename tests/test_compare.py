@@ -162,3 +162,40 @@ def test_compare_settings_defaults_are_every_controller_and_the_dissertations_co
     settings = CompareSettings()
     assert settings.controllers[-1] == "robust" and len(settings.controllers) == 6
     assert (0.4, 0.2, 0.2) in settings.sweep and (0.0, 0.0, 0.0) in settings.sweep
+
+
+def test_cli_compare_exits_1_when_a_run_stops_early(capsys, tmp_path):
+    path = _short(tmp_path, t_final=1.0, sweep="[[0.0, 0.0, 0.0]]")
+    path.write_text(path.read_text().replace("t_final = 1.0", "t_final = 1.0\nmax_rhs_evaluations = 50"))
+    code, out, err = run_cli(capsys, "compare", path, "--controllers", "pid,robust", "--json")
+    data = json.loads(out)
+    assert code == 1 and "runs stopped early for: pid, robust" in err
+    assert data["controllers"][0]["figures"]["status"] == "max_evaluations"
+
+
+@pytest.mark.parametrize("argv, message", [
+    (("--controllers", "pid,pid"), "controllers: expected each name once, got ['pid', 'pid']"),
+    (("--animate",), "--animate: expected --out DIR"),
+])
+def test_cli_compare_argument_errors(capsys, tmp_path, argv, message):
+    code, out, err = run_cli(capsys, "compare", _short(tmp_path), *argv)
+    assert code == 2 and message in err and err.count("\n") == 1
+
+
+def test_results_record_the_tuned_gains_and_the_controllers_run(capsys, tmp_path):
+    path = _short(tmp_path, t_final=0.5, sweep="[[0.0, 0.0, 0.0]]")
+    code, out, err = run_cli(capsys, "compare", path, "--controllers", "pid,sliding_mode", "--json")
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["settings"]["controllers"] == ["pid", "sliding_mode"]
+    pid, smc = (c["gains"] for c in data["controllers"])
+    # The rule's PID on joint i: kp = 3 omega^2 J, ki = omega^3 J, kd = 3 omega J; so kp^2 = 3 ki kd exactly.
+    np.testing.assert_allclose(np.square(pid["kp"]), 3.0 * np.multiply(pid["ki"], pid["kd"]), rtol=1e-12)
+    assert {"lam", "k", "phi"} <= set(smc)
+
+
+def test_the_scenarios_own_plant_in_the_sweep_is_not_run_twice(tmp_path):
+    runs = []
+    scenario = load_scenario(_short(tmp_path, t_final=0.5, sweep="[[0.4, 0.2, 0.2], [0.0, 0.0, 0.0]]"))
+    compare_controllers(scenario, ["robust"], progress=runs.append)
+    assert len([r for r in runs if "compare: robust on" in r]) == 2  # the scenario's plant, then (0, 0, 0)

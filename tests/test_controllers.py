@@ -303,6 +303,17 @@ def _closed_loop_jacobian(plant, law, reference, t):
     return np.column_stack([(f(h) - f(-h)) / (2 * FD_STEP) for h in basis])
 
 
+def _rate(kd, q, qd, qdd):
+    """R = mean Y^T K_D^-1 Y with Y's columns the (exactly linear) mass derivatives of the planar arm's torque."""
+    R = np.zeros((2, 2))
+    for a, b, c in zip(q, qd, qdd):
+        base = inverse_dynamics(ARM, a, b, c)
+        Y = np.column_stack([inverse_dynamics(PlanarArm(tuple(np.array([2.0, 10.0]) + unit), (1.0, 1.0)), a, b, c)
+                             - base for unit in np.eye(2)])
+        R += Y.T @ np.linalg.solve(kd, Y) / len(q)
+    return R
+
+
 def test_tuned_gains_follow_the_stated_rule():
     K = robust_K()
     q0 = np.array([0.3, -0.7])
@@ -336,20 +347,22 @@ def test_tuned_gains_follow_the_stated_rule():
     assert np.all(actual_error <= bound * (1 + 1e-12))  # it does cover the dissertation's plant
     np.testing.assert_allclose(smc.phi, omega * SLIDING_PRECISION, **EXACT)
     np.testing.assert_allclose(smc.lam, np.diag(omega), **EXACT)
-    # Adaptive: Lambda, K_D = diag(omega J), theta_hat(0) = nominal masses, and gamma from
-    # R = mean Y^T K_D^-1 Y with Y's columns the (exactly linear) mass derivatives of tau.
+    # Adaptive: Lambda, K_D = diag(omega J), theta_hat(0) = nominal masses, and Gamma from
+    # R = mean Y^T K_D^-1 Y and the start's tracking energy.
     ad = laws["adaptive"]
     np.testing.assert_allclose(ad.lam, np.diag(omega), **EXACT)
     np.testing.assert_allclose(ad.kd, np.diag(omega * J), **EXACT)
     np.testing.assert_array_equal(ad.theta0, [2.0, 10.0])
-    R = np.zeros((2, 2))
-    for a, b, c in zip(q, qd, qdd):
-        base = inverse_dynamics(ARM, a, b, c)
-        Y = np.column_stack([inverse_dynamics(PlanarArm(tuple(np.array([2.0, 10.0]) + unit), (1.0, 1.0)), a, b, c)
-                             - base for unit in np.eye(2)])
-        R += Y.T @ np.linalg.solve(ad.kd, Y) / len(q)
-    np.testing.assert_allclose(ad.gamma, np.min(omega) / (10.0 * np.linalg.eigvalsh(R).max()) * np.eye(2),
-                               rtol=1e-10)
+    S = np.diag([2.0, 10.0])  # Gamma = gamma S^2, S = diag(|theta0|): both masses are above the 1e-3 floor
+    for start_q, start_qdot in ((q0, np.zeros(2)), tuple(np.array(v) for v in COSINE.evaluate(0.0)[:2])):
+        law = tune_controllers(ARM, K, COSINE, start_q, qdot0=start_qdot, names=["adaptive"])["adaptive"]
+        kd = np.diag(omega * np.diag(ARM.mass_matrix(start_q)))
+        rate_rule = np.min(omega) / (10.0 * np.linalg.eigvalsh(S @ _rate(kd, q, qd, qdd) @ S).max())
+        s0 = COSINE.evaluate(0.0)[1] - start_qdot + omega * (COSINE.evaluate(0.0)[0] - start_q)
+        energy = 0.5 * s0 @ ARM.mass_matrix(start_q) @ s0
+        drift_rule = 0.1**2 / (2 * energy) if energy > 0 else np.inf  # on the reference: s0 = 0, no drift bound
+        np.testing.assert_allclose(law.gamma, min(rate_rule, drift_rule) * S @ S, rtol=1e-10)
+    assert np.isinf(drift_rule)  # the second start is the reference's own state
     np.testing.assert_array_equal(laws["robust"].K, K)
     assert isinstance(laws["robust"], ComputedTorqueLaw)
 
@@ -363,7 +376,7 @@ def test_tuning_errors():
     assert set(tune_controllers(OpaqueArm(ARM), robust_K(), COSINE, q0, names=["pid", "robust"])) == {"pid", "robust"}
     with pytest.raises(ValueError, match="robust_K"):
         tune_controllers(ARM, np.ones((2, 2)), COSINE, q0)
-    with pytest.raises(ValueError, match="uncertainty"):
+    with pytest.raises(ValueError, match="reference: the model-error bound along it is zero on every joint"):
         tune_controllers(PlanarArm((1.0,), (1.0,), 0.0), stiffness_gain([1.0]), ConstantReference((0.0,)), [0.0],
                          names=["sliding_mode"])
     assert tune_controllers(ARM, robust_K(), COSINE, q0, names=["adaptive"], adaptation_gain=2.0)[
@@ -390,3 +403,41 @@ def test_law_argument_validation():
     full = PdGravityLaw(ARM, [[4.0, 1.0], [1.0, 3.0]], 2.0)
     tau = full.torque(0.0, np.zeros(2), np.zeros(2), np.array([1.0, 0.0]), np.zeros(2), np.zeros(2))
     np.testing.assert_allclose(tau, np.array([4.0, 1.0]) + ARM.gravity(np.zeros(2)), **EXACT)
+
+
+def test_rule_tuned_adaptive_law_keeps_a_light_wrist_quiet():
+    # The Puma 560 (wrist inertias ~1e-4 kg m^2) from a start 0.37 rad off its reference: with a single scalar
+    # gain the estimates soak up the start's tracking energy and the wrist pays it back (0.3 rad errors for
+    # seconds; review of issue 6). The rule's Gamma = gamma S^2 with the drift bound keeps the adaptive law
+    # within a factor 2 of computed torque on the same perturbed plant (both ~1e-3 rad after settling).
+    pytest.importorskip("pinocchio")
+    from conftest import SCENARIOS
+    from robustarm import load_scenario, tracking_metrics
+    from robustarm.design.pole_clustering import design_pole_clustering
+
+    s = load_scenario(SCENARIOS / "puma560_dh.toml")
+    laws = tune_controllers(s.nominal, design_pole_clustering(s.spec).K, s.reference, s.q0, qdot0=s.qdot0,
+                            names=["adaptive", "computed_torque"], horizon=s.options.t_final)
+    after = {}
+    for name, law in laws.items():
+        run = simulate(s.plant, law, s.reference, s.q0, s.qdot0, s.options)
+        assert run.ok, (name, run.message)
+        after[name] = max(tracking_metrics(run, settle_time=s.settle_time).max_error_after_settle)
+    assert after["adaptive"] <= 2.0 * after["computed_torque"], after
+
+
+def test_sliding_mode_gain_floor_for_a_joint_the_reference_never_loads():
+    # A Puma holding a set-point: its vertical first axis carries no gravity and no motion, so the bound is 0
+    # there; the rule raises it to 1 % of the largest joint's instead of giving no switching gain.
+    pytest.importorskip("pinocchio")
+    from conftest import SCENARIOS
+    from robustarm import load_scenario
+    from robustarm.control.tuning import SLIDING_FLOOR, model_error_bound
+
+    s = load_scenario(SCENARIOS / "puma560_dh.toml")
+    hold = ConstantReference(tuple(s.q0.tolist()))
+    raw = model_error_bound(s.nominal, hold, horizon=1.0, samples=11)
+    assert raw[0] < 1e-12 * raw.max()
+    smc = tune_controllers(s.nominal, stiffness_gain([950.0] * 6), hold, s.q0, names=["sliding_mode"],
+                           horizon=1.0, samples=11)["sliding_mode"]
+    np.testing.assert_allclose(smc.k, (1.0 + SLIDING_MARGIN) * np.maximum(raw, SLIDING_FLOOR * raw.max()), **EXACT)

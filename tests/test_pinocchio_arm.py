@@ -509,3 +509,27 @@ def test_importing_the_module_does_not_need_pinocchio():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert out.returncode == 0, out.stderr
     assert "ImportError" in out.stdout and "pip install pin" in out.stdout
+
+
+def test_single_joint_arm_keeps_matrix_shapes():
+    # eigenpy returns 1 x p matrices as vectors; a 1-joint arm must still give (1, 10) and (6, 1).
+    arm = PinocchioArm.from_dh(DhChain((DhLink(a=1.0, mass=2.0),)), gravity=(0.0, -9.81, 0.0))
+    q = np.array([0.3])
+    assert arm.regressor(q, q, q, q).shape == (1, 10) and arm.jacobian(q).shape == (6, 1)
+    np.testing.assert_allclose(arm.regressor(q, q, q, q) @ arm.parameters(),
+                               arm.mass_matrix(q) @ q + arm.coriolis(q, q) @ q + arm.gravity(q), **ALGORITHMS)
+    from robustarm.kinematics.ik import inverse_kinematics
+
+    assert inverse_kinematics(arm, [0.0, 1.0]).ok  # a point on the unit circle
+
+
+def test_puma_gravity_load_is_corkes():
+    # Corke's Robotics Toolbox prints p560.gravload(qn) = [0 31.6399 6.0351 0.0000 0.0283 0] N m at the
+    # nominal pose qn = [0, pi/4, pi, 0, pi/4, 0] for the inertial data scenarios/puma560_dh.toml copies.
+    from conftest import SCENARIOS, printed_tolerance
+    from robustarm import load_scenario
+
+    puma = load_scenario(SCENARIOS / "puma560_dh.toml").nominal
+    g = puma.gravity(np.array([0.0, np.pi / 4, np.pi, 0.0, np.pi / 4, 0.0]))
+    for value, printed in zip(g, ("0", "31.6399", "6.0351", "0.0000", "0.0283", "0")):
+        assert value == pytest.approx(float(printed), abs=max(printed_tolerance(printed), 5e-5))

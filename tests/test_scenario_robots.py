@@ -162,6 +162,35 @@ def test_bad_urdf_plants_name_the_key(tmp_path, plant, message):
     assert message in str(info.value)
 
 
+def test_urdf_path_that_is_a_directory_names_the_key(capsys, tmp_path):
+    (tmp_path / "robot.urdf").mkdir()
+    code, out, err = run_cli(capsys, "design", _write(tmp_path, _urdf_scenario('path = "robot.urdf"')))
+    assert code == 2 and "[plant] path: expected a URDF file, got the directory" in err and err.count("\n") == 1
+
+
+def test_empty_locked_joints_unlocks_the_pandas_fingers(tmp_path):
+    text = _urdf_scenario('robot = "panda"\nlocked_joints = []').replace(
+        "value = [0.0, -1.2, 1.5, -1.9, -1.57, 0.0]", "value = [0.0, -0.5, 0.0, -2.0, 0.0, 1.5, 0.8, 0.02, 0.02]")
+    assert load_scenario(_write(tmp_path, text)).n_joints == 9
+    default = _urdf_scenario('robot = "panda"').replace(
+        "value = [0.0, -1.2, 1.5, -1.9, -1.57, 0.0]", "value = [0.0, -0.5, 0.0, -2.0, 0.0, 1.5, 0.8]")
+    assert load_scenario(_write(tmp_path, default, "d.toml")).n_joints == 7
+
+
+def test_results_record_what_the_arm_was_built_from(capsys, tmp_path):
+    import hashlib
+    import json
+
+    from robustarm.models.robots import robot_urdf_path
+
+    urdf = robot_urdf_path("ur5")
+    code, out, err = run_cli(capsys, "design", _write(tmp_path, _urdf_scenario(f'path = "{urdf}"')), "--json")
+    assert code == 0, err
+    provenance = json.loads(out)["provenance"]
+    assert provenance["settings"]["model"]["sha256"] == hashlib.sha256(open(urdf, "rb").read()).hexdigest()
+    assert provenance["versions"]["pin"] != "not installed"
+
+
 def test_malformed_urdf_file_is_one_clear_cli_line(capsys, tmp_path):
     (tmp_path / "bad.urdf").write_text("<robot name='x'><link name='a'></robot")
     path = _write(tmp_path, _urdf_scenario('path = "bad.urdf"'))

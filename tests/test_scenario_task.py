@@ -92,6 +92,28 @@ def test_bad_cartesian_references_name_the_key(tmp_path, reference, initial, mes
     assert message in str(info.value)
 
 
+def test_circle_center_off_the_plane_is_moved_into_it_along_the_default_normal():
+    pytest.importorskip("pinocchio")
+    import tomllib
+
+    from robustarm.scenario import parse_scenario
+
+    data = tomllib.loads((SCENARIOS / "ur5_circle.toml").read_text())
+    data["reference"].pop("normal")
+    data["reference"]["center"] = [0.7, 0.109, 0.9]  # 0.61 m above the start: moved down to the start's z
+    s = parse_scenario(data)
+    z0 = _tip(s, s.q0)[2]
+    for t in (1.0, 2.0, 3.0):
+        assert _tip(s, s.reference.evaluate(t)[0])[2] == pytest.approx(z0, abs=PATH_TOLERANCE)
+
+
+def test_zero_radius_circle_names_the_center(tmp_path):
+    tip = float(np.cos(0.3) + np.cos(1.5)), float(np.sin(0.3) + np.sin(1.5))  # the planar tip at [initial] q = (0.3, 1.2)
+    reference = f'[reference]\ntype = "circle"\ncenter = [{tip[0]!r}, {tip[1]!r}]\nduration = 1.0\n'
+    with pytest.raises(ScenarioError, match=r"\[reference\] center: expected a center away from the end effector"):
+        load_scenario(_with_reference(tmp_path, reference))
+
+
 def test_out_of_reach_circle_names_time_and_point(tmp_path):
     with pytest.raises(ScenarioError) as info:
         load_scenario(_with_reference(tmp_path, '[reference]\ntype = "circle"\ncenter = [3.0, 3.0]\nduration = 1.0\n'))

@@ -120,8 +120,7 @@ def _cmd_design(args) -> int:
     design = _design(scenario, args.scenario)
     summary = joint_jobs.joint_design_summary(design) if joint else design_summary(design)
     if args.json:
-        print(io.dumps(summary | {"provenance": io.provenance({"scenario": str(args.scenario),
-                                                                "data": scenario.data})}), end="")
+        print(io.dumps(summary | {"provenance": io.provenance(_settings(args.scenario, scenario))}), end="")
     else:
         (_print_joint_design if joint else _print_design)(summary)
     return 0
@@ -132,7 +131,7 @@ def _simulate_joint(args, scenario: JointScenario) -> int:
     header, columns = joint_jobs.joint_trajectory_columns(run.result)
     metrics = {"metrics": run.summary(),
                "design": joint_jobs.joint_design_summary(run.design), "noise_gain": run.noise_gain,
-               "provenance": io.provenance({"scenario": str(args.scenario), "data": scenario.data})}
+               "provenance": io.provenance(_settings(args.scenario, scenario))}
     limit = getattr(getattr(run.design, "controller", None), "output_limit", None)
     with io.atomic_output(args.out) as out:
         out.write_text("trajectory.csv", io.csv_text(header, columns))
@@ -160,7 +159,7 @@ def _cmd_simulate(args) -> int:
     header, columns = trajectory_columns(run.result)
     metrics = {"metrics": run.metrics.as_dict(), "design": design_summary(run.design),
                "rhs_evaluations": run.result.rhs_evaluations,
-               "provenance": io.provenance({"scenario": str(args.scenario), "data": scenario.data})}
+               "provenance": io.provenance(_settings(args.scenario, scenario))}
     with io.atomic_output(args.out) as out:
         out.write_text("trajectory.csv", io.csv_text(header, columns))
         out.write_text("metrics.json", io.dumps(metrics))
@@ -177,6 +176,15 @@ def _cmd_simulate(args) -> int:
         print(f"robustarm: simulation stopped early ({run.result.status}): {run.result.message}", file=sys.stderr)
         return 1
     return 0
+
+
+def _settings(path: Path, scenario) -> dict:
+    """The scenario's path and parsed data, and what a URDF/DH arm was built from (its file's SHA-256)."""
+    out = {"scenario": str(path), "data": scenario.data}
+    model = getattr(scenario, "nominal", None)
+    if hasattr(model, "provenance"):
+        out["model"] = model.provenance()
+    return out
 
 
 def _design(scenario, path: Path):
@@ -219,12 +227,12 @@ def _cmd_verify(args) -> int:
     if args.out is not None:
         with io.atomic_output(args.out) as out:
             out.write_text("verification.json", io.dumps(summary | {"provenance": io.provenance(
-                {"scenario": str(args.scenario), "data": scenario.data, "samples": args.samples, "seed": args.seed})}))
+                _settings(args.scenario, scenario) | {"samples": args.samples, "seed": args.seed})}))
             out.path("pole_cloud.png").write_bytes(figures.png_bytes(verification_figures.pole_cloud_figure(check)))
             out.path("bound_use.png").write_bytes(figures.png_bytes(verification_figures.bound_use_figure(use)))
     if args.json:
-        print(io.dumps(summary | {"provenance": io.provenance({"scenario": str(args.scenario), "data": scenario.data,
-                                                                "samples": args.samples, "seed": args.seed})}), end="")
+        print(io.dumps(summary | {"provenance": io.provenance(_settings(args.scenario, scenario)
+                                                  | {"samples": args.samples, "seed": args.seed})}), end="")
     else:
         print(check.verdict)
         print(f"  inside strip: {check.inside_strip_fraction:.4%} of {check.samples} samples; real parts "
@@ -247,8 +255,8 @@ def _cmd_optimize(args) -> int:
         summary = design_summary(result.design) | result.as_dict()
     summary |= {"method": args.method}
     if args.json:
-        print(io.dumps(summary | {"provenance": io.provenance({"scenario": str(args.scenario), "data": scenario.data,
-                                                                "objective": args.objective})}), end="")
+        print(io.dumps(summary | {"provenance": io.provenance(_settings(args.scenario, scenario)
+                                                  | {"objective": args.objective})}), end="")
     else:
         print(f"{args.method} design, objective {args.objective}: value {summary['value']:.6g}; peak torque "
               + ", ".join(f"{p:.4g}" for p in summary["peak_torque"]) + " N m")
@@ -273,12 +281,13 @@ def _cmd_compare(args) -> int:
     from .report import compare_report
     from .report.controller_figures import LABELS
 
+    if args.animate and args.out is None:
+        raise ValueError("--animate: expected --out DIR to write motion.gif into")
     scenario = _arm_scenario(args.scenario)
     names = None if args.controllers is None else tuple(n.strip() for n in args.controllers.split(",") if n.strip())
     design = _design(scenario, args.scenario)
     comparison = compare_controllers(scenario, names, design=design, progress=_progress)
-    settings = {"scenario": str(args.scenario), "data": scenario.data,
-                "controllers": [o.name for o in comparison.outcomes]}
+    settings = _settings(args.scenario, scenario) | {"controllers": [o.name for o in comparison.outcomes]}
     if args.out is not None:
         compare_report.write_comparison(comparison, args.out, settings=settings, animate=args.animate)
     if args.json:
@@ -293,9 +302,11 @@ def _cmd_compare(args) -> int:
                   + " ".join(f"{getattr(outcome.figures, m):22.4g}" for m in METRICS))
         if args.out is not None:
             print(f"wrote {args.out}/")
-    failed = [o.name for o in comparison.outcomes if o.figures is not None and o.figures.status != "success"]
+    failed = [o.name for o in comparison.outcomes if o.stopped_early]
     if failed:
-        print(f"robustarm: runs stopped early for: {', '.join(failed)}", file=sys.stderr)
+        print(f"robustarm: runs stopped early for: {', '.join(failed)} (statuses in the table and the results)",
+              file=sys.stderr)
+        return 1
     return 0
 
 

@@ -9,6 +9,7 @@ torque limit, initial state and reference.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -22,10 +23,12 @@ from .scenario import Scenario
 from .simulate.closed_loop import SimulationResult, simulate
 
 METRICS = ("max_error_after_settle", "final_error", "rms_error", "peak_torque", "torque_roughness")
-"""The scalar figures of a run, each the worst over the joints: rad, rad, rad, N m, N m/s."""
+"""The scalar figures of a run, each the worst over the joints: rad, rad, rad, N m, N m/s (m, N, N/s for a
+prismatic joint, which enters the worst-joint figure in its own units)."""
 
-UNITS = {"max_error_after_settle": "rad", "final_error": "rad", "rms_error": "rad", "peak_torque": "N m",
-         "torque_roughness": "N m/s"}
+UNITS = {"max_error_after_settle": "rad (m: prismatic)", "final_error": "rad (m: prismatic)",
+         "rms_error": "rad (m: prismatic)", "peak_torque": "N m (N: prismatic)",
+         "torque_roughness": "N m/s (N/s: prismatic)"}
 
 
 @dataclass(frozen=True)
@@ -77,6 +80,13 @@ class ControllerOutcome:
     figures: RunFigures | None
     sweep: tuple[RunFigures, ...]
     skipped: str = ""
+    gains: dict = dataclasses.field(default_factory=dict)
+    """The tuned law's gains (its numeric fields), for the results file."""
+
+    @property
+    def stopped_early(self) -> bool:
+        """True when the run on the scenario's plant or on a sweep plant did not reach t_final."""
+        return self.figures is not None and any(f.status != "success" for f in (self.figures, *self.sweep))
 
     def spread(self, metric: str) -> tuple[float, float]:
         """(best, worst) of ``metric`` over the sweep; NaN when a sweep run failed."""
@@ -86,7 +96,7 @@ class ControllerOutcome:
         return float(values.min()), float(values.max())
 
     def as_dict(self) -> dict:
-        out = {"name": self.name, "rule": self.rule, "skipped": self.skipped}
+        out = {"name": self.name, "rule": self.rule, "skipped": self.skipped, "gains": self.gains}
         if self.figures is not None:
             out |= {"figures": self.figures.as_dict(), "sweep": [f.as_dict() for f in self.sweep],
                     "spread": {m: list(self.spread(m)) for m in METRICS}}
@@ -110,7 +120,8 @@ class ControllerComparison:
     def as_dict(self) -> dict:
         settings = self.scenario.compare
         return {"controllers": [o.as_dict() for o in self.outcomes],
-                "settings": {"controllers": list(settings.controllers), "sweep": [list(r) for r in settings.sweep],
+                "settings": {"controllers": [o.name for o in self.outcomes],
+                             "sweep": [list(r) for r in settings.sweep],
                              "boundary_layer": settings.boundary_layer, "adaptation_gain": settings.adaptation_gain,
                              "settle_time": self.scenario.settle_time},
                 "tuning_rule": tuning.RULE, "metrics": {m: UNITS[m] for m in METRICS}}
@@ -119,6 +130,23 @@ class ControllerComparison:
 def _sweep_base(scenario: Scenario):
     plant = scenario.plant
     return plant.base if isinstance(plant, ScaledArm) else plant
+
+
+def _own_errors(scenario: Scenario) -> tuple[float, float, float] | None:
+    plant = scenario.plant
+    return (plant.mass_error, plant.coriolis_error, plant.gravity_error) if isinstance(plant, ScaledArm) else None
+
+
+def law_gains(law) -> dict:
+    """A law's numeric fields (gains, boundary layer, adaptation gain, initial estimates)."""
+    out = {}
+    for field in dataclasses.fields(law):
+        value = getattr(law, field.name)
+        if isinstance(value, (int, float, np.ndarray)) and not isinstance(value, bool):
+            out[field.name] = value
+        elif isinstance(value, tuple) and all(isinstance(v, (int, float)) for v in value):
+            out[field.name] = list(value)
+    return out
 
 
 def compare_controllers(scenario: Scenario, controllers=None, *, design: PoleClusteringDesign | None = None,
@@ -149,22 +177,25 @@ def compare_controllers(scenario: Scenario, controllers=None, *, design: PoleClu
     names = tuple(settings.controllers if controllers is None else controllers)
     if not names:
         raise ValueError("controllers: expected at least one controller name, got none")
+    if len(set(names)) != len(names):
+        raise ValueError(f"controllers: expected each name once, got {list(names)}")
     for name in names:
         if name not in tuning.CONTROLLER_NAMES:
             raise ValueError(f"controllers: unknown controller {name!r}; "
                              f"expected some of {list(tuning.CONTROLLER_NAMES)}")
     design = design_pole_clustering(scenario.spec) if design is None else design
     say = progress or (lambda text: None)
-    base = _sweep_base(scenario)
+    base, own = _sweep_base(scenario), _own_errors(scenario)
     outcomes = []
     for name in names:
         rule = tuning.RULES[name]
         try:
-            law = tuning.tune_controllers(scenario.nominal, design.K, scenario.reference, scenario.q0, names=(name,),
+            law = tuning.tune_controllers(scenario.nominal, design.K, scenario.reference, scenario.q0,
+                                          qdot0=scenario.qdot0, names=(name,),
                                           boundary_layer=settings.boundary_layer,
                                           adaptation_gain=settings.adaptation_gain,
                                           horizon=scenario.options.t_final)[name]
-        except TypeError as exc:
+        except (TypeError, ValueError) as exc:  # no regressor; no switching gain for this reference
             outcomes.append(ControllerOutcome(name, rule, None, None, (), skipped=str(exc)))
             say(f"compare: {name} skipped: {exc}")
             continue
@@ -173,9 +204,12 @@ def compare_controllers(scenario: Scenario, controllers=None, *, design: PoleClu
         figures = run_figures(result, scenario.settle_time)
         sweep = []
         for row in settings.sweep:
+            if row == own:  # the scenario's own plant: reuse the run above
+                sweep.append(dataclasses.replace(figures, plant=row))
+                continue
             say(f"compare: {name} on the plant with errors (mass, coriolis, gravity) = {row}")
             plant = ScaledArm(base, *row)
             run = simulate(plant, law, scenario.reference, scenario.q0, scenario.qdot0, scenario.options)
             sweep.append(run_figures(run, scenario.settle_time, plant=row))
-        outcomes.append(ControllerOutcome(name, rule, result, figures, tuple(sweep)))
+        outcomes.append(ControllerOutcome(name, rule, result, figures, tuple(sweep), gains=law_gains(law)))
     return ControllerComparison(scenario=scenario, design=design, outcomes=tuple(outcomes))

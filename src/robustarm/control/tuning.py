@@ -21,17 +21,27 @@ The rule (the report states it verbatim):
       reference sampled at 1001 equally spaced times on [0, 10 s], of
           dM |M0(q_d) qddot_d|_i + dC |C0(q_d, qdot_d) qdot_d|_i + dg |g0(q_d)|_i,
       (dM, dC, dg) the relative uncertainty (default the dissertation's 0.4 mass,
-      0.2 Coriolis, 0.2 gravity), and eta_i = 0.1 bound_i (a 10 % margin).
+      0.2 Coriolis, 0.2 gravity), raised to at least 1 % of the largest joint's
+      (a vertical first axis at a set-point has none), and eta_i = 0.1 bound_i (a 10 % margin).
       The same sampled reference is used for R below.
     - adaptive: Slotine-Li with Lambda = diag(omega_i), K_D = diag(omega_i J_i)
       (with exact parameters s_i' = -omega_i s_i and e_i' = -omega_i e_i + s_i:
       the same double pole at -omega_i), theta_hat(0) the nominal model's
-      parameters, and Gamma = gamma I with, unless gamma is given,
-          gamma = min_i omega_i / (10 lambda_max(R)),
+      parameters, and, unless a gain is given, Gamma = gamma S^2 with
+      S = diag(max(|theta0_j|, 1e-3 max |theta0|)) (each parameter adapts
+      relative to its own size) and gamma the smaller of
+          gamma_rate = min_i omega_i / (10 lambda_max(S R S)),
           R = mean over the sampled reference of Y^T K_D^-1 Y,  Y = Y(q_d, qdot_d, qdot_d, qddot_d):
-      R is the quasi-static adaptation rate per unit gamma (s ~ -K_D^-1 Y theta_tilde
-      gives theta_tilde' ~ -gamma R theta_tilde), so the fastest adaptation mode is
-      ten times slower than the slowest error pole.
+      R is the quasi-static adaptation rate per unit gain (s ~ -K_D^-1 Y theta_tilde
+      gives theta_tilde' ~ -Gamma R theta_tilde), so the fastest adaptation mode is
+      ten times slower than the slowest error pole; and
+          gamma_drift = 0.1^2 / (2 V0),  V0 = 1/2 s0^T M0(q0) s0,
+          s0 = qdot_d(0) - qdot0 + Lambda (q_d(0) - q0):
+      V = 1/2 s^T M s + 1/2 theta_tilde^T Gamma^-1 theta_tilde never increases, so the
+      start's tracking energy can move the estimates by at most 10 % of their sizes
+      (sum_j (delta theta_j / S_jj)^2 <= 0.1^2). Without it, a start off the reference
+      pumps that energy into the estimates, and an arm with a light wrist (a Puma,
+      a UR5) pays it back as wrist errors for seconds.
     - robust: computed torque on the nominal model with the robust K itself.
 
 The triangle-inequality bound covers any model error ``Delta = dM' M0 q'' +
@@ -76,8 +86,17 @@ SLIDING_PRECISION = 1e-3
 SLIDING_MARGIN = 0.1
 """``eta_i = SLIDING_MARGIN * bound_i``."""
 
+SLIDING_FLOOR = 0.01
+"""A joint's bound is at least this fraction of the largest (a vertical first axis holding still has none)."""
+
 ADAPTATION_SEPARATION = 10.0
 """The default ``gamma`` makes the fastest quasi-static adaptation mode this many times slower than ``min omega``."""
+
+ADAPTATION_DRIFT = 0.1
+"""The start's tracking energy may move the estimates by at most this fraction of their sizes."""
+
+PARAMETER_FLOOR = 1e-3
+"""A parameter's adaptation scale is at least this fraction of the largest parameter's size."""
 
 RULE = ("every controller gets the robust design's per-joint stiffness, omega_i = sqrt(K[i, i]) (the robust gain's "
         "position gain), with J_i = M0_ii(q0) the joint's own nominal inertia at the start; the sliding-mode and "
@@ -89,7 +108,8 @@ RULES = {
     "pd_gravity": "tau = Kp e + Kd e' + g0(q), Kp = omega^2 J, Kd = 2 omega J: a double pole at -omega_i.",
     "computed_torque": "computed torque on the nominal model, Kp = omega^2, Kd = 2 omega: a double pole at -omega_i.",
     "adaptive": "Slotine-Li, Lambda = omega, K_D = omega J (the same double pole), theta(0) = the nominal "
-                "parameters, Gamma = gamma I with the fastest adaptation mode 10x slower than min omega.",
+                "parameters, Gamma = gamma S^2 (S: each parameter's size) with the fastest adaptation mode 10x "
+                "slower than min omega and the start's tracking energy moving the estimates by at most 10 %.",
     "sliding_mode": "Lambda = omega, boundary layer phi = omega x 1e-3 rad, K = 1.1 x the bound on the model error "
                     "(40 % mass, 20 % Coriolis, 20 % gravity) along the reference.",
     "robust": "the dissertation's law: computed torque on the nominal model with u = -r B'P x, P from (4.16).",
@@ -152,8 +172,27 @@ def _check_samples(samples: object) -> None:
         raise ValueError(f"samples: expected an integer >= 2, got {samples!r}")
 
 
+def _adaptation_gain(model, nominal, omega, kd, reference, q0, qdot0, horizon, samples) -> np.ndarray:
+    """The rule's ``Gamma = gamma S^2`` (module docstring)."""
+    theta0 = np.asarray(model.parameters(), dtype=float)
+    scale = np.maximum(np.abs(theta0), PARAMETER_FLOOR * float(np.max(np.abs(theta0))))
+    S = np.diag(scale)
+    rate = S @ adaptation_rate_matrix(model, kd, reference, horizon=horizon, samples=samples) @ S
+    top = float(np.max(np.linalg.eigvalsh(rate)))
+    if top <= 0:
+        raise ValueError("reference: the regressor vanishes along it, so the rule gives no adaptation "
+                         "gain; pass adaptation_gain")
+    gamma = float(np.min(omega)) / (ADAPTATION_SEPARATION * top)
+    q_d, qdot_d, _ = reference.evaluate(0.0)
+    s0 = qdot_d - qdot0 + omega * (q_d - q0)
+    energy = 0.5 * float(s0 @ nominal.mass_matrix(q0) @ s0)
+    if energy > 0:
+        gamma = min(gamma, ADAPTATION_DRIFT**2 / (2.0 * energy))
+    return gamma * S @ S
+
+
 def tune_controllers(nominal: ArmModel, robust_K: object, reference: Reference, q0: object, *,
-                     names: Iterable[str] = CONTROLLER_NAMES, boundary_layer: object = None,
+                     qdot0: object = None, names: Iterable[str] = CONTROLLER_NAMES, boundary_layer: object = None,
                      adaptation_gain: float | None = None, uncertainty=DISSERTATION_UNCERTAINTY,
                      sliding_margin: float = SLIDING_MARGIN, horizon: float = 10.0,
                      samples: int = 1001) -> dict[str, ControlLaw | StatefulControlLaw]:
@@ -169,13 +208,14 @@ def tune_controllers(nominal: ArmModel, robust_K: object, reference: Reference, 
         Used by the sliding-mode bound, sampled on ``[0, horizon]``.
     q0 : array_like
         Start configuration, rad: ``J_i = M0_ii(q0)``.
+    qdot0 : array_like, optional
+        Start rates, rad/s (default zero): the adaptive rule's start energy.
     names : iterable of str
         Which laws, from :data:`CONTROLLER_NAMES`.
     boundary_layer : float, sequence or None
         Sliding-mode ``phi``, rad/s; ``None``: ``omega_i * SLIDING_PRECISION``.
     adaptation_gain : float or None
-        ``Gamma = adaptation_gain * I``; ``None``: the rule's
-        ``min omega / (ADAPTATION_SEPARATION * lambda_max(R))``.
+        ``Gamma = adaptation_gain * I``; ``None``: the rule's ``gamma S^2``.
     uncertainty : (float, float, float)
         Relative mass, Coriolis and gravity error bounds for the sliding-mode gain.
     sliding_margin : float
@@ -204,6 +244,7 @@ def tune_controllers(nominal: ArmModel, robust_K: object, reference: Reference, 
     n = nominal.n_joints
     omega = stiffness_frequencies(robust_K, n)
     q0 = _validate.state_vector("q0", q0, n)
+    qdot0 = np.zeros(n) if qdot0 is None else _validate.state_vector("qdot0", qdot0, n)
     J = np.diag(nominal.mass_matrix(q0)).copy()
     laws: dict[str, ControlLaw | StatefulControlLaw] = {}
     for name in names:
@@ -216,9 +257,10 @@ def tune_controllers(nominal: ArmModel, robust_K: object, reference: Reference, 
         elif name == "sliding_mode":
             margin = _validate.positive_number("sliding_margin", sliding_margin)
             bound = model_error_bound(nominal, reference, uncertainty, horizon=horizon, samples=samples)
-            if np.any(bound <= 0):
-                raise ValueError(f"uncertainty: the model-error bound along the reference is zero on some joint, "
-                                 f"so the rule gives no switching gain; got bound {bound.tolist()}")
+            if not np.max(bound) > 0:
+                raise ValueError(f"reference: the model-error bound along it is zero on every joint (no motion, no "
+                                 f"gravity), so the rule gives no switching gain; got bound {bound.tolist()}")
+            bound = np.maximum(bound, SLIDING_FLOOR * np.max(bound))  # a joint the reference never loads
             phi = omega * SLIDING_PRECISION if boundary_layer is None else joint_vector("boundary_layer",
                                                                                        boundary_layer, n)
             laws[name] = SlidingModeLaw(nominal, omega, (1.0 + margin) * bound, phi)
@@ -230,14 +272,9 @@ def tune_controllers(nominal: ArmModel, robust_K: object, reference: Reference, 
                                 f"({exc})") from exc
             kd = np.diag(omega * J)
             if adaptation_gain is None:
-                rate = adaptation_rate_matrix(model, kd, reference, horizon=horizon, samples=samples)
-                top = float(np.max(np.linalg.eigvalsh(rate)))
-                if top <= 0:
-                    raise ValueError("reference: the regressor vanishes along it, so the rule gives no adaptation "
-                                     "gain; pass adaptation_gain")
-                gamma = float(np.min(omega)) / (ADAPTATION_SEPARATION * top)
+                gamma = _adaptation_gain(model, nominal, omega, kd, reference, q0, qdot0, horizon, samples)
             else:
-                gamma = _validate.positive_number("adaptation_gain", adaptation_gain)
+                gamma = _validate.positive_number("adaptation_gain", adaptation_gain) * np.eye(model.n_parameters)
             laws[name] = SlotineLiAdaptiveLaw(model, omega, kd, gamma, model.parameters())
         else:
             laws[name] = ComputedTorqueLaw(nominal, robust_K)

@@ -152,6 +152,10 @@ class PinocchioArm:
                 text = stream.read()
         except FileNotFoundError:
             raise FileNotFoundError(2, "URDF file not found", path) from None
+        except IsADirectoryError:
+            raise ValueError(f"{path}: a directory, not a URDF file") from None
+        except OSError as exc:
+            raise ValueError(f"{path}: cannot read the URDF file ({exc.strerror})") from None
         except UnicodeDecodeError as exc:
             raise ValueError(f"{path}: not a text (UTF-8) URDF file ({exc})") from None
         return cls._from_urdf_text(text, path, end_effector, gravity, locked_joints)
@@ -286,14 +290,29 @@ class PinocchioArm:
         a = self._vector("a", a)
         zero = np.zeros(self.n_joints)
         norm_x, norm_y = np.linalg.norm(qdot), np.linalg.norm(v)
-        out = np.array(pin.computeJointTorqueRegressor(self.model, self._data, q, zero, a))
+        shape = (self.n_joints, -1)  # eigenpy returns a 1 x p matrix as a vector
+        out = np.array(pin.computeJointTorqueRegressor(self.model, self._data, q, zero, a)).reshape(shape)
         if norm_x == 0.0 or norm_y == 0.0:
             return out
         scale = np.sqrt(norm_y / norm_x)
         x, y = scale * qdot, v / scale
-        plus = np.array(pin.computeJointTorqueRegressor(self.model, self._data, q, x + y, zero))
-        minus = np.array(pin.computeJointTorqueRegressor(self.model, self._data, q, x - y, zero))
+        plus = np.array(pin.computeJointTorqueRegressor(self.model, self._data, q, x + y, zero)).reshape(shape)
+        minus = np.array(pin.computeJointTorqueRegressor(self.model, self._data, q, x - y, zero)).reshape(shape)
         return out + 0.25 * (plus - minus)
+
+    def provenance(self) -> dict:
+        """What the arm was built from, for results files: the kind, and the URDF's SHA-256 or the robot's name."""
+        import hashlib
+
+        if self.source is None:
+            return {"kind": "model", "name": self.model.name}
+        kind, options = self.source
+        out = {"kind": kind, "end_effector": self.end_effector, "joints": list(self.joint_names)}
+        if kind == "urdf":
+            out |= {"file": options["label"], "sha256": hashlib.sha256(options["text"].encode()).hexdigest()}
+        elif kind == "robot":
+            out["robot"] = options["name"]
+        return out
 
     # -- kinematics (KinematicModel) ---------------------------------------
 
@@ -311,7 +330,7 @@ class PinocchioArm:
         """End-effector geometric Jacobian, (6, n): rows ``[v; omega]`` in world axes (LOCAL_WORLD_ALIGNED)."""
         pin = robots.pinocchio_module()
         return np.array(pin.computeFrameJacobian(self.model, self._data, self._vector("q", q), self._ee_id,
-                                                 pin.ReferenceFrame.LOCAL_WORLD_ALIGNED))
+                                                 pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)).reshape(6, self.n_joints)
 
 
 def _rebuild(kind: str, options: dict) -> PinocchioArm:

@@ -34,8 +34,8 @@ def comparison_csv(comparison) -> str:
 def write_comparison(comparison, out_dir: str | Path, *, settings: dict, animate: bool = False) -> Path:
     """Write the comparison's files atomically into ``out_dir``; returns the report's path."""
     section, figs = controllers_section(comparison, title="Controllers compared", prefix="compare")
-    robust = next((o for o in comparison.outcomes if o.name == "robust" and o.result is not None), None)
-    shown = robust or next((o for o in comparison.outcomes if o.result is not None), None)
+    ran = [o for o in comparison.outcomes if o.result is not None and o.result.ok]
+    shown = next((o for o in ran if o.name == "robust"), ran[0] if ran else None)
     pictures = pictures_module.picture_figures(comparison.scenario, shown.result if shown else None)
     sections = [section]
     if pictures:

@@ -22,7 +22,8 @@ import numpy as np
 def provenance(settings: dict | None = None) -> dict:
     """Versions, machine and settings, recorded in every results file."""
     versions = {"python": platform.python_version()}
-    for package in ("robustarm", "numpy", "scipy", "control", "matplotlib"):
+    for package in ("robustarm", "numpy", "scipy", "control", "matplotlib", "numba", "cvxpy", "pin",
+                    "example-robot-data"):
         try:
             versions[package] = metadata.version(package)
         except metadata.PackageNotFoundError:

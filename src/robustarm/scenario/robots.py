@@ -95,11 +95,11 @@ def urdf_arm(table: Table):
     end_effector = table.get("end_effector", None, kind=str)
     if end_effector is not None:
         options["end_effector"] = end_effector
-    locked = table.get("locked_joints", [], kind=list)
-    if any(not isinstance(name, str) for name in locked):
-        raise table.error(f"expected a list of joint names, got {locked!r}", "locked_joints")
-    if locked:
-        options["locked_joints"] = tuple(locked)
+    locked = table.get("locked_joints", None, kind=list)
+    if locked is not None:
+        if any(not isinstance(name, str) for name in locked):
+            raise table.error(f"expected a list of joint names, got {locked!r}", "locked_joints")
+        options["locked_joints"] = tuple(locked)  # [] unlocks a robot's default locks (the Panda's fingers)
     if robot is not None:
         try:
             return table.build(PinocchioArm.from_robot, rename={"name": "robot"}, name=robot, **options)
@@ -108,6 +108,8 @@ def urdf_arm(table: Table):
     file = Path(path)
     if not file.is_absolute() and table.source not in ("<scenario>", ""):
         file = Path(table.source).parent / file
+    if file.is_dir():
+        raise table.error(f"expected a URDF file, got the directory {str(file)!r}", "path")
     try:
         return table.build(PinocchioArm.from_urdf, path=file, **options)
     except FileNotFoundError:

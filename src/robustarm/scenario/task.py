@@ -75,14 +75,19 @@ def task_reference(table: Table, model, q0: np.ndarray):
         options = {"duration": table.get("duration"), "turns": table.get("turns", 1.0, kind=NUMBER),
                    "t_start": table.get("t_start", 0.0), "profile": table.get("profile", "quintic", kind=str)}
         start, center = _tip(model, q0, dim), vector(table, "center", dim, per=" (coordinates, m)")
-        if "normal" in table.data:
-            normal = vector(table, "normal", 3, per=" (x, y, z)")
+        if dim == 3:  # the circle's plane passes through the start: move the center into it along the normal
+            normal = vector(table, "normal", 3, np.array([0.0, 0.0, 1.0]), per=" (x, y, z)")
             options["normal"] = tuple(normal.tolist())
-            if dim == 3 and np.linalg.norm(normal) > 0:  # the circle's plane passes through the start
+            if np.linalg.norm(normal) > 0:
                 unit = normal / np.linalg.norm(normal)
                 center = center - np.dot(center - start, unit) * unit
-        path = table.build(CirclePath.starting_at, start=tuple(start.tolist()), center=tuple(center.tolist()),
-                           **options)
+        elif "normal" in table.data:
+            raise table.error("a planar (2-D) circle has no normal; give 3-D coordinates or drop the key", "normal")
+        if np.linalg.norm(center - start) < 1e-9:
+            raise table.error(f"expected a center away from the end effector at [initial] q, "
+                              f"{tuple(np.round(start, 9).tolist())} m: the radius would be 0", "center")
+        path = table.build(CirclePath.starting_at, rename={"start": "center"}, start=tuple(start.tolist()),
+                           center=tuple(center.tolist()), **options)
     else:
         dim = _dimension(table, "points")
         points = table.get("points", kind=list)
