@@ -209,3 +209,9 @@ def test_dh_chain_link_and_pinocchio_frames_agree_for_the_scenario_form(tmp_path
     chain = DhChain((DhLink(a=1.0, mass=2.0), DhLink(a=1.0, mass=10.0)))
     q = np.array([0.7, 1.1])
     np.testing.assert_allclose(s.nominal.link_frames(q), chain.link_frames(q), **EXACT)
+
+
+def test_a_massless_tip_link_is_refused_at_load(tmp_path):
+    text = _two_link_dh().replace("mass = 10.0", "mass = 0.0")
+    with pytest.raises(ScenarioError, match=r"\[plant\] links: the mass matrix is singular .* \(joint 2 moves no mass"):
+        load_scenario(_write(tmp_path, text))

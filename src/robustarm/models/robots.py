@@ -14,8 +14,11 @@ need it.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import os
+import sys
+import tempfile
 import xml.etree.ElementTree as ElementTree
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -41,6 +44,26 @@ def pinocchio_module():
     except ImportError as exc:  # pragma: no cover - exercised only without pinocchio
         raise ImportError("PinocchioArm needs Pinocchio: install it with `pip install pin`") from exc
     return pinocchio
+
+
+@contextlib.contextmanager
+def _native_stderr(lines: list[str]):
+    """Collect what C++ code (urdfdom) writes to file descriptor 2 into ``lines`` instead of the terminal."""
+    try:
+        fd = sys.__stderr__.fileno() if sys.__stderr__ is not None else 2
+        saved = os.dup(fd)
+    except (OSError, ValueError):  # no real stderr (embedded interpreters): leave it alone
+        yield
+        return
+    with tempfile.TemporaryFile(mode="w+b") as sink:
+        try:
+            os.dup2(sink.fileno(), fd)
+            yield
+        finally:
+            os.dup2(saved, fd)
+            os.close(saved)
+            sink.seek(0)
+            lines.extend(line.strip() for line in sink.read().decode(errors="replace").splitlines() if line.strip())
 
 
 @dataclass(frozen=True)
@@ -174,10 +197,13 @@ def build_urdf_model(text: str, label: str, gravity=None, locked_joints=()):
     except ElementTree.ParseError as exc:
         raise ValueError(f"{label}: not a well-formed XML file ({exc})") from None
     pin = pinocchio_module()
+    said: list[str] = []
     try:
-        model = pin.buildModelFromXML(text)
+        with _native_stderr(said):
+            model = pin.buildModelFromXML(text)
     except (ValueError, RuntimeError) as exc:
-        raise ValueError(f"{label}: Pinocchio could not read it as a URDF model ({exc})") from None
+        detail = "; ".join(said[-2:]) or str(exc)
+        raise ValueError(f"{label}: Pinocchio could not read it as a URDF model ({detail})") from None
     model = lock_joints(model, locked_joints, label)
     if gravity is not None:
         model.gravity = pin.Motion(gravity_vector("gravity", gravity), np.zeros(3))

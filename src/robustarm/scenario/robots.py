@@ -31,6 +31,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 from ..kinematics.dh import DhChain, DhLink
 from ._tables import NUMBER, ScenarioError, Table, vector
 
@@ -81,7 +83,17 @@ def dh_arm(table: Table):
     chain = dh_chain(table)
     if all(link.mass == 0 for link in chain.links):
         raise table.error("every link has mass 0: give each link a mass (kg), com and inertia", "links")
-    return table.build(PinocchioArm.from_dh, chain=chain, gravity=_gravity(table))
+    arm = table.build(PinocchioArm.from_dh, chain=chain, gravity=_gravity(table))
+    limits = chain.joint_limits
+    bounded = np.isfinite(limits).all(axis=1)
+    q = np.zeros(len(limits))
+    q[bounded] = limits[bounded].mean(axis=1)  # mid-range where there are limits
+    M = arm.mass_matrix(q)
+    if np.min(np.linalg.eigvalsh(M)) <= 1e-12 * max(1.0, float(np.max(np.abs(M)))):
+        light = int(np.argmin(np.diag(M)))
+        raise table.error(f"the mass matrix is singular at q = {np.round(q, 6).tolist()} (joint {light + 1} moves "
+                          f"no mass or inertia): give links[{light}] and beyond mass, com and inertia", "links")
+    return arm
 
 
 def urdf_arm(table: Table):
