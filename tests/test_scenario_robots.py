@@ -215,3 +215,15 @@ def test_a_massless_tip_link_is_refused_at_load(tmp_path):
     text = _two_link_dh().replace("mass = 10.0", "mass = 0.0")
     with pytest.raises(ScenarioError, match=r"\[plant\] links: the mass matrix is singular .* \(joint 2 moves no mass"):
         load_scenario(_write(tmp_path, text))
+
+
+def test_campaign_on_a_dh_arm_takes_the_reference_path(capsys, tmp_path):
+    import json
+
+    path = _write(tmp_path, _two_link_dh() + "\n[campaign]\nmass = [0.0, 0.4]\ncoriolis = [-0.2, 0.2]\n"
+                                            "gravity = [-0.2, 0.2]\n")
+    code, out, err = run_cli(capsys, "campaign", path, "--samples", "2", "--out", tmp_path / "c")
+    assert code == 0, err
+    assert json.loads((tmp_path / "c" / "campaign.json").read_text())["simulator"] == "reference"
+    code, out, err = run_cli(capsys, "campaign", path, "--samples", "2", "--out", tmp_path / "d", "--engine", "batched")
+    assert code == 2 and "--engine batched: the batched engine simulates planar and seed arms" in err

@@ -37,6 +37,7 @@ import threadpoolctl
 
 from .scenario import Scenario, ScenarioError, parse_scenario, read_toml
 from .scenario._tables import NUMBER, Table
+from .scenario.arm import batched_engine_refuses
 
 PARAMETERS = ("mass", "coriolis", "gravity", "q0_offset", "payload", "viscous", "coulomb", "noise_q")
 ENGINE_ONLY = ("payload", "viscous", "coulomb", "noise_q")
@@ -160,7 +161,7 @@ def split_scenario(data: Mapping[str, Any], source: str = "<scenario>") -> tuple
     scenario = parse_scenario(rest, source=source)
     if not isinstance(scenario, Scenario):
         raise ScenarioError(f"{source}: [plant] model: a campaign needs an arm scenario "
-                            f"(model = 'seed_two_link' or 'planar')")
+                            f"(model = 'seed_two_link', 'planar', 'dh' or 'urdf')")
     return scenario, spec
 
 
@@ -488,7 +489,7 @@ def histogram_figure(table: pa.Table, *, title: str = "Monte Carlo campaign"):
 def run_campaign(scenario_path_or_data: str | os.PathLike | Mapping[str, Any], *, samples: int, seed: int = 0,
                  executor: str = "local", out_dir: str | os.PathLike, resume: bool = False,
                  progress: Callable[[str], None] | None = None, chunk_size: int | None = None,
-                 simulator: str = "batched") -> CampaignResult:
+                 simulator: str = "auto") -> CampaignResult:
     """Run (or resume) a Monte Carlo campaign; write its chunks, samples.parquet, summary.json, histograms.png.
 
     Parameters
@@ -510,7 +511,8 @@ def run_campaign(scenario_path_or_data: str | os.PathLike | Mapping[str, Any], *
     chunk_size : int, optional
         Overrides ``[campaign] chunk_size``.
     simulator : str
-        A key of :data:`SIMULATORS`.
+        A key of :data:`SIMULATORS`, or ``"auto"``: the batched engine where it
+        applies (planar and seed arms on joint references), the reference path otherwise.
 
     Raises
     ------
@@ -519,14 +521,19 @@ def run_campaign(scenario_path_or_data: str | os.PathLike | Mapping[str, Any], *
     """
     samples, seed = _check_int("--samples", samples, 1), _check_int("--seed", seed, 0)
     kind, address = _parse_executor(executor)
-    if simulator not in SIMULATORS:
-        raise ValueError(f"simulator: expected one of {sorted(SIMULATORS)}, got {simulator!r}")
+    if simulator not in (*SIMULATORS, "auto"):
+        raise ValueError(f"simulator: expected one of {sorted(SIMULATORS) + ['auto']}, got {simulator!r}")
     if isinstance(scenario_path_or_data, Mapping):
         data, source = copy.deepcopy(dict(scenario_path_or_data)), "<scenario>"
     else:
         source = str(scenario_path_or_data)
         data = read_toml(Path(scenario_path_or_data))
     scenario, spec = split_scenario(data, source)
+    why = batched_engine_refuses(scenario.nominal, scenario.reference)
+    if simulator == "auto":
+        simulator = "reference" if why else "batched"
+    elif simulator == "batched" and why:
+        raise ValueError(f"--engine batched: {why}; use --engine reference (or auto)")
     if chunk_size is not None:
         spec = dataclasses.replace(spec, chunk_size=_check_int("chunk_size", chunk_size, 1))
     out_dir = Path(out_dir)

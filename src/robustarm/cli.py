@@ -70,8 +70,9 @@ def _parser() -> argparse.ArgumentParser:
     camp.add_argument("--executor", default="local", help="local (all cores) or dask://HOST:PORT")
     camp.add_argument("--out", type=Path, default=Path("out/campaign"))
     camp.add_argument("--resume", action="store_true", help="continue an interrupted campaign in --out")
-    camp.add_argument("--engine", default="batched", choices=["batched", "reference"],
-                      help="batched: the compiled engine (default); reference: the adaptive SciPy path")
+    camp.add_argument("--engine", default="auto", choices=["auto", "batched", "reference"],
+                      help="batched: the compiled engine; reference: the adaptive SciPy path; auto (default): "
+                           "batched where it applies (planar and seed arms on joint references)")
     comp = sub.add_parser("compare", help="PID, PD+gravity, computed torque, adaptive, sliding mode and the robust "
                                           "law on the same plant, reference and perturbations")
     comp.add_argument("scenario", type=Path)

@@ -196,6 +196,15 @@ def _options(table: Table, n: int) -> tuple[SimulationOptions, float]:
 
 
 ARM_MODELS = ("seed_two_link", "planar", "dh", "urdf")
+
+
+def batched_engine_refuses(nominal: ArmModel, reference: Reference) -> str:
+    """Why the compiled batched engine cannot simulate this arm and reference ("" when it can)."""
+    if not isinstance(nominal, (PlanarArm, SeedTwoLinkArm)):
+        return f"the batched engine simulates planar and seed arms, not a {type(nominal).__name__}"
+    if not isinstance(reference, (CosineReference, ConstantReference, QuinticReference)):
+        return "the batched engine follows cosine, constant and quintic joint references, not a Cartesian path"
+    return ""
 TOP_LEVEL = ("plant", "true_plant", "controller", "reference", "initial", "simulation", "compare")
 
 
@@ -240,13 +249,9 @@ def parse_arm_scenario(data: Mapping[str, Any], *, source: str = "<scenario>") -
     if effects.active and effects.engine == "reference":
         raise ScenarioError(f"{source}: [simulation] engine: friction, payload, measurement noise and control_period "
                             "are simulated by the batched engine: set engine = 'rk4' or 'dopri5'")
-    if effects.engine != "reference" and not isinstance(nominal, (PlanarArm, SeedTwoLinkArm)):
-        raise ScenarioError(f"{source}: [simulation] engine: the batched engine simulates planar and seed arms; "
-                            f"a {type(nominal).__name__} needs engine = 'reference'")
-    if effects.engine != "reference" and not isinstance(reference, (CosineReference, ConstantReference,
-                                                                    QuinticReference)):
-        raise ScenarioError(f"{source}: [simulation] engine: the batched engine follows cosine, constant and "
-                            f"quintic joint references; a Cartesian path needs engine = 'reference'")
+    why = batched_engine_refuses(nominal, reference)
+    if effects.engine != "reference" and why:
+        raise ScenarioError(f"{source}: [simulation] engine: {why}; use engine = 'reference'")
     compare = parse_compare(Table(source, "compare", data.get("compare"), required=False))
     return Scenario(nominal=nominal, plant=true_plant, spec=spec, reference=reference, q0=q0, qdot0=qdot0,
                     options=options, settle_time=settle, source=source, data=dict(data), effects=effects,
