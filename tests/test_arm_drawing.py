@@ -133,10 +133,26 @@ def test_validation(planar, puma, tmp_path):
 
 
 def test_mp4_without_ffmpeg_says_so(planar, tmp_path, monkeypatch):
-    monkeypatch.setattr(animation.writers, "is_available", lambda name: False)
+    from robustarm.report import arm_drawing
+
+    monkeypatch.setattr(arm_drawing, "ffmpeg_executable", lambda: None)
     with pytest.raises(RuntimeError, match="ffmpeg.*writer='gif'"):
         animate_arm(planar, [0.0, 1.0], np.zeros((2, 2)), tmp_path / "arm.mp4", writer="mp4")
     assert list(tmp_path.iterdir()) == []
+
+
+def test_mp4_has_the_frames_and_duration(planar, tmp_path):
+    from robustarm.report.arm_drawing import ffmpeg_executable
+
+    if ffmpeg_executable() is None:
+        pytest.skip("no ffmpeg and no imageio-ffmpeg (the video extra)")
+    imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg")
+    t = np.linspace(0.0, 2.0, 30)
+    q = np.column_stack([np.sin(t), 0.5 * np.cos(t)])
+    path = animate_arm(planar, t, q, tmp_path / "arm.mp4", writer="mp4", fps=10, dpi=40, figsize=(4.0, 3.0))
+    frames, seconds = imageio_ffmpeg.count_frames_and_secs(str(path))
+    assert frames == 30 and seconds == pytest.approx(3.0, abs=0.11)  # 30 frames at 10 fps
+    assert [p.name for p in tmp_path.iterdir()] == ["arm.mp4"]  # the staging folder is gone
 
 
 @pytest.mark.parametrize(("samples", "max_frames"), [(41, 12), (7, 200)])

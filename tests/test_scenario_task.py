@@ -124,7 +124,7 @@ def test_out_of_reach_circle_names_time_and_point(tmp_path):
 def test_batched_engine_refuses_a_cartesian_path(tmp_path):
     path = _with_reference(tmp_path, '[reference]\ntype = "line"\ngoal = [1.5, 0.3]\nduration = 1.0\n')
     path.write_text(path.read_text().replace("t_final = 2.0", 't_final = 2.0\nengine = "rk4"'))
-    with pytest.raises(ScenarioError, match="a Cartesian path needs engine = 'reference'"):
+    with pytest.raises(ScenarioError, match="not a Cartesian path; use engine = 'reference'"):
         load_scenario(path)
 
 
@@ -138,3 +138,15 @@ def test_simulate_animate_writes_a_gif_of_the_run(capsys, tmp_path):
     with Image.open(tmp_path / "sim" / "motion.gif") as gif:
         assert gif.n_frames == 21  # one per output sample, 0 .. 1 s every 0.05 s
     assert (tmp_path / "sim" / "arm.png").exists()
+
+
+def test_simulate_animate_mp4(capsys, tmp_path):
+    from robustarm.report.arm_drawing import ffmpeg_executable
+
+    if ffmpeg_executable() is None:
+        pytest.skip("no ffmpeg and no imageio-ffmpeg (the video extra)")
+    path = _with_reference(tmp_path, '[reference]\ntype = "line"\ngoal = [1.5, 0.3]\nduration = 1.0\n')
+    path.write_text(path.read_text().replace("t_final = 2.0", "t_final = 1.0\noutput_dt = 0.1"))
+    code, out, err = run_cli(capsys, "simulate", path, "--out", tmp_path / "sim", "--animate", "mp4")
+    assert code == 0, err
+    assert (tmp_path / "sim" / "motion.mp4").read_bytes()[4:8] == b"ftyp"  # an ISO media (MP4) file

@@ -48,7 +48,8 @@ def _parser() -> argparse.ArgumentParser:
     simulate = sub.add_parser("simulate", help="simulate a scenario; write trajectory.csv, metrics.json, figures")
     simulate.add_argument("scenario", type=Path)
     simulate.add_argument("--out", type=Path, required=True)
-    simulate.add_argument("--animate", action="store_true", help="also write motion.gif (arms with kinematics)")
+    simulate.add_argument("--animate", nargs="?", const="gif", default=None, choices=["gif", "mp4"],
+                          help="also write motion.gif (or motion.mp4: needs ffmpeg or the video extra)")
     ver = sub.add_parser("verify", help="check the robust guarantee by sampling, adversarial search and the real plant")
     ver.add_argument("scenario", type=Path)
     ver.add_argument("--samples", type=int, default=1000)
@@ -81,7 +82,8 @@ def _parser() -> argparse.ArgumentParser:
     comp.add_argument("--json", action="store_true", help="print one JSON object")
     comp.add_argument("--out", type=Path, default=None,
                       help="write report.html, comparison.json, comparison.csv and figures here")
-    comp.add_argument("--animate", action="store_true", help="with --out: also write motion.gif of the robust run")
+    comp.add_argument("--animate", nargs="?", const="gif", default=None, choices=["gif", "mp4"],
+                      help="with --out: also write motion.gif (or .mp4) of the robust run")
     repro = sub.add_parser("reproduce", help="reproduce the dissertation: report.html, results.json, figures")
     repro.add_argument("--out", type=Path, required=True)
     return parser

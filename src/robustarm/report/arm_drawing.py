@@ -240,13 +240,32 @@ def draw_arm(model, configurations, *, labels=None, ax=None, reference_path=None
     return fig
 
 
+def ffmpeg_executable() -> str | None:
+    """The ffmpeg MP4s are written with: the system's (matplotlib's ``animation.ffmpeg_path``), else the one
+    ``imageio-ffmpeg`` ships (``pip install 'robustarm[video]'``), else None."""
+    system = shutil.which(matplotlib.rcParams["animation.ffmpeg_path"])
+    if system:
+        return system
+    try:
+        import imageio_ffmpeg
+    except ImportError:
+        return None
+    try:
+        return imageio_ffmpeg.get_ffmpeg_exe()
+    except RuntimeError:  # the package without its binary
+        return None
+
+
 def _movie_writer(writer: str, fps: float):
+    """The writer, and the matplotlib settings to save with."""
     if writer == "gif":
-        return animation.PillowWriter(fps=fps)
-    if not animation.writers.is_available("ffmpeg"):
-        raise RuntimeError("writer='mp4' needs ffmpeg, which is not installed (or not on PATH); "
-                           "install ffmpeg or use writer='gif'")
-    return animation.FFMpegWriter(fps=fps)
+        return animation.PillowWriter(fps=fps), {}
+    executable = ffmpeg_executable()
+    if executable is None:
+        raise RuntimeError("writer='mp4' needs ffmpeg, which is not installed (or not on PATH); install ffmpeg "
+                           "or imageio-ffmpeg (pip install 'robustarm[video]'), or use writer='gif'")
+    return animation.FFMpegWriter(fps=fps, codec="libx264", extra_args=["-pix_fmt", "yuv420p"]), \
+        {"animation.ffmpeg_path": executable}
 
 
 def animate_arm(model, t, q, path, *, reference_path=None, fps: float = 20, max_frames: int = 200,
@@ -270,7 +289,8 @@ def animate_arm(model, t, q, path, *, reference_path=None, fps: float = 20, max_
     max_frames : int
         At most this many frames, evenly subsampled from the k samples.
     writer : {"gif", "mp4"}
-        GIF through Pillow, MP4 through ffmpeg (``RuntimeError`` if unavailable).
+        GIF through Pillow, MP4 (H.264) through ffmpeg: the system's or imageio-ffmpeg's
+        (``RuntimeError`` if neither is there).
     dpi, figsize : float, (float, float)
         Frame size is ``figsize * dpi`` pixels.
     title : str, optional
@@ -293,7 +313,7 @@ def animate_arm(model, t, q, path, *, reference_path=None, fps: float = 20, max_
     if int(max_frames) < 1 or not float(fps) > 0:
         raise ValueError(f"max_frames, fps: expected >= 1 and > 0, got {max_frames}, {fps}")
     reference = _path("reference_path", reference_path)
-    movie = _movie_writer(writer, float(fps))
+    movie, settings = _movie_writer(writer, float(fps))
     path = Path(path)
     k = len(t)
     frames = np.round(np.linspace(0, k - 1, min(k, int(max_frames)))).astype(int)
@@ -325,7 +345,7 @@ def animate_arm(model, t, q, path, *, reference_path=None, fps: float = 20, max_
         staging = Path(tempfile.mkdtemp(prefix=".robustarm-", dir=path.parent))
         try:
             staged = staging / f"animation.{writer}"  # the writers pick the format from the suffix
-            with movie.saving(fig, str(staged), dpi):
+            with matplotlib.rc_context(settings), movie.saving(fig, str(staged), dpi):
                 for j, i in enumerate(frames):
                     frame_points = model.link_frames(q[i])
                     _set_data(links, points[j], three_d)

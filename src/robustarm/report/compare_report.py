@@ -31,7 +31,7 @@ def comparison_csv(comparison) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_comparison(comparison, out_dir: str | Path, *, settings: dict, animate: bool = False) -> Path:
+def write_comparison(comparison, out_dir: str | Path, *, settings: dict, animate: str | None = None) -> Path:
     """Write the comparison's files atomically into ``out_dir``; returns the report's path."""
     section, figs = controllers_section(comparison, title="Controllers compared", prefix="compare")
     ran = [o for o in comparison.outcomes if o.result is not None and o.result.ok]

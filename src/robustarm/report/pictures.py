@@ -6,7 +6,8 @@ import numpy as np
 
 from . import html
 
-ANIMATION = "motion.gif"
+ANIMATION = "motion"
+"""The animation's file name, without its suffix (.gif or .mp4)."""
 
 
 def picture_figures(scenario, result, *, prefix: str = "arm") -> list[html.Figure]:
@@ -27,8 +28,8 @@ def picture_figures(scenario, result, *, prefix: str = "arm") -> list[html.Figur
                         "actual (solid) end-effector paths.", f"{prefix}.png")]
 
 
-def write_pictures(out, scenario, result, *, animate: bool = False, figs=None) -> None:
-    """Stage the pictures (and, with ``animate``, motion.gif) of ``result`` in the output ``out``."""
+def write_pictures(out, scenario, result, *, animate: str | None = None, figs=None) -> None:
+    """Stage the pictures (and, with ``animate`` = "gif" or "mp4", motion.gif/.mp4) of ``result`` in ``out``."""
     figs = picture_figures(scenario, result) if figs is None else figs
     for fig in figs:
         out.path(fig.filename).write_bytes(fig.png)
@@ -36,5 +37,5 @@ def write_pictures(out, scenario, result, *, animate: bool = False, figs=None) -
         from . import arm_drawing
 
         model = scenario.nominal
-        arm_drawing.animate_arm(model, result.t, result.q, out.path(ANIMATION),
-                                reference_path=arm_drawing.tip_path(model, result.q_ref))
+        arm_drawing.animate_arm(model, result.t, result.q, out.path(f"{ANIMATION}.{animate}"),
+                                reference_path=arm_drawing.tip_path(model, result.q_ref), writer=animate)
