@@ -29,8 +29,11 @@ def _worst_joint_figure(comparison, signal, *, title, ylabel, floor, marks):
     fig.suptitle(title, fontsize=11)
     top = floor
     for index, outcome in _ran(comparison):
-        worst = np.max(np.abs(signal(outcome.result)), axis=1)
-        top = max(top, float(np.max(worst)))
+        values = np.abs(signal(outcome.result))
+        if not np.any(np.isfinite(values)) or not np.nanmax(values) > 0:
+            continue  # e.g. the robust law against itself
+        worst = np.nanmax(values, axis=1)
+        top = max(top, float(np.nanmax(worst)))
         ax.semilogy(outcome.result.t, np.maximum(worst, floor), label=LABELS[outcome.name],
                     **_style(index, outcome.name))
     ax.set_ylim(bottom=max(floor, 1e-4 * top))  # four decades below the largest: the start transient off-scale
@@ -51,12 +54,38 @@ def errors_figure(comparison, *, title="Tracking error on the scenario's plant, 
                                floor=1e-12, marks=[("t", comparison.scenario.settle_time, "settle time")])
 
 
-def torques_figure(comparison, *, title="Torque on the scenario's plant, largest joint"):
-    """max_i |tau_i(t)| of each controller on a log scale, the torque limit dashed."""
-    limit = comparison.scenario.options.torque_limit
-    marks = [] if limit is None else [("tau", max(limit), "torque limit")]
-    return _worst_joint_figure(comparison, lambda r: r.tau, title=title, ylabel="max |τ_i| (N m, log)",
-                               floor=1e-6, marks=marks)
+def feedback_torque(comparison, result) -> np.ndarray:
+    """``tau - tau_ff``: the torque beyond the nominal inverse dynamics of the reference, N m, per sample."""
+    from ..models.manipulator import inverse_dynamics
+
+    nominal = comparison.scenario.nominal
+    q_d, qdot_d, qddot_d = comparison.scenario.reference.evaluate(result.t)
+    n = nominal.n_joints
+    feedforward = np.array([inverse_dynamics(nominal, a, b, c) for a, b, c in
+                            zip(q_d.reshape(-1, n), qdot_d.reshape(-1, n), qddot_d.reshape(-1, n))])
+    return result.tau - feedforward.reshape(result.tau.shape)
+
+
+def torques_figure(comparison, *, title=None):
+    """Each controller's torque beyond a baseline on a log scale, largest joint: the robust law's torque when
+    it ran (all six must supply nearly the same total, which overlaps), else the nominal inverse dynamics of
+    the reference."""
+    robust = next((o.result for o in comparison.outcomes if o.name == "robust" and o.result is not None), None)
+    if robust is not None and len(robust.t) > 1:
+        def signal(result):
+            k = min(len(result.t), len(robust.t))
+            out = np.full(result.tau.shape, np.nan)
+            out[:k] = result.tau[:k] - robust.tau[:k]
+            return out
+        label, floor = "max |τ_i − τ_i,robust| (N m, log)", 1e-3
+        title = title or "Torque beyond the robust law's on the scenario's plant, largest joint"
+    else:
+        def signal(result):
+            return feedback_torque(comparison, result)
+        label, floor = "max |τ_i − τ_ff,i| (N m, log)", 1e-6
+        title = title or "Torque beyond the nominal inverse dynamics of the reference, largest joint"
+    fig = _worst_joint_figure(comparison, signal, title=title, ylabel=label, floor=floor, marks=[])
+    return fig
 
 
 def spread_figure(comparison, *, title="Over the perturbation sweep: error after settling against peak torque"):

@@ -52,7 +52,9 @@ def controllers_section(comparison, *, title: str, intro: tuple[str, ...] = (), 
         html.Figure(figures.png_bytes(controller_figures.errors_figure(comparison)),
                     "Tracking error of each controller on the scenario's plant (worst joint).", f"{prefix}_errors.png"),
         html.Figure(figures.png_bytes(controller_figures.torques_figure(comparison)),
-                    "Torque of each controller on the scenario's plant (largest joint).", f"{prefix}_torques.png"),
+                    "Each controller's torque minus the robust law's on the scenario's plant (largest joint): every "
+                    "law must supply nearly the same total to move this plant along the reference, so the totals "
+                    "overlap; the differences are the transients and the chattering.", f"{prefix}_torques.png"),
         html.Figure(figures.png_bytes(controller_figures.spread_figure(comparison)),
                     "Error after settling against peak torque, every sweep plant.", f"{prefix}_spread.png"),
     ]
