@@ -228,6 +228,9 @@ class PinocchioArm:
     # -- dynamics (ArmModel) ----------------------------------------------
 
     def _vector(self, name: str, value) -> np.ndarray:
+        if (type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (self.n_joints,)
+                and value.flags.c_contiguous and np.isfinite(value).all()):
+            return value  # the simulator's hot path: already what Pinocchio reads (it does not write to it)
         return np.ascontiguousarray(_validate.state_vector(name, value, self.n_joints))
 
     def mass_matrix(self, q) -> np.ndarray:
@@ -323,8 +326,10 @@ class PinocchioArm:
         return np.stack([np.array(self._data.oMf[i].homogeneous) for i in self._frame_ids])
 
     def forward_kinematics(self, q) -> np.ndarray:
-        """The end effector's 4x4 world pose."""
-        return self.link_frames(q)[-1]
+        """The end effector's 4x4 world pose (only its frame is updated)."""
+        pin = robots.pinocchio_module()
+        pin.forwardKinematics(self.model, self._data, self._vector("q", q))
+        return np.array(pin.updateFramePlacement(self.model, self._data, self._ee_id).homogeneous)
 
     def jacobian(self, q) -> np.ndarray:
         """End-effector geometric Jacobian, (6, n): rows ``[v; omega]`` in world axes (LOCAL_WORLD_ALIGNED)."""
