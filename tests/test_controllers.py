@@ -347,6 +347,7 @@ def test_tuned_gains_follow_the_stated_rule():
     assert np.all(actual_error <= bound * (1 + 1e-12))  # it does cover the dissertation's plant
     np.testing.assert_allclose(smc.phi, omega * SLIDING_PRECISION, **EXACT)
     np.testing.assert_allclose(smc.lam, np.diag(omega), **EXACT)
+    np.testing.assert_allclose(smc.kd, np.diag(omega * J), **EXACT)
     # Adaptive: Lambda, K_D = diag(omega J), theta_hat(0) = nominal masses, and Gamma from
     # R = mean Y^T K_D^-1 Y and the start's tracking energy.
     ad = laws["adaptive"]

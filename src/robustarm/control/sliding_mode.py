@@ -6,22 +6,25 @@ for the boundary layer and sec. 9.2 for the manipulator; Slotine,
 
     e = q_d - q,  qdot_r = qdot_d + Lambda e,  qddot_r = qddot_d + Lambda edot,
     s = qdot_r - qdot = edot + Lambda e,
-    tau = M0(q) qddot_r + C0(q, qdot) qdot_r + g0(q) + K sat(s / phi),
+    tau = M0(q) qddot_r + C0(q, qdot) qdot_r + g0(q) + K_D s + K sat(s / phi),
 
 ``sat`` clipping each entry to [-1, 1]. On the true arm ``M q'' + C q' + g
 = tau``, with ``q' = qdot_r - s``, ``M s' = M qddot_r + C qdot + g - tau``:
 
-    M s' + C s = Delta - K sat(s / phi),
+    M s' + C s = Delta - K_D s - K sat(s / phi),
     Delta = (M - M0) qddot_r + (C - C0) qdot_r + (g - g0),
 
 so with ``V = 1/2 s^T M s`` and the skew symmetry of ``M' - 2C``,
-``V' = s^T (Delta - K sat(s/phi))``: while every ``|s_i| >= phi_i``,
-``K_i >= |Delta_i| + eta_i`` gives ``V' <= -sum_i eta_i |s_i|`` (with ``M``
+``V' = s^T (Delta - K_D s - K sat(s/phi))``: while every ``|s_i| >= phi_i``,
+``K_i >= |Delta_i| + eta_i`` gives ``V' <= -s^T K_D s - sum_i eta_i |s_i|`` (with ``M``
 not diagonal the joints are coupled, so this is the attractivity of the
 layer as a whole, not of each ``|s_i| <= phi_i`` separately). Inside it the law is the linear
 ``K/phi`` feedback, and ``|s_i| <= phi_i`` bounds the tracking error by
 ``|e_i| <= phi_i / lambda_i`` once the transient of ``e' = -Lambda e + s``
-has died (Slotine & Li, eq. 7.10), for diagonal ``Lambda``.
+has died (Slotine & Li, eq. 7.10), for diagonal ``Lambda``. The linear
+``K_D s`` (Slotine & Li, sec. 9.2's ``- K_D s``; zero by default) makes the
+reaching phase exponential: without it a start far from the reference reaches
+the layer only at the rate ``eta / M``, which a small model-error bound makes slow.
 """
 
 from __future__ import annotations
@@ -36,7 +39,7 @@ from .pd_gravity import gain_matrix, joint_vector
 
 @dataclass(frozen=True)
 class SlidingModeLaw:
-    """``tau = M0 qddot_r + C0 qdot_r + g0 + K sat(s / phi)`` (Slotine & Li 1991, sec. 9.2).
+    """``tau = M0 qddot_r + C0 qdot_r + g0 + K_D s + K sat(s / phi)`` (Slotine & Li 1991, sec. 9.2).
 
     Parameters
     ----------
@@ -49,12 +52,15 @@ class SlidingModeLaw:
         plus a margin ``eta_i``.
     phi : float or sequence of float
         Boundary-layer widths ``phi_i`` on ``s``, rad/s (> 0).
+    kd : float, sequence or matrix
+        ``K_D`` on ``s``, N m s/rad (>= 0; symmetric positive semi-definite), default 0.
     """
 
     nominal: ArmModel
     lam: np.ndarray
     k: np.ndarray
     phi: np.ndarray
+    kd: np.ndarray | float = 0.0
 
     def __post_init__(self) -> None:
         validate_arm("nominal", self.nominal)
@@ -62,6 +68,7 @@ class SlidingModeLaw:
         object.__setattr__(self, "lam", gain_matrix("lam", self.lam, n))
         object.__setattr__(self, "k", joint_vector("k", self.k, n))
         object.__setattr__(self, "phi", joint_vector("phi", self.phi, n))
+        object.__setattr__(self, "kd", gain_matrix("kd", self.kd, n, allow_zero=True))
 
     @property
     def n_joints(self) -> int:
@@ -79,4 +86,4 @@ class SlidingModeLaw:
         s = qdot_r - qdot
         model = self.nominal
         return (model.mass_matrix(q) @ qddot_r + model.coriolis(q, qdot) @ qdot_r + model.gravity(q)
-                + self.k * np.clip(s / self.phi, -1.0, 1.0))
+                + self.kd @ s + self.k * np.clip(s / self.phi, -1.0, 1.0))

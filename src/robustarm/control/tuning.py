@@ -14,7 +14,9 @@ The rule (the report states it verbatim):
       K_d = diag(2 omega_i J_i): the same double pole for each joint's own inertia.
     - pid: independent-joint PID with a triple pole at -omega_i on J_i:
       kp_i = 3 omega_i^2 J_i, ki_i = omega_i^3 J_i, kd_i = 3 omega_i J_i.
-    - sliding_mode: Lambda = diag(omega_i); boundary layer phi_i = omega_i epsilon
+    - sliding_mode: Lambda = diag(omega_i), K_D = diag(omega_i J_i) (as adaptive
+      below: with exact parameters the same double pole, and an exponential
+      reaching phase); boundary layer phi_i = omega_i epsilon
       with epsilon = 1e-3 rad (the layer then guarantees |e_i| <= phi_i / omega_i
       = 1e-3 rad, a fifth of the project's 5e-3 rad tracking requirement), unless a
       width is given; K_i = bound_i + eta_i with bound_i the largest, over the
@@ -110,8 +112,8 @@ RULES = {
     "adaptive": "Slotine-Li, Lambda = omega, K_D = omega J (the same double pole), theta(0) = the nominal "
                 "parameters, Gamma = gamma S^2 (S: each parameter's size) with the fastest adaptation mode 10x "
                 "slower than min omega and the start's tracking energy moving the estimates by at most 10 %.",
-    "sliding_mode": "Lambda = omega, boundary layer phi = omega x 1e-3 rad, K = 1.1 x the bound on the model error "
-                    "(40 % mass, 20 % Coriolis, 20 % gravity) along the reference.",
+    "sliding_mode": "Lambda = omega, K_D = omega J, boundary layer phi = omega x 1e-3 rad, K = 1.1 x the bound on "
+                    "the model error (40 % mass, 20 % Coriolis, 20 % gravity) along the reference.",
     "robust": "the dissertation's law: computed torque on the nominal model with u = -r B'P x, P from (4.16).",
 }
 """Each law's rule in one line, as the comparison report lists it."""
@@ -263,7 +265,7 @@ def tune_controllers(nominal: ArmModel, robust_K: object, reference: Reference, 
             bound = np.maximum(bound, SLIDING_FLOOR * np.max(bound))  # a joint the reference never loads
             phi = omega * SLIDING_PRECISION if boundary_layer is None else joint_vector("boundary_layer",
                                                                                        boundary_layer, n)
-            laws[name] = SlidingModeLaw(nominal, omega, (1.0 + margin) * bound, phi)
+            laws[name] = SlidingModeLaw(nominal, omega, (1.0 + margin) * bound, phi, kd=np.diag(omega * J))
         elif name == "adaptive":
             try:
                 model = regressor_model(nominal)
