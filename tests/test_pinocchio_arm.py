@@ -533,3 +533,35 @@ def test_puma_gravity_load_is_corkes():
     g = puma.gravity(np.array([0.0, np.pi / 4, np.pi, 0.0, np.pi / 4, 0.0]))
     for value, printed in zip(g, ("0", "31.6399", "6.0351", "0.0000", "0.0283", "0")):
         assert value == pytest.approx(float(printed), abs=max(printed_tolerance(printed), 5e-5))
+
+
+def test_armature_adds_the_reflected_rotor_inertia(ur5):
+    # A drive's rotor inertia J_m behind a gearbox of ratio G adds G^2 J_m to M_ii (the chapter-2 joint's
+    # motor inertia seen at the link); Pinocchio's armature, which CRBA, ABA and RNEA include.
+    plain = PinocchioArm.from_dh(DhChain((DhLink(a=1.0, mass=2.0), DhLink(a=1.0, mass=10.0))),
+                                 gravity=(0.0, -9.81, 0.0))
+    geared = PinocchioArm.from_dh(DhChain((DhLink(a=1.0, mass=2.0, armature=0.5),
+                                           DhLink(a=1.0, mass=10.0, armature=0.2))), gravity=(0.0, -9.81, 0.0))
+    rng = np.random.default_rng(11)
+    for arm_pair in ((plain, geared), (ur5, ur5.with_armature(np.linspace(0.1, 0.6, 6)))):
+        base, with_rotor = arm_pair
+        n = base.n_joints
+        armature = np.asarray(with_rotor.model.armature)
+        q, qdot, v, a, tau = (rng.uniform(-1, 1, n) for _ in range(5))
+        np.testing.assert_allclose(with_rotor.mass_matrix(q), base.mass_matrix(q) + np.diag(armature), **ALGORITHMS)
+        np.testing.assert_allclose(with_rotor.coriolis(q, qdot), base.coriolis(q, qdot), **ALGORITHMS)
+        np.testing.assert_allclose(with_rotor.forward_dynamics(q, qdot, tau), np.linalg.solve(
+            with_rotor.mass_matrix(q), tau - with_rotor.coriolis(q, qdot) @ qdot - with_rotor.gravity(q)),
+            **ALGORITHMS)
+        Y = with_rotor.regressor(q, qdot, v, a)
+        assert Y.shape == (n, 11 * n) and with_rotor.parameters()[-n:].tolist() == armature.tolist()
+        np.testing.assert_allclose(Y @ with_rotor.parameters(), with_rotor.mass_matrix(q) @ a
+                                   + with_rotor.coriolis(q, qdot) @ v + with_rotor.gravity(q),
+                                   rtol=REGRESSOR_RTOL, atol=REGRESSOR_RTOL)
+        copy = pickle.loads(pickle.dumps(with_rotor))
+        np.testing.assert_array_equal(copy.mass_matrix(q), with_rotor.mass_matrix(q))
+    assert ur5.regressor(q, qdot, v, a).shape == (6, 60)  # no rotor inertia, no extra columns
+    with pytest.raises(ValueError, match=r"armature\[1\]: expected a rotor inertia >= 0"):
+        ur5.with_armature([0.1, -0.1, 0, 0, 0, 0])
+    with pytest.raises(ValueError, match="armature: expected a number >= 0"):
+        DhLink(a=1.0, armature=-1.0)

@@ -227,3 +227,16 @@ def test_campaign_on_a_dh_arm_takes_the_reference_path(capsys, tmp_path):
     assert json.loads((tmp_path / "c" / "campaign.json").read_text())["simulator"] == "reference"
     code, out, err = run_cli(capsys, "campaign", path, "--samples", "2", "--out", tmp_path / "d", "--engine", "batched")
     assert code == 2 and "--engine batched: the batched engine simulates planar and seed arms" in err
+
+
+def test_armature_keys_reach_the_mass_matrix(tmp_path):
+    s = load_scenario(_write(tmp_path, _two_link_dh(joint_keys="armature = 0.25")))
+    q = np.array([0.3, -0.8])
+    planar = PlanarArm(masses=(2.0, 10.0), lengths=(1.0, 1.0))
+    np.testing.assert_allclose(s.nominal.mass_matrix(q), planar.mass_matrix(q) + 0.25 * np.eye(2), atol=1e-12)
+    ur5 = load_scenario(_write(tmp_path, _urdf_scenario('robot = "ur5"\narmature = 0.5'), "u.toml")).nominal
+    plain = load_scenario(_write(tmp_path, _urdf_scenario('robot = "ur5"'), "p.toml")).nominal
+    q6 = np.array([0.1, -1.0, 1.2, -1.5, -1.4, 0.3])
+    np.testing.assert_allclose(ur5.mass_matrix(q6), plain.mass_matrix(q6) + 0.5 * np.eye(6), atol=1e-12)
+    with pytest.raises(ScenarioError, match=r"\[plant\] armature: expected 6 entries \(one per joint\), got 2"):
+        load_scenario(_write(tmp_path, _urdf_scenario('robot = "ur5"\narmature = [0.1, 0.2]'), "b.toml"))

@@ -125,6 +125,9 @@ class DhLink:
         About the centre of mass, link-frame axes, kg m^2.
     limits : (float, float) or None
         Joint range (rad or m), lower < upper.
+    armature : float
+        Reflected rotor inertia of the joint's drive, ``G^2 J_m`` (kg m^2, or
+        kg for a prismatic joint; >= 0): added to ``M_ii`` (Pinocchio's ``armature``).
     """
 
     a: float = 0.0
@@ -136,6 +139,7 @@ class DhLink:
     com: tuple[float, float, float] = (0.0, 0.0, 0.0)
     inertia: np.ndarray | tuple = (0.0, 0.0, 0.0)
     limits: tuple[float, float] | None = None
+    armature: float = 0.0
 
     def __post_init__(self) -> None:
         for key in ("a", "alpha", "d", "theta"):
@@ -143,6 +147,7 @@ class DhLink:
         if self.joint not in (REVOLUTE, PRISMATIC):
             raise ValueError(f"joint: expected 'revolute' or 'prismatic', got {self.joint!r}")
         object.__setattr__(self, "mass", _validate.positive_number("mass", self.mass, allow_zero=True))
+        object.__setattr__(self, "armature", _validate.positive_number("armature", self.armature, allow_zero=True))
         object.__setattr__(self, "com", tuple(_validate.finite_vector("com", self.com, 3).tolist()))
         object.__setattr__(self, "inertia", _inertia("inertia", self.inertia))
         if self.limits is not None:

@@ -190,6 +190,20 @@ class PinocchioArm:
         object.__setattr__(arm, "source", source)
         return arm
 
+    def with_armature(self, armature) -> PinocchioArm:
+        """This arm with each joint's reflected rotor inertia ``G^2 J_m`` set (kg m^2; kg for a prismatic
+        joint; >= 0, one per joint): Pinocchio's ``armature``, which CRBA, ABA and RNEA add to ``M_ii``."""
+        values = _validate.finite_vector("armature", armature, self.n_joints)
+        for i, value in enumerate(values.tolist()):
+            if value < 0:
+                raise ValueError(f"armature[{i}]: expected a rotor inertia >= 0, got {value!r}")
+        model = self.model.copy()
+        model.armature = values
+        arm = PinocchioArm(model, self.end_effector, self.link_frame_names)
+        if self.source is not None:
+            object.__setattr__(arm, "source", ("armature", {"base": self.source, "values": tuple(values.tolist())}))
+        return arm
+
     def copy(self) -> PinocchioArm:
         """An equal arm with its own model and data (e.g. one per thread)."""
         return PinocchioArm(self.model, self.end_effector, self.link_frame_names, source=self.source)
@@ -263,7 +277,8 @@ class PinocchioArm:
                                  self._vector("qddot", qddot)))
 
     def parameters(self) -> np.ndarray:
-        """The 10 inertial parameters of each joint's body, concatenated, shape (10 n,).
+        """The 10 inertial parameters of each joint's body, concatenated, shape (10 n,) — and, when the
+        model has rotor inertia, the n armatures after them, shape (11 n,).
 
         Per joint, Pinocchio's ``Inertia.toDynamicParameters`` order:
         ``[m, m c_x, m c_y, m c_z, I_xx, I_xy, I_yy, I_xz, I_yz, I_zz]`` (kg,
@@ -271,8 +286,13 @@ class PinocchioArm:
         frame's origin (not the centre of mass). Bodies fixed to one joint
         (and locked joints) are lumped into that joint's entry.
         """
-        return np.concatenate([np.array(self.model.inertias[j].toDynamicParameters())
-                               for j in range(1, self.model.njoints)])
+        bodies = [np.array(self.model.inertias[j].toDynamicParameters()) for j in range(1, self.model.njoints)]
+        return np.concatenate(bodies + ([self._armature] if self._armature is not None else []))
+
+    @property
+    def _armature(self) -> np.ndarray | None:
+        armature = np.asarray(self.model.armature, dtype=float)
+        return armature.copy() if np.any(armature != 0) else None
 
     def regressor(self, q, qdot, v, a) -> np.ndarray:
         """Slotine-Li regressor ``Y``, shape (n, 10 n), with ``Y @ parameters() == M a + C(q, qdot) v + g``.
@@ -296,12 +316,17 @@ class PinocchioArm:
         shape = (self.n_joints, -1)  # eigenpy returns a 1 x p matrix as a vector
         out = np.array(pin.computeJointTorqueRegressor(self.model, self._data, q, zero, a)).reshape(shape)
         if norm_x == 0.0 or norm_y == 0.0:
-            return out
+            return self._with_armature(out, a)
         scale = np.sqrt(norm_y / norm_x)
         x, y = scale * qdot, v / scale
         plus = np.array(pin.computeJointTorqueRegressor(self.model, self._data, q, x + y, zero)).reshape(shape)
         minus = np.array(pin.computeJointTorqueRegressor(self.model, self._data, q, x - y, zero)).reshape(shape)
-        return out + 0.25 * (plus - minus)
+        return self._with_armature(out + 0.25 * (plus - minus), a)
+
+    def _with_armature(self, bodies: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """The body columns, and ``diag(a)`` for the armatures when the model has them (Pinocchio's
+        torque regressor leaves the rotor inertia out)."""
+        return bodies if self._armature is None else np.hstack([bodies, np.diag(a)])
 
     def provenance(self) -> dict:
         """What the arm was built from, for results files: the kind, and the URDF's SHA-256 or the robot's name."""
@@ -310,7 +335,13 @@ class PinocchioArm:
         if self.source is None:
             return {"kind": "model", "name": self.model.name}
         kind, options = self.source
+        armature = None
+        if kind == "armature":
+            armature = list(options["values"])
+            kind, options = options["base"]
         out = {"kind": kind, "end_effector": self.end_effector, "joints": list(self.joint_names)}
+        if armature is not None:
+            out["armature"] = armature
         if kind == "urdf":
             out |= {"file": options["label"], "sha256": hashlib.sha256(options["text"].encode()).hexdigest()}
         elif kind == "robot":
@@ -348,7 +379,9 @@ def _rebuild(kind: str, options: dict) -> PinocchioArm:
     if kind == "robot":
         return PinocchioArm.from_robot(options["name"], options["end_effector"], options["gravity"],
                                        options["locked_joints"])
-    raise ValueError(f"source: expected 'dh', 'urdf' or 'robot', got {kind!r}")
+    if kind == "armature":
+        return _rebuild(*options["base"]).with_armature(options["values"])
+    raise ValueError(f"source: expected 'dh', 'urdf', 'robot' or 'armature', got {kind!r}")
 
 
 def _default_end_effector(pin, model) -> str:

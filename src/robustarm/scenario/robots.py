@@ -16,6 +16,7 @@
     com = [0.0, 0.0, 0.0]            # m, in the link's DH frame
     inertia = [0.01, 0.01, 0.01]     # kg m^2 about the COM: 3 (diagonal), 6 (xx yy zz xy xz yz) or 3x3
     limits = [-3.14, 3.14]           # optional
+    armature = 0.78                  # optional: the drive's reflected rotor inertia G^2 J_m, kg m^2
 
     [plant]
     model = "urdf"
@@ -23,6 +24,7 @@
     path = "arm.urdf"                # a URDF file, relative to the scenario file
     end_effector = "tool0"           # optional frame name
     locked_joints = ["finger"]       # optional joints held at zero
+    armature = [0.8, 2.3, 0.6, 0.2, 0.2, 0.2]   # optional rotor inertias G^2 J_m, kg m^2 (DH: per link)
 
 Both are built through Pinocchio (:class:`~robustarm.models.pinocchio_arm.PinocchioArm`).
 """
@@ -36,7 +38,7 @@ import numpy as np
 from ..kinematics.dh import DhChain, DhLink
 from ._tables import NUMBER, ScenarioError, Table, vector
 
-DH_LINK_KEYS = ("a", "alpha", "d", "theta", "joint", "mass", "com", "inertia", "limits")
+DH_LINK_KEYS = ("a", "alpha", "d", "theta", "joint", "mass", "com", "inertia", "limits", "armature")
 DEFAULT_GRAVITY = (0.0, 0.0, -9.81)
 
 
@@ -49,7 +51,7 @@ def _gravity(table: Table) -> tuple[float, float, float]:
 def _link(source: str, index: int, data: object) -> DhLink:
     table = Table(source, f"plant.links[{index}]", data)
     values = {}
-    for key in ("a", "alpha", "d", "theta", "mass"):
+    for key in ("a", "alpha", "d", "theta", "mass", "armature"):
         if key in table.data:
             values[key] = table.get(key, kind=NUMBER)
     if "joint" in table.data:
@@ -96,6 +98,15 @@ def dh_arm(table: Table):
     return arm
 
 
+def _armature(table: Table, arm):
+    """``[plant] armature``: one rotor inertia per joint (or one for all), kg m^2."""
+    value = table.get("armature", None, kind=(int, float, list))
+    if value is None:
+        return arm
+    values = vector(table, "armature", arm.n_joints) if isinstance(value, list) else [float(value)] * arm.n_joints
+    return table.build(arm.with_armature, armature=values)
+
+
 def urdf_arm(table: Table):
     """A ``model = "urdf"`` plant: a named robot or a URDF file."""
     from ..models.pinocchio_arm import PinocchioArm
@@ -114,7 +125,8 @@ def urdf_arm(table: Table):
         options["locked_joints"] = tuple(locked)  # [] unlocks a robot's default locks (the Panda's fingers)
     if robot is not None:
         try:
-            return table.build(PinocchioArm.from_robot, rename={"name": "robot"}, name=robot, **options)
+            return _armature(table, table.build(PinocchioArm.from_robot, rename={"name": "robot"}, name=robot,
+                                                **options))
         except ImportError as exc:
             raise ScenarioError(f"{table.source}: [plant] robot: {exc}") from None
     file = Path(path)
@@ -123,7 +135,7 @@ def urdf_arm(table: Table):
     if file.is_dir():
         raise table.error(f"expected a URDF file, got the directory {str(file)!r}", "path")
     try:
-        return table.build(PinocchioArm.from_urdf, path=file, **options)
+        return _armature(table, table.build(PinocchioArm.from_urdf, path=file, **options))
     except FileNotFoundError:
         raise table.error(f"no URDF file at {str(file)!r}", "path") from None
     except ImportError as exc:
