@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -28,6 +29,26 @@ RICCATI_RESIDUAL = 1e-10
 SIMULATION = dict(rtol=0.0, atol=5e-6)
 # The issue's convergence requirement for the chapter-4 tracking, rad.
 TRACKING_BOUND = 5e-3
+
+
+@dataclass(frozen=True)
+class OpaqueArm:
+    """An ArmModel with no regressor and of no known family."""
+
+    base: object  # an ArmModel
+
+    @property
+    def n_joints(self):
+        return self.base.n_joints
+
+    def mass_matrix(self, q):
+        return self.base.mass_matrix(q)
+
+    def coriolis(self, q, qdot):
+        return self.base.coriolis(q, qdot)
+
+    def gravity(self, q):
+        return self.base.gravity(q)
 
 
 @pytest.fixture

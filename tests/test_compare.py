@@ -9,7 +9,7 @@ import json
 import numpy as np
 import pytest
 
-from conftest import SCENARIOS, run_cli
+from conftest import SCENARIOS, OpaqueArm, run_cli
 from robustarm import load_scenario, run_scenario
 from robustarm.controller_comparison import METRICS, compare_controllers, run_figures
 from robustarm.scenario import ScenarioError
@@ -80,23 +80,8 @@ def test_run_figures_roughness_is_the_total_variation_per_second():
 
 
 def test_a_law_that_cannot_be_built_is_skipped_with_the_reason(tmp_path):
-    class NoRegressorArm:  # meets ArmModel, but nothing says its dynamics are linear in parameters
-        def __init__(self, base):
-            self.base = base
-
-        n_joints = 2
-
-        def mass_matrix(self, q):
-            return self.base.mass_matrix(q)
-
-        def coriolis(self, q, qdot):
-            return self.base.coriolis(q, qdot)
-
-        def gravity(self, q):
-            return self.base.gravity(q)
-
     scenario = load_scenario(_short(tmp_path, t_final=0.5, sweep="[[0.0, 0.0, 0.0]]"))
-    scenario = dataclasses.replace(scenario, nominal=NoRegressorArm(scenario.nominal))
+    scenario = dataclasses.replace(scenario, nominal=OpaqueArm(scenario.nominal))  # no regressor, no family
     result = compare_controllers(scenario, ["adaptive", "robust"])
     adaptive = result.outcome("adaptive")
     assert adaptive.figures is None and "no regressor" in adaptive.skipped

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 import scipy.optimize
 
-from conftest import EXACT, FD_STEP, FINITE_DIFFERENCE, SIMULATION
+from conftest import EXACT, FD_STEP, FINITE_DIFFERENCE, SIMULATION, OpaqueArm
 from robustarm.control.adaptive import SlotineLiAdaptiveLaw
 from robustarm.control.computed_torque import ComputedTorqueLaw
 from robustarm.control.independent_pid import IndependentJointPid
@@ -69,26 +69,6 @@ class TwoSines:
         qd = a1 * w1 * np.cos(w1 * tt) + a2 * w2 * np.cos(w2 * tt)
         qdd = -a1 * w1**2 * np.sin(w1 * tt) - a2 * w2**2 * np.sin(w2 * tt)
         return (q[0], qd[0], qdd[0]) if scalar else (q, qd, qdd)
-
-
-@dataclass(frozen=True)
-class OpaqueArm:
-    """An ArmModel with no regressor and of no known family."""
-
-    base: PlanarArm
-
-    @property
-    def n_joints(self):
-        return self.base.n_joints
-
-    def mass_matrix(self, q):
-        return self.base.mass_matrix(q)
-
-    def coriolis(self, q, qdot):
-        return self.base.coriolis(q, qdot)
-
-    def gravity(self, q):
-        return self.base.gravity(q)
 
 
 # --- regressor ---------------------------------------------------------------
