@@ -240,3 +240,21 @@ def test_armature_keys_reach_the_mass_matrix(tmp_path):
     np.testing.assert_allclose(ur5.mass_matrix(q6), plain.mass_matrix(q6) + 0.5 * np.eye(6), atol=1e-12)
     with pytest.raises(ScenarioError, match=r"\[plant\] armature: expected 6 entries \(one per joint\), got 2"):
         load_scenario(_write(tmp_path, _urdf_scenario('robot = "ur5"\narmature = [0.1, 0.2]'), "b.toml"))
+
+
+def test_campaign_engine_choice_fails_before_writing_anything(capsys, tmp_path):
+    import json
+
+    ranges = "\n[campaign]\nmass = [0.0, 0.4]\ncoriolis = [-0.2, 0.2]\ngravity = [-0.2, 0.2]\n"
+    # A [true_plant] that is not the nominal arm scaled: the batched engine cannot, auto takes the SciPy path.
+    seed = (SCENARIOS / "seed_two_link.toml").read_text().replace("t_final = 10.0", "t_final = 0.5")
+    mixed = _write(tmp_path, seed + '\n[true_plant]\nmodel = "planar"\nmasses = [3.0, 9.0]\nlengths = [1.0, 1.0]\n'
+                   + ranges, "mixed.toml")
+    code, out, err = run_cli(capsys, "campaign", mixed, "--samples", "2", "--out", tmp_path / "m")
+    assert code == 0, err
+    assert json.loads((tmp_path / "m" / "campaign.json").read_text())["simulator"] == "reference"
+    # Friction ranges only the batched engine simulates, on an arm it cannot: one line, and no directory.
+    dh = _write(tmp_path, _two_link_dh() + ranges + "viscous = [0.0, 1.0]\n", "dh.toml")
+    code, out, err = run_cli(capsys, "campaign", dh, "--samples", "2", "--out", tmp_path / "f")
+    assert code == 2 and "[campaign] viscous: only the batched engine simulates viscous" in err
+    assert "cannot run this scenario" in err and not (tmp_path / "f").exists()

@@ -486,6 +486,22 @@ def histogram_figure(table: pa.Table, *, title: str = "Monte Carlo campaign"):
     return fig
 
 
+def _choose_simulator(simulator: str, scenario: Scenario, spec: CampaignSpec, source: str) -> str:
+    """``auto`` resolved, and every reason the chosen simulator cannot run the campaign — before anything is written."""
+    why = batched_engine_refuses(scenario.nominal, scenario.reference, scenario.plant)
+    engine_only = [p for p in ENGINE_ONLY if tuple(getattr(spec, p)) != (0.0, 0.0)]
+    if simulator == "auto":
+        simulator = "reference" if why else "batched"
+    if simulator == "batched" and why:
+        raise ValueError(f"{source}: --engine batched: {why}; use --engine reference (or auto)")
+    if simulator == "reference" and engine_only:
+        hint = (f"and the batched engine cannot run this scenario ({why})" if why
+                else "run with --engine batched (or auto)")
+        raise ValueError(f"{source}: [campaign] {engine_only[0]}: only the batched engine simulates "
+                         f"{', '.join(engine_only)}; {hint}")
+    return simulator
+
+
 def run_campaign(scenario_path_or_data: str | os.PathLike | Mapping[str, Any], *, samples: int, seed: int = 0,
                  executor: str = "local", out_dir: str | os.PathLike, resume: bool = False,
                  progress: Callable[[str], None] | None = None, chunk_size: int | None = None,
@@ -529,11 +545,7 @@ def run_campaign(scenario_path_or_data: str | os.PathLike | Mapping[str, Any], *
         source = str(scenario_path_or_data)
         data = read_toml(Path(scenario_path_or_data))
     scenario, spec = split_scenario(data, source)
-    why = batched_engine_refuses(scenario.nominal, scenario.reference)
-    if simulator == "auto":
-        simulator = "reference" if why else "batched"
-    elif simulator == "batched" and why:
-        raise ValueError(f"--engine batched: {why}; use --engine reference (or auto)")
+    simulator = _choose_simulator(simulator, scenario, spec, source)
     if chunk_size is not None:
         spec = dataclasses.replace(spec, chunk_size=_check_int("chunk_size", chunk_size, 1))
     out_dir = Path(out_dir)

@@ -198,12 +198,15 @@ def _options(table: Table, n: int) -> tuple[SimulationOptions, float]:
 ARM_MODELS = ("seed_two_link", "planar", "dh", "urdf")
 
 
-def batched_engine_refuses(nominal: ArmModel, reference: Reference) -> str:
-    """Why the compiled batched engine cannot simulate this arm and reference ("" when it can)."""
+def batched_engine_refuses(nominal: ArmModel, reference: Reference, plant: ArmModel | None = None) -> str:
+    """Why the compiled batched engine cannot simulate this arm, reference (and true plant): "" when it can."""
     if not isinstance(nominal, (PlanarArm, SeedTwoLinkArm)):
         return f"the batched engine simulates planar and seed arms, not a {type(nominal).__name__}"
     if not isinstance(reference, (CosineReference, ConstantReference, QuinticReference)):
         return "the batched engine follows cosine, constant and quintic joint references, not a Cartesian path"
+    base = plant.base if isinstance(plant, ScaledArm) else plant
+    if plant is not None and base != nominal:
+        return "the batched engine simulates the nominal arm scaled by [plant.perturbation], not a [true_plant]"
     return ""
 TOP_LEVEL = ("plant", "true_plant", "controller", "reference", "initial", "simulation", "compare")
 
@@ -249,7 +252,7 @@ def parse_arm_scenario(data: Mapping[str, Any], *, source: str = "<scenario>") -
     if effects.active and effects.engine == "reference":
         raise ScenarioError(f"{source}: [simulation] engine: friction, payload, measurement noise and control_period "
                             "are simulated by the batched engine: set engine = 'rk4' or 'dopri5'")
-    why = batched_engine_refuses(nominal, reference)
+    why = batched_engine_refuses(nominal, reference, true_plant)
     if effects.engine != "reference" and why:
         raise ScenarioError(f"{source}: [simulation] engine: {why}; use engine = 'reference'")
     compare = parse_compare(Table(source, "compare", data.get("compare"), required=False))
