@@ -184,3 +184,21 @@ def test_the_scenarios_own_plant_in_the_sweep_is_not_run_twice(tmp_path):
     scenario = load_scenario(_short(tmp_path, t_final=0.5, sweep="[[0.4, 0.2, 0.2], [0.0, 0.0, 0.0]]"))
     compare_controllers(scenario, ["robust"], progress=runs.append)
     assert len([r for r in runs if "compare: robust on" in r]) == 2  # the scenario's plant, then (0, 0, 0)
+
+
+def test_adaptive_row_says_when_the_drift_bound_holds_it_still(tmp_path):
+    # The dissertation's own start, 4 rad off the reference: the rule's drift bound is far below its time-scale
+    # bound, and the comparison says so rather than passing the row off as adaptation.
+    from robustarm.control.tuning import adaptive_gain_bounds
+
+    text = (SCENARIOS / "seed_two_link.toml").read_text().replace("t_final = 10.0", "t_final = 0.5")
+    path = tmp_path / "far.toml"
+    path.write_text(text)
+    scenario = load_scenario(path)
+    outcome = compare_controllers(scenario, ["adaptive"]).outcome("adaptive")
+    rate, drift = adaptive_gain_bounds(scenario.nominal, compare_controllers(scenario, ["robust"]).design.K,
+                                       scenario.reference, scenario.q0, scenario.qdot0, horizon=0.5)
+    assert drift < rate and "held nearly still" in outcome.note and f"{rate / drift:.2g}" in outcome.note
+    near = compare_controllers(load_scenario(_short(tmp_path, t_final=0.5, sweep="[[0.0, 0.0, 0.0]]")),
+                               ["adaptive"]).outcome("adaptive")
+    assert near.note == ""  # on the reference's own start the drift bound does not bind

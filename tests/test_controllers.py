@@ -387,21 +387,23 @@ def test_law_argument_validation():
 
 
 def test_rule_tuned_adaptive_law_keeps_a_light_wrist_quiet():
-    # The Puma 560 (wrist inertias ~1e-4 kg m^2) from a start 0.37 rad off its reference: with a single scalar
-    # gain the estimates soak up the start's tracking energy and the wrist pays it back (0.3 rad errors for
-    # seconds; review of issue 6). The rule's Gamma = gamma S^2 with the drift bound keeps the adaptive law
-    # within a factor 2 of computed torque on the same perturbed plant (both ~1e-3 rad after settling).
+    # The Puma 560 from a start up to 0.67 rad off its reference: without the drift bound the estimates soak up
+    # the start's tracking energy and the arm pays it back (1.6e-2 rad after settling, 20x computed torque;
+    # 0.3 rad on the wrist without motor inertia). The rule's drift bound keeps the adaptive law within a
+    # factor 2 of computed torque on the same perturbed plant. (It does so by holding the estimates nearly
+    # still from such a start; the next test shows the rule adapting when it can.)
     pytest.importorskip("pinocchio")
     from conftest import SCENARIOS
     from robustarm import load_scenario, tracking_metrics
     from robustarm.design.pole_clustering import design_pole_clustering
 
     s = load_scenario(SCENARIOS / "puma560_dh.toml")
-    laws = tune_controllers(s.nominal, design_pole_clustering(s.spec).K, s.reference, s.q0, qdot0=s.qdot0,
+    q0, qdot0 = np.array([0.0, 1.2, -1.2, 0.0, 0.0, 0.0]), np.zeros(6)  # up to 0.67 rad off the reference
+    laws = tune_controllers(s.nominal, design_pole_clustering(s.spec).K, s.reference, q0, qdot0=qdot0,
                             names=["adaptive", "computed_torque"], horizon=s.options.t_final)
     after = {}
     for name, law in laws.items():
-        run = simulate(s.plant, law, s.reference, s.q0, s.qdot0, s.options)
+        run = simulate(s.plant, law, s.reference, q0, qdot0, s.options)
         assert run.ok, (name, run.message)
         after[name] = max(tracking_metrics(run, settle_time=s.settle_time).max_error_after_settle)
     assert after["adaptive"] <= 2.0 * after["computed_torque"], after
@@ -422,3 +424,24 @@ def test_sliding_mode_gain_floor_for_a_joint_the_reference_never_loads():
     smc = tune_controllers(s.nominal, stiffness_gain([950.0] * 6), hold, s.q0, names=["sliding_mode"],
                            horizon=1.0, samples=11)["sliding_mode"]
     np.testing.assert_allclose(smc.k, (1.0 + SLIDING_MARGIN) * np.maximum(raw, SLIDING_FLOOR * raw.max()), **EXACT)
+
+
+def test_rule_tuned_adaptive_law_learns_an_arm_in_its_family():
+    # The true arm is the nominal planar arm with other masses (3, 12) kg instead of (2, 10): exactly in the
+    # regressor's family. From the reference's own start the drift bound does not bind, and Slotine-Li learns:
+    # after settling it tracks at least 5x better than the same law with its estimates frozen (gamma -> 0),
+    # which is computed torque with the wrong masses plus K_D s.
+    from robustarm import tracking_metrics
+
+    true_arm = PlanarArm((3.0, 12.0), (1.0, 1.0))
+    reference = CosineReference((1.5, 1.0), (1.0, 1.3), (0.5, 1.0))
+    q0, qdot0, _ = reference.evaluate(0.0)
+    law = tune_controllers(ARM, robust_K(), reference, q0, qdot0=qdot0, names=["adaptive"])["adaptive"]
+    frozen = SlotineLiAdaptiveLaw(law.regressor_model, law.lam, law.kd, 1e-12 * law.gamma, law.theta0)
+    options = SimulationOptions(t_final=20.0)
+    after = {}
+    for name, each in (("adaptive", law), ("frozen", frozen)):
+        run = simulate(true_arm, each, reference, q0, qdot0, options)
+        assert run.ok, run.message
+        after[name] = max(tracking_metrics(run, settle_time=15.0).max_error_after_settle)
+    assert after["adaptive"] < after["frozen"] / 5, after

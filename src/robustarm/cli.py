@@ -285,7 +285,7 @@ def _cmd_compare(args) -> int:
     from .report.controller_figures import LABELS
 
     if args.animate and args.out is None:
-        raise ValueError("--animate: expected --out DIR to write motion.gif into")
+        raise ValueError(f"--animate: expected --out DIR to write motion.{args.animate} into")
     scenario = _arm_scenario(args.scenario)
     names = None if args.controllers is None else tuple(n.strip() for n in args.controllers.split(",") if n.strip())
     design = _design(scenario, args.scenario)
@@ -303,12 +303,15 @@ def _cmd_compare(args) -> int:
                 continue
             print(f"{LABELS[outcome.name]:24s} {outcome.figures.status:10s} "
                   + " ".join(f"{getattr(outcome.figures, m):22.4g}" for m in METRICS))
+        for outcome in comparison.outcomes:
+            if outcome.note:
+                print(f"note, {LABELS[outcome.name]}: {outcome.note}")
         if args.out is not None:
             print(f"wrote {args.out}/")
     failed = [o.name for o in comparison.outcomes if o.stopped_early]
     if failed:
-        print(f"robustarm: runs stopped early for: {', '.join(failed)} (statuses in the table and the results)",
-              file=sys.stderr)
+        print(f"robustarm: runs stopped early for: {', '.join(failed)} (on the scenario's plant or a sweep plant; "
+              "each run's status is in the results)", file=sys.stderr)
         return 1
     return 0
 

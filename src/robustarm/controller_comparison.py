@@ -81,6 +81,8 @@ class ControllerOutcome:
     sweep: tuple[RunFigures, ...]
     skipped: str = ""
     gains: dict = dataclasses.field(default_factory=dict)
+    note: str = ""
+    """What the rule did here that a reader should know (e.g. adaptation held nearly still)."""
     """The tuned law's gains (its numeric fields), for the results file."""
 
     @property
@@ -96,7 +98,7 @@ class ControllerOutcome:
         return float(values.min()), float(values.max())
 
     def as_dict(self) -> dict:
-        out = {"name": self.name, "rule": self.rule, "skipped": self.skipped, "gains": self.gains}
+        out = {"name": self.name, "rule": self.rule, "skipped": self.skipped, "gains": self.gains, "note": self.note}
         if self.figures is not None:
             out |= {"figures": self.figures.as_dict(), "sweep": [f.as_dict() for f in self.sweep],
                     "spread": {m: list(self.spread(m)) for m in METRICS}}
@@ -135,6 +137,18 @@ def _sweep_base(scenario: Scenario):
 def _own_errors(scenario: Scenario) -> tuple[float, float, float] | None:
     plant = scenario.plant
     return (plant.mass_error, plant.coriolis_error, plant.gravity_error) if isinstance(plant, ScaledArm) else None
+
+
+def _note(name: str, scenario: Scenario, design, settings) -> str:
+    if name != "adaptive" or settings.adaptation_gain is not None:
+        return ""
+    rate, drift = tuning.adaptive_gain_bounds(scenario.nominal, design.K, scenario.reference, scenario.q0,
+                                              scenario.qdot0, horizon=scenario.options.t_final)
+    if drift >= rate:
+        return ""
+    return (f"from this start the drift bound sets gamma = {drift:.2g}, {rate / drift:.2g} times below the "
+            "time-scale bound: the estimates are held nearly still, so this row is close to a fixed-parameter law "
+            "(start on the reference, or set [compare] adaptation_gain, to see adaptation)")
 
 
 def law_gains(law) -> dict:
@@ -211,5 +225,6 @@ def compare_controllers(scenario: Scenario, controllers=None, *, design: PoleClu
             plant = ScaledArm(base, *row)
             run = simulate(plant, law, scenario.reference, scenario.q0, scenario.qdot0, scenario.options)
             sweep.append(run_figures(run, scenario.settle_time, plant=row))
-        outcomes.append(ControllerOutcome(name, rule, result, figures, tuple(sweep), gains=law_gains(law)))
+        outcomes.append(ControllerOutcome(name, rule, result, figures, tuple(sweep), gains=law_gains(law),
+                                          note=_note(name, scenario, design, settings)))
     return ControllerComparison(scenario=scenario, design=design, outcomes=tuple(outcomes))

@@ -174,8 +174,9 @@ def _check_samples(samples: object) -> None:
         raise ValueError(f"samples: expected an integer >= 2, got {samples!r}")
 
 
-def _adaptation_gain(model, nominal, omega, kd, reference, q0, qdot0, horizon, samples) -> np.ndarray:
-    """The rule's ``Gamma = gamma S^2`` (module docstring)."""
+def _gain_bounds(model, nominal, omega, kd, reference, q0, qdot0, horizon, samples):
+    """``(gamma_rate, gamma_drift, S)`` of the adaptive rule (module docstring); ``gamma_drift`` is inf on the
+    reference's own start."""
     theta0 = np.asarray(model.parameters(), dtype=float)
     scale = np.maximum(np.abs(theta0), PARAMETER_FLOOR * float(np.max(np.abs(theta0))))
     S = np.diag(scale)
@@ -184,13 +185,33 @@ def _adaptation_gain(model, nominal, omega, kd, reference, q0, qdot0, horizon, s
     if top <= 0:
         raise ValueError("reference: the regressor vanishes along it, so the rule gives no adaptation "
                          "gain; pass adaptation_gain")
-    gamma = float(np.min(omega)) / (ADAPTATION_SEPARATION * top)
     q_d, qdot_d, _ = reference.evaluate(0.0)
     s0 = qdot_d - qdot0 + omega * (q_d - q0)
     energy = 0.5 * float(s0 @ nominal.mass_matrix(q0) @ s0)
-    if energy > 0:
-        gamma = min(gamma, ADAPTATION_DRIFT**2 / (2.0 * energy))
-    return gamma * S @ S
+    drift = ADAPTATION_DRIFT**2 / (2.0 * energy) if energy > 0 else np.inf
+    return float(np.min(omega)) / (ADAPTATION_SEPARATION * top), drift, S
+
+
+def adaptive_gain_bounds(nominal: ArmModel, robust_K: object, reference: Reference, q0: object, qdot0=None, *,
+                         horizon: float = 10.0, samples: int = 1001) -> tuple[float, float]:
+    """The adaptive rule's two bounds on ``gamma``: ``(gamma_rate, gamma_drift)``, 1/J; the rule takes the
+    smaller. ``gamma_drift`` far below ``gamma_rate`` means a start so far off the reference that the
+    estimates are held nearly still: the law is then close to a fixed-parameter one."""
+    validate_arm("nominal", nominal)
+    n = nominal.n_joints
+    omega = stiffness_frequencies(robust_K, n)
+    q0 = _validate.state_vector("q0", q0, n)
+    qdot0 = np.zeros(n) if qdot0 is None else _validate.state_vector("qdot0", qdot0, n)
+    kd = np.diag(omega * np.diag(nominal.mass_matrix(q0)))
+    rate, drift, _ = _gain_bounds(regressor_model(nominal), nominal, omega, kd, reference, q0, qdot0, horizon,
+                                  samples)
+    return rate, drift
+
+
+def _adaptation_gain(model, nominal, omega, kd, reference, q0, qdot0, horizon, samples) -> np.ndarray:
+    """The rule's ``Gamma = gamma S^2``, ``gamma = min(gamma_rate, gamma_drift)``."""
+    rate, drift, S = _gain_bounds(model, nominal, omega, kd, reference, q0, qdot0, horizon, samples)
+    return min(rate, drift) * S @ S
 
 
 def tune_controllers(nominal: ArmModel, robust_K: object, reference: Reference, q0: object, *,

@@ -34,7 +34,7 @@ def comparison_table(comparison) -> html.Table:
 
 
 def rules_bullets(comparison) -> tuple[str, ...]:
-    return tuple(f"{LABELS[o.name]}: {o.rule}" for o in comparison.outcomes)
+    return tuple(f"{LABELS[o.name]}: {o.rule}" + (f" Here: {o.note}." if o.note else "") for o in comparison.outcomes)
 
 
 def controllers_section(comparison, *, title: str, intro: tuple[str, ...] = (), prefix: str = "compare"):
