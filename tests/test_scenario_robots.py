@@ -191,6 +191,19 @@ def test_results_record_what_the_arm_was_built_from(capsys, tmp_path):
     assert provenance["versions"]["pin"] != "not installed"
 
 
+def test_urdf_parser_messages_stay_off_the_terminal(capfd, tmp_path):
+    # urdfdom prints its errors from C++ on file descriptor 2; they belong in the one error line instead.
+    (tmp_path / "nolimit.urdf").write_text(
+        "<robot name='x'><link name='a'/><link name='b'><inertial><mass value='1'/><inertia ixx='1' iyy='1' "
+        "izz='1' ixy='0' ixz='0' iyz='0'/></inertial></link><joint name='j' type='revolute'><parent link='a'/>"
+        "<child link='b'/><axis xyz='0 0 1'/></joint></robot>")
+    with pytest.raises(ValueError) as info:
+        PinocchioArm.from_urdf(tmp_path / "nolimit.urdf")
+    assert "Joint [j] is of type REVOLUTE but it does not specify limits" in str(info.value)
+    assert "model.cpp" not in str(info.value)
+    assert capfd.readouterr().err == ""
+
+
 def test_malformed_urdf_file_is_one_clear_cli_line(capsys, tmp_path):
     (tmp_path / "bad.urdf").write_text("<robot name='x'><link name='a'></robot")
     path = _write(tmp_path, _urdf_scenario('path = "bad.urdf"'))
@@ -258,3 +271,25 @@ def test_campaign_engine_choice_fails_before_writing_anything(capsys, tmp_path):
     code, out, err = run_cli(capsys, "campaign", dh, "--samples", "2", "--out", tmp_path / "f")
     assert code == 2 and "[campaign] viscous: only the batched engine simulates viscous" in err
     assert "cannot run this scenario" in err and not (tmp_path / "f").exists()
+
+
+def test_urdf_corner_cases(tmp_path):
+    import hashlib
+
+    from robustarm.models.robots import robot_urdf_path
+
+    # A massless child link: refused at load, naming the key.
+    (tmp_path / "massless.urdf").write_text(
+        "<robot name='m'><link name='a'/><link name='b'/><joint name='j' type='revolute'><parent link='a'/>"
+        "<child link='b'/><axis xyz='0 0 1'/><limit lower='-1' upper='1' effort='1' velocity='1'/></joint></robot>")
+    with pytest.raises(ScenarioError, match=r"\[plant\] path: the mass matrix is singular .*joint 1 moves no mass"):
+        load_scenario(_write(tmp_path, _urdf_scenario('path = "massless.urdf"').replace(
+            "value = [0.0, -1.2, 1.5, -1.9, -1.57, 0.0]", "value = [0.0]")))
+    # A CRLF copy: the recorded digest is the file's bytes', not the decoded text's.
+    crlf = tmp_path / "crlf.urdf"
+    crlf.write_bytes(open(robot_urdf_path("ur5"), "rb").read().replace(b"\n", b"\r\n"))
+    arm = PinocchioArm.from_urdf(crlf)
+    assert arm.provenance()["sha256"] == hashlib.sha256(crlf.read_bytes()).hexdigest()
+    # Armature set twice replaces, and the provenance keeps the source.
+    twice = arm.with_armature([0.1] * 6).with_armature([0.2] * 6)
+    assert twice.provenance()["kind"] == "urdf" and twice.provenance()["armature"] == [0.2] * 6

@@ -148,8 +148,9 @@ class PinocchioArm:
         """
         path = os.fspath(path)
         try:
-            with open(path, encoding="utf-8") as stream:
-                text = stream.read()
+            with open(path, "rb") as stream:
+                raw = stream.read()
+            text = raw.decode("utf-8")
         except FileNotFoundError:
             raise FileNotFoundError(2, "URDF file not found", path) from None
         except IsADirectoryError:
@@ -158,17 +159,21 @@ class PinocchioArm:
             raise ValueError(f"{path}: cannot read the URDF file ({exc.strerror})") from None
         except UnicodeDecodeError as exc:
             raise ValueError(f"{path}: not a text (UTF-8) URDF file ({exc})") from None
-        return cls._from_urdf_text(text, path, end_effector, gravity, locked_joints)
+        import hashlib
+
+        return cls._from_urdf_text(text, path, end_effector, gravity, locked_joints,
+                                   sha256=hashlib.sha256(raw).hexdigest())
 
     @classmethod
-    def _from_urdf_text(cls, text: str, label: str, end_effector, gravity, locked_joints) -> PinocchioArm:
+    def _from_urdf_text(cls, text: str, label: str, end_effector, gravity, locked_joints,
+                        sha256: str | None = None) -> PinocchioArm:
         if isinstance(locked_joints, str):
             raise TypeError(f"locked_joints: expected a sequence of joint names, got the string {locked_joints!r}")
         locked = tuple(locked_joints)
         model = robots.build_urdf_model(text, label, gravity, locked)
         arm = cls(model, end_effector)
         source = ("urdf", {"text": text, "label": label, "end_effector": arm.end_effector,
-                           "gravity": tuple(arm.gravity_vector.tolist()), "locked_joints": locked})
+                           "gravity": tuple(arm.gravity_vector.tolist()), "locked_joints": locked, "sha256": sha256})
         object.__setattr__(arm, "source", source)
         return arm
 
@@ -201,7 +206,8 @@ class PinocchioArm:
         model.armature = values
         arm = PinocchioArm(model, self.end_effector, self.link_frame_names)
         if self.source is not None:
-            object.__setattr__(arm, "source", ("armature", {"base": self.source, "values": tuple(values.tolist())}))
+            base = self.source[1]["base"] if self.source[0] == "armature" else self.source  # replace, not stack
+            object.__setattr__(arm, "source", ("armature", {"base": base, "values": tuple(values.tolist())}))
         return arm
 
     def copy(self) -> PinocchioArm:
@@ -342,8 +348,9 @@ class PinocchioArm:
         out = {"kind": kind, "end_effector": self.end_effector, "joints": list(self.joint_names)}
         if armature is not None:
             out["armature"] = armature
-        if kind == "urdf":
-            out |= {"file": options["label"], "sha256": hashlib.sha256(options["text"].encode()).hexdigest()}
+        if kind == "urdf":  # the file's bytes as read (the text's when it came as text)
+            digest = options.get("sha256") or hashlib.sha256(options["text"].encode()).hexdigest()
+            out |= {"file": options["label"], "sha256": digest}
         elif kind == "robot":
             out["robot"] = options["name"]
         return out
@@ -375,7 +382,7 @@ def _rebuild(kind: str, options: dict) -> PinocchioArm:
         return PinocchioArm.from_dh(options["chain"], options["gravity"], options["end_effector"])
     if kind == "urdf":
         return PinocchioArm._from_urdf_text(options["text"], options["label"], options["end_effector"],
-                                            options["gravity"], options["locked_joints"])
+                                            options["gravity"], options["locked_joints"], options.get("sha256"))
     if kind == "robot":
         return PinocchioArm.from_robot(options["name"], options["end_effector"], options["gravity"],
                                        options["locked_joints"])

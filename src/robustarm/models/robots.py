@@ -19,6 +19,8 @@ import functools
 import os
 import sys
 import tempfile
+import threading
+import warnings
 import xml.etree.ElementTree as ElementTree
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -46,24 +48,40 @@ def pinocchio_module():
     return pinocchio
 
 
+_STDERR_LOCK = threading.Lock()
+
+
 @contextlib.contextmanager
 def _native_stderr(lines: list[str]):
-    """Collect what C++ code (urdfdom) writes to file descriptor 2 into ``lines`` instead of the terminal."""
-    try:
-        fd = sys.__stderr__.fileno() if sys.__stderr__ is not None else 2
-        saved = os.dup(fd)
-    except (OSError, ValueError):  # no real stderr (embedded interpreters): leave it alone
-        yield
-        return
-    with tempfile.TemporaryFile(mode="w+b") as sink:
+    """Collect what C++ code (urdfdom) writes to file descriptor 2 into ``lines`` instead of the terminal.
+
+    File descriptors are process-wide: one thread at a time redirects (the lock), and where there is no
+    real stderr or no temporary file, nothing is redirected.
+    """
+    with _STDERR_LOCK:
         try:
-            os.dup2(sink.fileno(), fd)
+            fd = sys.__stderr__.fileno() if sys.__stderr__ is not None else 2
+            saved = os.dup(fd)
+            sink = tempfile.TemporaryFile(mode="w+b")
+        except (OSError, ValueError):  # no real stderr (embedded interpreters), no writable temp dir
             yield
-        finally:
-            os.dup2(saved, fd)
-            os.close(saved)
-            sink.seek(0)
-            lines.extend(line.strip() for line in sink.read().decode(errors="replace").splitlines() if line.strip())
+            return
+        with sink:
+            try:
+                os.dup2(sink.fileno(), fd)
+                yield
+            finally:
+                os.dup2(saved, fd)
+                os.close(saved)
+                sink.seek(0)
+                lines.extend(line.strip() for line in sink.read().decode(errors="replace").splitlines()
+                             if line.strip())
+
+
+def _parser_errors(lines: list[str]) -> str:
+    """urdfdom's messages without the C++ source locations, the first cause first."""
+    useful = [line for line in lines if not line.lower().startswith("at line ")]
+    return "; ".join(useful[:2])
 
 
 @dataclass(frozen=True)
@@ -204,8 +222,10 @@ def build_urdf_model(text: str, label: str, gravity=None, locked_joints=()):
         with _native_stderr(said):
             model = pin.buildModelFromXML(text)
     except (ValueError, RuntimeError) as exc:
-        detail = "; ".join(said[-2:]) or str(exc)
+        detail = _parser_errors(said) or str(exc)
         raise ValueError(f"{label}: Pinocchio could not read it as a URDF model ({detail})") from None
+    if said:  # warnings of a file that did parse: pass them on, once, as Python warnings
+        warnings.warn(f"{label}: the URDF parser said: {_parser_errors(said)}", UserWarning, stacklevel=3)
     model = lock_joints(model, locked_joints, label)
     if gravity is not None:
         model.gravity = pin.Motion(gravity_vector("gravity", gravity), np.zeros(3))

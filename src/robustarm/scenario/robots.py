@@ -86,7 +86,12 @@ def dh_arm(table: Table):
     if all(link.mass == 0 for link in chain.links):
         raise table.error("every link has mass 0: give each link a mass (kg), com and inertia", "links")
     arm = table.build(PinocchioArm.from_dh, chain=chain, gravity=_gravity(table))
-    limits = chain.joint_limits
+    return _regular(table, arm, "links", lambda joint: f"give links[{joint}] and beyond mass, com and inertia")
+
+
+def _regular(table: Table, arm, key: str, advice):
+    """``arm``, unless its mass matrix is singular at mid-range (ABA and every simulation would fail)."""
+    limits = arm.joint_limits
     bounded = np.isfinite(limits).all(axis=1)
     q = np.zeros(len(limits))
     q[bounded] = limits[bounded].mean(axis=1)  # mid-range where there are limits
@@ -94,8 +99,12 @@ def dh_arm(table: Table):
     if np.min(np.linalg.eigvalsh(M)) <= 1e-12 * max(1.0, float(np.max(np.abs(M)))):
         light = int(np.argmin(np.diag(M)))
         raise table.error(f"the mass matrix is singular at q = {np.round(q, 6).tolist()} (joint {light + 1} moves "
-                          f"no mass or inertia): give links[{light}] and beyond mass, com and inertia", "links")
+                          f"no mass or inertia): {advice(light)}", key)
     return arm
+
+
+def _urdf_advice(joint: int) -> str:
+    return f"give the links beyond joint {joint + 1} inertial data, or an armature (rotor inertia)"
 
 
 def _armature(table: Table, arm):
@@ -125,8 +134,8 @@ def urdf_arm(table: Table):
         options["locked_joints"] = tuple(locked)  # [] unlocks a robot's default locks (the Panda's fingers)
     if robot is not None:
         try:
-            return _armature(table, table.build(PinocchioArm.from_robot, rename={"name": "robot"}, name=robot,
-                                                **options))
+            return _regular(table, _armature(table, table.build(PinocchioArm.from_robot, rename={"name": "robot"},
+                                                                name=robot, **options)), "robot", _urdf_advice)
         except ImportError as exc:
             raise ScenarioError(f"{table.source}: [plant] robot: {exc}") from None
     file = Path(path)
@@ -135,7 +144,8 @@ def urdf_arm(table: Table):
     if file.is_dir():
         raise table.error(f"expected a URDF file, got the directory {str(file)!r}", "path")
     try:
-        return _armature(table, table.build(PinocchioArm.from_urdf, path=file, **options))
+        return _regular(table, _armature(table, table.build(PinocchioArm.from_urdf, path=file, **options)), "path",
+                        _urdf_advice)
     except FileNotFoundError:
         raise table.error(f"no URDF file at {str(file)!r}", "path") from None
     except ImportError as exc:
