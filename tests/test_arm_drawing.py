@@ -149,10 +149,20 @@ def test_mp4_has_the_frames_and_duration(planar, tmp_path):
     imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg")
     t = np.linspace(0.0, 2.0, 30)
     q = np.column_stack([np.sin(t), 0.5 * np.cos(t)])
-    path = animate_arm(planar, t, q, tmp_path / "arm.mp4", writer="mp4", fps=10, dpi=40, figsize=(4.0, 3.0))
+    # dpi 41 on 4 x 3 in gives 164 x 123 px: odd, which H.264 cannot take unpadded.
+    path = animate_arm(planar, t, q, tmp_path / "arm.mp4", writer="mp4", fps=10, dpi=41, figsize=(4.0, 3.0))
     frames, seconds = imageio_ffmpeg.count_frames_and_secs(str(path))
     assert frames == 30 and seconds == pytest.approx(3.0, abs=0.11)  # 30 frames at 10 fps
     assert [p.name for p in tmp_path.iterdir()] == ["arm.mp4"]  # the staging folder is gone
+
+
+def test_default_frame_rate_plays_in_real_time(planar, tmp_path):
+    from PIL import Image
+
+    t = np.linspace(0.0, 2.0, 21)  # 21 frames over 2 s: 10 frames per second
+    animate_arm(planar, t, np.column_stack([np.sin(t), np.cos(t)]), tmp_path / "arm.gif", dpi=30)
+    with Image.open(tmp_path / "arm.gif") as gif:
+        assert gif.info["duration"] == pytest.approx(100, abs=1)  # ms per frame
 
 
 @pytest.mark.parametrize(("samples", "max_frames"), [(41, 12), (7, 200)])

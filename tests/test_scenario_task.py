@@ -150,3 +150,12 @@ def test_simulate_animate_mp4(capsys, tmp_path):
     code, out, err = run_cli(capsys, "simulate", path, "--out", tmp_path / "sim", "--animate", "mp4")
     assert code == 0, err
     assert (tmp_path / "sim" / "motion.mp4").read_bytes()[4:8] == b"ftyp"  # an ISO media (MP4) file
+
+
+def test_animate_mp4_without_ffmpeg_fails_before_simulating(capsys, tmp_path, monkeypatch):
+    from robustarm.report import arm_drawing
+
+    monkeypatch.setattr(arm_drawing, "ffmpeg_executable", lambda: None)
+    code, out, err = run_cli(capsys, "simulate", VIA, "--out", tmp_path / "sim", "--animate", "mp4")
+    assert code == 2 and err.startswith("robustarm: error: --animate mp4: writer='mp4' needs ffmpeg")
+    assert not (tmp_path / "sim").exists()

@@ -155,6 +155,7 @@ def _simulate_joint(args, scenario: JointScenario) -> int:
 
 
 def _cmd_simulate(args) -> int:
+    _check_animation(args.animate)
     scenario = load_scenario(args.scenario)
     if isinstance(scenario, JointScenario):
         return _simulate_joint(args, scenario)
@@ -179,6 +180,18 @@ def _cmd_simulate(args) -> int:
         print(f"robustarm: simulation stopped early ({run.result.status}): {run.result.message}", file=sys.stderr)
         return 1
     return 0
+
+
+def _check_animation(fmt: str | None) -> None:
+    """Fail before simulating when the animation cannot be written (mp4 without ffmpeg)."""
+    if fmt is None:
+        return
+    from .report import arm_drawing
+
+    try:
+        arm_drawing.check_writer(fmt)
+    except RuntimeError as exc:
+        raise ValueError(f"--animate {fmt}: {exc}") from None
 
 
 def _settings(path: Path, scenario) -> dict:
@@ -286,6 +299,7 @@ def _cmd_compare(args) -> int:
 
     if args.animate and args.out is None:
         raise ValueError(f"--animate: expected --out DIR to write motion.{args.animate} into")
+    _check_animation(args.animate)
     scenario = _arm_scenario(args.scenario)
     names = None if args.controllers is None else tuple(n.strip() for n in args.controllers.split(",") if n.strip())
     design = _design(scenario, args.scenario)

@@ -15,8 +15,9 @@ The rule (the report states it verbatim):
     - pid: independent-joint PID with a triple pole at -omega_i on J_i:
       kp_i = 3 omega_i^2 J_i, ki_i = omega_i^3 J_i, kd_i = 3 omega_i J_i.
     - sliding_mode: Lambda = diag(omega_i), K_D = diag(omega_i J_i) (as adaptive
-      below: with exact parameters the same double pole, and an exponential
-      reaching phase); boundary layer phi_i = omega_i epsilon
+      below: an exponential reaching phase; inside the boundary layer the linear
+      gain on s is K_D + K/phi, stiffer than the others' double pole); boundary
+      layer phi_i = omega_i epsilon
       with epsilon = 1e-3 rad (the layer then guarantees |e_i| <= phi_i / omega_i
       = 1e-3 rad, a fifth of the project's 5e-3 rad tracking requirement), unless a
       width is given; K_i = bound_i + eta_i with bound_i the largest, over the

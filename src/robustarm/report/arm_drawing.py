@@ -264,11 +264,19 @@ def _movie_writer(writer: str, fps: float):
     if executable is None:
         raise RuntimeError("writer='mp4' needs ffmpeg, which is not installed (or not on PATH); install ffmpeg "
                            "or imageio-ffmpeg (pip install 'robustarm[video]'), or use writer='gif'")
-    return animation.FFMpegWriter(fps=fps, codec="libx264", extra_args=["-pix_fmt", "yuv420p"]), \
-        {"animation.ffmpeg_path": executable}
+    # H.264 in yuv420p needs even frame sizes: pad by one pixel where a dpi makes them odd.
+    return animation.FFMpegWriter(fps=fps, codec="libx264", extra_args=[
+        "-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2", "-pix_fmt", "yuv420p"]), {"animation.ffmpeg_path": executable}
 
 
-def animate_arm(model, t, q, path, *, reference_path=None, fps: float = 20, max_frames: int = 200,
+def check_writer(writer: str) -> None:
+    """Raise now (ValueError, RuntimeError) if ``writer`` cannot be used, before a long run produces frames."""
+    if writer not in WRITERS:
+        raise ValueError(f"writer: expected one of {list(WRITERS)}, got {writer!r}")
+    _movie_writer(writer, 1.0)
+
+
+def animate_arm(model, t, q, path, *, reference_path=None, fps: float | None = None, max_frames: int = 200,
                 writer: str = "gif", dpi: float = 80, figsize=(6.0, 5.0), title=None) -> Path:
     """An animation of a simulated motion, written atomically to ``path``.
 
@@ -284,8 +292,9 @@ def animate_arm(model, t, q, path, *, reference_path=None, fps: float = 20, max_
         so a failed write leaves nothing at ``path``.
     reference_path : (p, 2) or (p, 3) array, optional
         Reference tip path (m), drawn dashed; the actual tip trace grows with time.
-    fps : float
-        Frames per second of the animation.
+    fps : float or None
+        Frames per second; ``None`` plays the motion in real time (frames over the
+        simulated duration), kept within 5-30 frames per second.
     max_frames : int
         At most this many frames, evenly subsampled from the k samples.
     writer : {"gif", "mp4"}
@@ -310,6 +319,10 @@ def animate_arm(model, t, q, path, *, reference_path=None, fps: float = 20, max_
     if qs.shape != (len(t), model.n_joints):
         raise ValueError(f"q: expected shape ({len(t)}, {model.n_joints}) (len(t), n_joints), got {qs.shape}")
     q = _configurations("q", model, qs)
+    count = min(len(t), int(max_frames)) if int(max_frames) >= 1 else 0
+    if fps is None:
+        span = float(t[-1] - t[0])
+        fps = 20.0 if span <= 0 else min(30.0, max(5.0, (count - 1) / span if count > 1 else 20.0))
     if int(max_frames) < 1 or not float(fps) > 0:
         raise ValueError(f"max_frames, fps: expected >= 1 and > 0, got {max_frames}, {fps}")
     reference = _path("reference_path", reference_path)
