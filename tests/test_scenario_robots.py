@@ -293,3 +293,22 @@ def test_urdf_corner_cases(tmp_path):
     # Armature set twice replaces, and the provenance keeps the source.
     twice = arm.with_armature([0.1] * 6).with_armature([0.2] * 6)
     assert twice.provenance()["kind"] == "urdf" and twice.provenance()["armature"] == [0.2] * 6
+
+
+def test_campaign_resume_refuses_an_edited_urdf(capsys, tmp_path):
+    import json
+
+    from robustarm.models.robots import robot_urdf_path
+
+    urdf = tmp_path / "arm.urdf"
+    urdf.write_bytes(open(robot_urdf_path("ur5"), "rb").read())
+    text = _urdf_scenario('path = "arm.urdf"').replace("t_final = 0.5", "t_final = 0.1") + (
+        "\n[campaign]\nmass = [0.0, 0.4]\ncoriolis = [-0.2, 0.2]\ngravity = [-0.2, 0.2]\nchunk_size = 1\n")
+    path = _write(tmp_path, text)
+    code, out, err = run_cli(capsys, "campaign", path, "--samples", "1", "--out", tmp_path / "c")
+    assert code == 0, err
+    summary = json.loads((tmp_path / "c" / "summary.json").read_text())
+    assert summary["provenance"]["settings"]["model"]["kind"] == "urdf"
+    urdf.write_bytes(urdf.read_bytes() + b"\n<!-- edited -->\n")
+    code, out, err = run_cli(capsys, "campaign", path, "--samples", "1", "--out", tmp_path / "c", "--resume")
+    assert code == 2 and "a different campaign is stored here (model" in err

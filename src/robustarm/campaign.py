@@ -346,8 +346,8 @@ def _prepare(out_dir: Path, manifest: dict, resume: bool) -> None:
             old = json.loads(manifest_path.read_text(encoding="utf-8"))
         except (OSError, ValueError) as exc:
             raise ValueError(f"{manifest_path}: --resume: cannot read the manifest: {exc}") from None
-        for key in ("version", "seed", "samples", "chunk_size", "scenario_digest", "simulator"):
-            if old.get(key) != manifest[key]:
+        for key in ("version", "seed", "samples", "chunk_size", "scenario_digest", "simulator", "model"):
+            if old.get(key) != manifest[key]:  # "model": a URDF file edited in between has another digest
                 raise ValueError(f"{out_dir}: --resume: a different campaign is stored here ({key} "
                                  f"{old.get(key)!r} there, {manifest[key]!r} now); choose another DIR")
         return
@@ -549,9 +549,10 @@ def run_campaign(scenario_path_or_data: str | os.PathLike | Mapping[str, Any], *
     if chunk_size is not None:
         spec = dataclasses.replace(spec, chunk_size=_check_int("chunk_size", chunk_size, 1))
     out_dir = Path(out_dir)
+    model = scenario.nominal.provenance() if hasattr(scenario.nominal, "provenance") else None
     manifest = {"version": MANIFEST_VERSION, "seed": seed, "samples": samples, "chunk_size": spec.chunk_size,
                 "scenario_digest": scenario_digest(data), "simulator": simulator, "source": source,
-                "campaign": spec.as_dict()}
+                "campaign": spec.as_dict(), "model": model}
     _prepare(out_dir, manifest, resume)
 
     bounds = [(k, k * spec.chunk_size, min(samples, (k + 1) * spec.chunk_size))
@@ -588,7 +589,7 @@ def _finish(out_dir: Path, table: pa.Table, manifest: dict, executor: str, *, ch
     from .report import figures, io
 
     settings = {k: manifest[k] for k in ("source", "seed", "samples", "chunk_size", "scenario_digest",
-                                         "simulator", "campaign")} | {"executor": executor}
+                                         "simulator", "campaign", "model")} | {"executor": executor}
     summary = {"provenance": io.provenance(settings)} | summarize(table)
     with io.atomic_output(out_dir) as out:
         pq.write_table(table, out.path("samples.parquet"))
