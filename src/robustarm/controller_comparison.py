@@ -188,15 +188,9 @@ def compare_controllers(scenario: Scenario, controllers=None, *, design: PoleClu
     if not isinstance(scenario, Scenario):
         raise TypeError(f"scenario: expected an arm Scenario, got {type(scenario).__name__}")
     settings = scenario.compare
-    names = tuple(settings.controllers if controllers is None else controllers)
-    if not names:
-        raise ValueError("controllers: expected at least one controller name, got none")
-    if len(set(names)) != len(names):
-        raise ValueError(f"controllers: expected each name once, got {list(names)}")
-    for name in names:
-        if name not in tuning.CONTROLLER_NAMES:
-            raise ValueError(f"controllers: unknown controller {name!r}; "
-                             f"expected some of {list(tuning.CONTROLLER_NAMES)}")
+    if controllers is not None:  # the same checks as a [compare] table's (empty, repeated, unknown names)
+        settings = dataclasses.replace(settings, controllers=tuple(controllers))
+    names = settings.controllers
     design = design_pole_clustering(scenario.spec) if design is None else design
     say = progress or (lambda text: None)
     base, own = _sweep_base(scenario), _own_errors(scenario)
