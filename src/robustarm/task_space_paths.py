@@ -19,7 +19,7 @@ from scipy.interpolate import make_interp_spline
 
 from . import _validate
 from .kinematics.ik import rotation_log
-from .trajectories import _shape, _times, quintic_time_law
+from .trajectories import QuinticReference, _shape, _times, quintic_time_law
 
 
 @runtime_checkable
@@ -64,6 +64,7 @@ class LinePath:
     goal: tuple[float, ...]
     duration: float
     t_start: float = 0.0
+    _motion: QuinticReference = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         start = _point("start", self.start)
@@ -71,6 +72,8 @@ class LinePath:
         object.__setattr__(self, "goal", tuple(_point("goal", self.goal, start.size).tolist()))
         object.__setattr__(self, "duration", _validate.positive_number("duration", self.duration))
         object.__setattr__(self, "t_start", _validate.finite_number("t_start", self.t_start))
+        # The same rest-to-rest motion as a joint-space quintic move, here in Cartesian coordinates.
+        object.__setattr__(self, "_motion", QuinticReference(self.start, self.goal, self.duration, self.t_start))
 
     @property
     def dimension(self) -> int:
@@ -86,11 +89,7 @@ class LinePath:
         return float(np.linalg.norm(np.subtract(self.goal, self.start)))
 
     def evaluate(self, t):
-        tt, scalar = _times(t)
-        s, ds, dds = quintic_time_law((tt - self.t_start) / self.duration, self.duration)
-        start = np.asarray(self.start)
-        span = np.asarray(self.goal) - start
-        return _shape((start + span * s, span * ds, span * dds), scalar)
+        return self._motion.evaluate(t)
 
 
 PROFILES = ("quintic", "constant")
