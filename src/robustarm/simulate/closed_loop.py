@@ -148,6 +148,14 @@ class SimulationResult:
         return self.q_ref - self.q
 
 
+def sample_dense(solver, t_out: np.ndarray, states: np.ndarray, filled: int) -> int:
+    """Write ``solver``'s dense output at the ``t_out`` it has passed since ``filled``; the new count filled."""
+    upto = int(np.searchsorted(t_out, solver.t, side="right"))
+    if upto > filled:
+        states[filled:upto] = solver.dense_output()(t_out[filled:upto]).T
+    return max(filled, upto)
+
+
 class _Stop(Exception):
     pass
 
@@ -240,10 +248,7 @@ def simulate(plant: ArmModel, law: ControlLaw, reference: Reference, q0, qdot0,
             if solver.status == "failed":
                 status, message = SOLVER_FAILED, f"{options.method} failed near t = {solver.t:.6g} s: {failure}"
                 break
-            upto = int(np.searchsorted(t_out, solver.t, side="right"))
-            if upto > filled:
-                states[filled:upto] = solver.dense_output()(t_out[filled:upto]).T
-                filled = upto
+            filled = sample_dense(solver, t_out, states, filled)
             if not np.all(np.isfinite(solver.y)) or np.max(np.abs(solver.y)) > options.divergence_bound:
                 raise _Stop(DIVERGED, f"state left |x| <= {options.divergence_bound:g} near t = {solver.t:.6g} s")
     except _Stop as stop:

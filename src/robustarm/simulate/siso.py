@@ -19,8 +19,8 @@ import scipy.integrate
 from .. import _validate
 from ..control.pid import PidController
 from ..design.pid import siso_plant
+from .closed_loop import SOLVER_FAILED, SUCCESS, sample_dense  # one status vocabulary, one sampling step
 
-SUCCESS, SOLVER_FAILED = "success", "solver_failed"
 STIFF_METHODS = ("LSODA", "Radau", "BDF")
 """Solvers accepted by :func:`simulate_pid_loop`."""
 
@@ -189,10 +189,7 @@ def _integrate(rhs, size: int, t_out: np.ndarray, method: str, rtol: float,
             if solver.status == "failed":
                 status, message = SOLVER_FAILED, f"{method} failed near t = {solver.t:.6g} s: {failure}"
                 break
-            upto = int(np.searchsorted(t_out, solver.t, side="right"))
-            if upto > filled:
-                states[filled:upto] = solver.dense_output()(t_out[filled:upto]).T
-                filled = upto
+            filled = sample_dense(solver, t_out, states, filled)
     except _Stop as stop:
         status, message = SOLVER_FAILED, str(stop)
     except (ValueError, np.linalg.LinAlgError, ArithmeticError) as exc:
