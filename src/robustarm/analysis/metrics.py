@@ -1,4 +1,30 @@
-"""Tracking metrics of a simulated run."""
+"""Tracking metrics: the one definition of every figure a run is judged by.
+
+Both simulators -- the adaptive SciPy path (:func:`robustarm.simulate.simulate`)
+and the compiled batched engine (:mod:`robustarm.simulate.compiled`) --
+return sampled trajectories; every metric is computed from those samples here,
+by :func:`joint_metrics` (one member or a whole batch at once), so a metric
+means the same whichever engine ran:
+
+* errors are ``|q_ref - q|`` at the output samples the run reached
+  (``n_valid`` of them); ``max``, ``rms`` and ``final`` are over those samples,
+  the ``*_after_settle`` ones over those at ``t >= settle_time`` -- NaN when the
+  run stopped before ``settle_time``;
+* ``peak_torque`` is the largest applied ``|tau|`` at those samples;
+* ``saturated_fraction`` (per joint) is the fraction of those samples at which
+  the joint's commanded torque reached its limit;
+* ``saturation_time`` (s) is how long *any* joint's command was beyond its
+  limit: the measure of ``{t : max_j |tau*_j(t)| / limit_j > 1}`` with the
+  excess interpolated linearly between samples, so it moves continuously with
+  the trajectory (two engines within solver tolerance agree on it);
+* ``torque_roughness`` (per joint) is the torque's total variation per second,
+  ``sum_k |tau_{k+1} - tau_k| / (t_last - t_0)``.
+
+:func:`worst_joint` is the one reduction of a per-joint figure to a run's
+figure (the largest over the joints, NaN if any is NaN), and
+:func:`run_figures` the one row of a run in a campaign or a comparison: the
+worst joint of each metric, all NaN for a run that did not reach t_final.
+"""
 
 from __future__ import annotations
 
@@ -7,12 +33,145 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import _validate
+from ..errors import Status
 from ..simulate.closed_loop import SimulationResult
+
+SATURATION_RTOL = 1e-12
+"""A command counts as saturated at ``|tau*| >= limit (1 - SATURATION_RTOL)`` (the applied torque is then the limit)."""
+
+ROW_METRICS = ("max_error", "final_error", "rms_error", "max_error_after_settle", "peak_torque", "saturation_time")
+"""The figures of one run in a campaign row, each the worst joint's (``saturation_time`` is already over all joints)."""
+
+ROW_UNITS = {"max_error": "rad", "final_error": "rad", "rms_error": "rad", "max_error_after_settle": "rad",
+             "peak_torque": "N m", "saturation_time": "s", "torque_roughness": "N m/s"}
+
+
+@dataclass(frozen=True)
+class JointMetricArrays:
+    """Per-member, per-joint figures of a batch: arrays (batch, n), ``saturation_time`` (batch,)."""
+
+    max_error: np.ndarray
+    rms_error: np.ndarray
+    max_error_after_settle: np.ndarray
+    rms_error_after_settle: np.ndarray
+    final_error: np.ndarray
+    peak_torque: np.ndarray
+    saturated_fraction: np.ndarray
+    torque_roughness: np.ndarray
+    saturation_time: np.ndarray
+
+
+def _batched(name: str, value, ndim: int) -> np.ndarray:
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim == ndim - 1:
+        arr = arr[None]
+    if arr.ndim != ndim:
+        raise ValueError(f"{name}: expected {ndim - 1} or {ndim} dimensions, got shape {arr.shape}")
+    return arr
+
+
+def joint_metrics(t, error, tau, *, tau_command=None, torque_limit=None, n_valid=None,
+                  settle_time: float) -> JointMetricArrays:
+    """The per-joint figures of one run or a batch of runs, from their output samples.
+
+    Parameters
+    ----------
+    t : (T,) array, s
+        The output sample times (shared by the batch).
+    error, tau : (T, n) or (batch, T, n) arrays
+        Tracking error ``q_ref - q`` (rad; m for a prismatic joint) and applied torque (N m; N).
+    tau_command : like ``tau``, optional
+        The law's torque before the limit (default ``tau``).
+    torque_limit : (n,) array, optional
+        Per-joint limit; None for none.
+    n_valid : int or (batch,) ints, optional
+        Samples each member reached (default all); later samples are ignored.
+    settle_time : float
+        Start of the ``*_after_settle`` window, s.
+    """
+    settle_time = _validate.positive_number("settle_time", settle_time, allow_zero=True)
+    t = np.asarray(t, dtype=float)
+    error = np.abs(_batched("error", error, 3))
+    tau = _batched("tau", tau, 3)
+    command = tau if tau_command is None else _batched("tau_command", tau_command, 3)
+    nb, T, n = error.shape
+    if t.shape != (T,) or tau.shape != error.shape or command.shape != error.shape:
+        raise ValueError(f"t, error, tau, tau_command: expected shapes ({T},) and {error.shape}, got {t.shape}, "
+                         f"{error.shape}, {tau.shape}, {command.shape}")
+    valid_count = np.full(nb, T) if n_valid is None else np.broadcast_to(np.asarray(n_valid, dtype=int), (nb,))
+    valid = np.arange(T)[None, :] < valid_count[:, None]                         # (B, T)
+    late = valid & (t[None, :] >= settle_time - 1e-12)
+    count = valid.sum(axis=1)[:, None].astype(float)                            # (B, 1)
+    late_count = late.sum(axis=1)[:, None].astype(float)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        masked = np.where(valid[..., None], error, np.nan)
+        late_masked = np.where(late[..., None], error, np.nan)
+        none = count == 0
+        max_error = np.where(none, np.nan, np.nanmax(np.where(valid[..., None], error, -np.inf), axis=1))
+        rms_error = np.sqrt(np.nansum(masked**2, axis=1) / count)
+        after = np.where(late_count == 0, np.nan, np.nanmax(np.where(late[..., None], error, -np.inf), axis=1))
+        rms_after = np.sqrt(np.nansum(late_masked**2, axis=1) / late_count)
+        last = np.clip(valid_count - 1, 0, None)
+        final_error = np.where(none, np.nan, error[np.arange(nb), last])
+        peak = np.where(none, np.nan, np.max(np.where(valid[..., None], np.abs(tau), -np.inf), axis=1))
+        steps = valid[:, 1:] & valid[:, :-1]
+        variation = np.sum(np.where(steps[..., None], np.abs(np.diff(tau, axis=1)), 0.0), axis=1)
+        span = np.where(valid_count > 1, t[np.clip(valid_count - 1, 0, None)] - t[0], np.nan)[:, None]
+        roughness = variation / span
+        if torque_limit is None:
+            fraction = np.where(none, np.nan, 0.0) * np.ones((1, n))
+            saturation_time = np.zeros(nb)
+        else:
+            limit = np.broadcast_to(np.asarray(torque_limit, dtype=float), (n,))
+            hit = np.abs(command) >= limit * (1.0 - SATURATION_RTOL)
+            fraction = np.sum(hit & valid[..., None], axis=1) / count
+            excess = np.max(np.abs(command) / limit, axis=2) - 1.0                  # (B, T)
+            saturation_time = _time_above_zero(t, excess, valid)
+    return JointMetricArrays(max_error=max_error, rms_error=rms_error, max_error_after_settle=after,
+                             rms_error_after_settle=rms_after, final_error=final_error, peak_torque=peak,
+                             saturated_fraction=fraction, torque_roughness=roughness,
+                             saturation_time=saturation_time)
+
+
+def _time_above_zero(t: np.ndarray, g: np.ndarray, valid: np.ndarray) -> np.ndarray:
+    """Measure of ``{g > 0}`` over the valid samples, ``g`` piecewise linear between samples; (batch,)."""
+    g0, g1 = g[:, :-1], g[:, 1:]
+    dt = np.diff(t)[None, :]
+    both = valid[:, :-1] & valid[:, 1:]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        crossing = np.where(g0 > 0, g0 / (g0 - g1), -g0 / (g1 - g0))            # fraction of the interval to the root
+        part = np.where((g0 > 0) & (g1 > 0), 1.0,
+                        np.where((g0 > 0) & (g1 <= 0), crossing,
+                                 np.where((g0 <= 0) & (g1 > 0), 1.0 - crossing, 0.0)))
+    return np.sum(np.where(both, part * dt, 0.0), axis=1)
+
+
+def worst_joint(values) -> np.ndarray:
+    """The one reduction of a per-joint figure to a run's: the largest over the joints, NaN if any joint's is NaN.
+
+    ``values`` is (n,) or (batch, n); returns a float or (batch,).
+    """
+    arr = np.asarray(values, dtype=float)
+    with np.errstate(invalid="ignore"):
+        out = np.where(np.any(np.isnan(arr), axis=-1), np.nan, np.max(arr, axis=-1, initial=-np.inf))
+    return float(out) if out.ndim == 0 else out
+
+
+def run_figures(metrics: JointMetricArrays, status) -> dict[str, np.ndarray]:
+    """The row of each run: :data:`ROW_METRICS` and ``torque_roughness``, the worst joint's, NaN unless it succeeded.
+
+    ``status`` is one :class:`~robustarm.errors.Status` (or its string) per member.
+    """
+    ok = np.asarray([Status(s) == Status.SUCCESS for s in np.atleast_1d(status)])
+    rows = {name: worst_joint(getattr(metrics, name)) for name in ROW_METRICS if name != "saturation_time"}
+    rows["saturation_time"] = np.asarray(metrics.saturation_time, dtype=float)
+    rows["torque_roughness"] = worst_joint(metrics.torque_roughness)
+    return {name: np.where(ok, np.atleast_1d(value), np.nan) for name, value in rows.items()}
 
 
 @dataclass(frozen=True)
 class TrackingMetrics:
-    """Per-joint tracking and effort figures, rad and N m.
+    """Per-joint tracking and effort figures of one run, rad and N m (see the module docstring).
 
     ``*_after_settle`` cover ``t >= settle_time``; they are NaN when the run
     stopped before it.
@@ -29,41 +188,44 @@ class TrackingMetrics:
     saturated_fraction: tuple[float, ...]
     status: str
     message: str
+    saturation_time: float = 0.0
+    torque_roughness: tuple[float, ...] = ()
 
     def as_dict(self) -> dict:
         return dict(self.__dict__)
 
 
 def _per_joint(values: np.ndarray) -> tuple[float, ...]:
-    return tuple(float(v) for v in values)
+    return tuple(float(v) for v in np.ravel(values))
 
 
 def tracking_metrics(result: SimulationResult, *, settle_time: float) -> TrackingMetrics:
-    """Max, RMS and final tracking error, and peak torque, for each joint.
+    """Max, RMS and final tracking error, peak torque and saturation of each joint of one run.
 
     Parameters
     ----------
     result : SimulationResult
+        A run of either simulator.
     settle_time : float
         Start of the window for the ``*_after_settle`` figures, s (>= 0).
     """
-    settle_time = _validate.positive_number("settle_time", settle_time, allow_zero=True)
-    n = result.q.shape[1]
-    err = np.abs(result.error)
-    late = err[result.t >= settle_time - 1e-12]
-    nan = np.full(n, np.nan)
-    if len(err) == 0:
-        err = np.full((1, n), np.nan)
+    limit = result.options.torque_limit
+    command = getattr(result, "tau_command", None)
+    m = joint_metrics(result.t, result.error, result.tau, tau_command=command, torque_limit=limit,
+                      n_valid=len(result.t), settle_time=settle_time)
+    fraction = _per_joint(m.saturated_fraction[0])
     return TrackingMetrics(
-        settle_time=settle_time,
-        max_error=_per_joint(err.max(axis=0)),
-        rms_error=_per_joint(np.sqrt(np.mean(err**2, axis=0))),
-        max_error_after_settle=_per_joint(late.max(axis=0) if len(late) else nan),
-        rms_error_after_settle=_per_joint(np.sqrt(np.mean(late**2, axis=0)) if len(late) else nan),
-        final_error=_per_joint(err[-1]),
-        peak_torque=_per_joint(np.abs(result.tau).max(axis=0) if len(result.tau) else nan),
-        torque_limit_hit=tuple(bool(v > 0) for v in result.saturated),
-        saturated_fraction=_per_joint(result.saturated),
-        status=result.status,
+        settle_time=float(settle_time),
+        max_error=_per_joint(m.max_error[0]),
+        rms_error=_per_joint(m.rms_error[0]),
+        max_error_after_settle=_per_joint(m.max_error_after_settle[0]),
+        rms_error_after_settle=_per_joint(m.rms_error_after_settle[0]),
+        final_error=_per_joint(m.final_error[0]),
+        peak_torque=_per_joint(m.peak_torque[0]),
+        torque_limit_hit=tuple(bool(v > 0) for v in fraction),
+        saturated_fraction=fraction,
+        status=str(result.status),
         message=result.message,
+        saturation_time=float(m.saturation_time[0]),
+        torque_roughness=_per_joint(m.torque_roughness[0]),
     )

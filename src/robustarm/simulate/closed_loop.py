@@ -15,6 +15,7 @@ import numpy as np
 import scipy.integrate
 
 from .. import _validate
+from ..errors import Status
 from ..control.computed_torque import ControlLaw, StatefulControlLaw
 from ..models.manipulator import ArmModel, forward_dynamics, validate_arm
 from ..trajectories import Reference
@@ -28,7 +29,8 @@ METHODS = {
 }
 """Solvers by name; Radau, BDF and LSODA are stiff-capable."""
 
-SUCCESS, DIVERGED, MAX_EVALUATIONS, SOLVER_FAILED = "success", "diverged", "max_evaluations", "solver_failed"
+SUCCESS, DIVERGED, MAX_EVALUATIONS, SOLVER_FAILED = (Status.SUCCESS, Status.DIVERGED, Status.MAX_EVALUATIONS,
+                                                     Status.SOLVER_FAILED)
 
 _TAKES_JACOBIAN = ("Radau", "BDF")
 """Solvers given :func:`_forward_difference_jacobian` instead of SciPy's ``num_jac``."""
@@ -117,8 +119,10 @@ class SimulationResult:
 
     Arrays have one row per sample (up to where the run stopped). ``status``
     is ``"success"``, ``"diverged"``, ``"max_evaluations"`` or
-    ``"solver_failed"``; ``message`` says more. ``saturated`` is, per joint,
-    the fraction of samples at which the torque limit was active.
+    ``"solver_failed"`` (a :class:`~robustarm.errors.Status`); ``message`` says
+    more. ``tau`` is the applied torque, ``tau_command`` the law's before the
+    torque limit; ``saturated`` is, per joint, the fraction of samples at which
+    the torque limit was active.
     """
 
     t: np.ndarray
@@ -133,10 +137,13 @@ class SimulationResult:
     saturated: np.ndarray
     options: SimulationOptions
     controller_state: np.ndarray | None = None
+    tau_command: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         if self.controller_state is None:
             object.__setattr__(self, "controller_state", np.zeros((len(self.t), 0)))
+        if self.tau_command is None:
+            object.__setattr__(self, "tau_command", self.tau)
 
     @property
     def ok(self) -> bool:
@@ -203,12 +210,14 @@ def simulate(plant: ArmModel, law: ControlLaw, reference: Reference, q0, qdot0,
     if stateful and z0.shape != (law.n_states,):
         raise ValueError(f"law: initial_state() has {z0.size} entries, expected n_states = {law.n_states}")
 
-    def torque_and_rate(t, y):
+    def command_and_rate(t, y):
         q, qdot = y[:n], y[n:2 * n]
         if stateful:
-            tau, zdot = law.torque_and_rate(t, q, qdot, *reference.evaluate(t), y[2 * n:])
-        else:
-            tau, zdot = law.torque(t, q, qdot, *reference.evaluate(t)), z0
+            return law.torque_and_rate(t, q, qdot, *reference.evaluate(t), y[2 * n:])
+        return law.torque(t, q, qdot, *reference.evaluate(t)), z0
+
+    def torque_and_rate(t, y):
+        tau, zdot = command_and_rate(t, y)
         return (tau if limit is None else np.clip(tau, -limit, limit)), zdot
 
     evaluations = 0
@@ -263,14 +272,16 @@ def simulate(plant: ArmModel, law: ControlLaw, reference: Reference, q0, qdot0,
         states, t_out = states[:keep], t_out[:keep]
     q_ref, qdot_ref, _ = reference.evaluate(t_out)
     q_ref, qdot_ref = q_ref.reshape(len(t_out), n), qdot_ref.reshape(len(t_out), n)
-    tau = np.array([torque_and_rate(t, y)[0] for t, y in zip(t_out, states)]).reshape(len(t_out), n)
+    command = np.array([command_and_rate(t, y)[0] for t, y in zip(t_out, states)]).reshape(len(t_out), n)
+    tau = command if limit is None else np.clip(command, -limit, limit)
     if limit is None or len(t_out) == 0:
         saturated = np.zeros(n)
     else:
         saturated = np.mean(np.abs(tau) >= limit * (1 - 1e-12), axis=0)
     return SimulationResult(t=t_out, q=states[:, :n], qdot=states[:, n:2 * n], q_ref=q_ref, qdot_ref=qdot_ref,
                             tau=tau, status=status, message=message, rhs_evaluations=evaluations,
-                            saturated=saturated, options=options, controller_state=states[:, 2 * n:])
+                            saturated=saturated, options=options, controller_state=states[:, 2 * n:],
+                            tau_command=command)
 
 
 def replace_options(options: SimulationOptions, **changes) -> SimulationOptions:
