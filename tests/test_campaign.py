@@ -11,7 +11,7 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-from robustarm.campaign import (
+from robustarm.studies.campaign import (
     METRICS,
     PARAMETERS,
     CampaignSpec,

@@ -1,4 +1,4 @@
-"""robustarm campaign: the command around robustarm.campaign.run_campaign."""
+"""robustarm campaign: the command around robustarm.studies.campaign.run_campaign."""
 
 from __future__ import annotations
 
@@ -51,7 +51,7 @@ def test_batched_engine_rows_match_the_reference_path(tmp_path):
     # adaptive Radau path at rtol 1e-7; both are within ~1e-7 rad of a tight solution on this manoeuvre.
     import numpy as np
 
-    from robustarm.campaign import run_campaign
+    from robustarm.studies.campaign import run_campaign
 
     scenario = _short(tmp_path)
     tables = [run_campaign(scenario, samples=5, seed=11, executor="serial", out_dir=tmp_path / name,

@@ -11,7 +11,7 @@ import pytest
 
 from conftest import SCENARIOS, OpaqueArm, run_cli
 from robustarm import load_scenario, run_scenario
-from robustarm.controller_comparison import METRICS, compare_controllers, run_figures
+from robustarm.studies.compare import METRICS, compare_controllers, run_figures
 from robustarm.scenario import ScenarioError
 from robustarm.scenario.compare import CompareSettings
 from robustarm.simulate.closed_loop import SimulationOptions, SimulationResult

@@ -7,7 +7,7 @@ import pytest
 
 from conftest import SCENARIOS
 from robustarm import ScenarioError, load_scenario, run_scenario
-from robustarm.campaign import run_campaign
+from robustarm.studies.campaign import run_campaign
 
 SEED = (SCENARIOS / "seed_two_link.toml").read_text()
 PLANAR = (SCENARIOS / "planar_three_link.toml").read_text()
@@ -35,10 +35,24 @@ def test_effects_run_on_the_engine_and_change_the_result(tmp_path):
     assert max(first.metrics.max_error_after_settle) < 0.05        # and the robust loop still tracks
 
 
-def test_effects_need_the_batched_engine(tmp_path):
-    text = SEED.replace("gravity = 0.2\n", "gravity = 0.2\nviscous = 1.0\n", 1)
-    with pytest.raises(ScenarioError, match=r"\[simulation\] engine: friction, payload, measurement noise"):
-        load_scenario(_write(tmp_path, text))
+def test_the_reference_path_honours_every_effect_as_the_engine_does(tmp_path):
+    """Friction, payload, zero-order hold and seeded measurement noise on both simulators: one closed loop.
+
+    The adaptive SciPy path (Radau at 1e-10) and Dormand-Prince (rtol 1e-8) agree on the same plant, law, held
+    commands and noise to 1e-7 rad, a few hundred times their tolerances; dropping any one effect on either side
+    moves the result by far more (checked below for the friction)."""
+    text = SEED.replace("gravity = 0.2\n", "gravity = 0.2\nviscous = 40.0\ncoulomb = 20.0\n", 1)
+    text = text.replace("t_final = 10.0\n", "t_final = 1.0\nrtol = 1e-10\natol = 1e-12\ncontrol_period = 2e-3\n"
+                        "noise_q = 1e-4\nnoise_qdot = 1e-3\nnoise_seed = 3\n")
+    reference = run_scenario(load_scenario(_write(tmp_path, text)))
+    compiled = run_scenario(load_scenario(_write(tmp_path, text.replace("t_final = 1.0\n",
+                                                                        't_final = 1.0\nengine = "dopri5"\n'), "c.toml")))
+    assert reference.result.ok and compiled.result.ok
+    np.testing.assert_allclose(reference.result.q, compiled.result.q, rtol=0, atol=1e-7)
+    np.testing.assert_allclose(reference.result.tau, compiled.result.tau, rtol=1e-6, atol=1e-6)
+    frictionless = run_scenario(load_scenario(_write(tmp_path, text.replace("viscous = 40.0\ncoulomb = 20.0\n", ""),
+                                                     "f.toml")))
+    assert np.max(np.abs(frictionless.result.q - reference.result.q)) > 1e-4
 
 
 @pytest.mark.parametrize(("old", "new", "message"), [
@@ -60,6 +74,3 @@ def test_campaign_samples_friction_and_payload(tmp_path):
     assert np.all((np.asarray(table["payload"]) >= 0) & (np.asarray(table["payload"]) <= 1.0))
     assert len(set(np.asarray(table["viscous"]).round(12))) == 6  # sampled, not fixed
     assert np.all(np.asarray(table["status"]) == "success")
-    with pytest.raises(ValueError, match=r"\[campaign\] payload: only the batched engine"):
-        run_campaign(_write(tmp_path, text, "r.toml"), samples=2, seed=4, executor="serial", out_dir=tmp_path / "r",
-                     simulator="reference")

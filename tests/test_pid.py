@@ -19,7 +19,7 @@ from robustarm.design.pid import (
     ULTIMATE_RULES, PidGains, UltimateGain, phase_crossings, reaction_curve, tune_reaction_curve,
     tune_ultimate, ultimate_gain,
 )
-from robustarm.design.pid_adjust import PidAdjustment, adjust_pid
+from robustarm.pipeline.pid_adjust import PidAdjustment, adjust_pid
 from robustarm.simulate.siso import SisoResult, simulate_pid_loop
 
 # Dissertation ch. 2: motor angle (rad) over voltage (V), 12 V supply, 180 deg step.

@@ -8,7 +8,7 @@ import pytest
 from conftest import SCENARIOS, run_cli
 from robustarm import load_scenario
 from robustarm.scenario import ScenarioError
-from robustarm.task_space import TaskSpaceReference
+from robustarm.references.task_space import TaskSpaceReference
 
 VIA = SCENARIOS / "planar_two_link_via_points.toml"
 # The task-space reference is a quintic Hermite through IK solutions refined to round-off (see

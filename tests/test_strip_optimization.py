@@ -7,7 +7,7 @@ import pytest
 
 from conftest import SCENARIOS
 from robustarm import load_scenario, run_scenario
-from robustarm.strip_optimization import optimize_strip
+from robustarm.studies.strip import optimize_strip
 
 
 @pytest.fixture(scope="module")

@@ -1,4 +1,4 @@
-"""Cartesian paths and the joint references that follow them (robustarm.task_space).
+"""Cartesian paths and the joint references that follow them (robustarm.references.task_space).
 
 References are independent of the code under test: closed forms of the paths,
 forward kinematics and Jacobians of the DH chains, a law-of-cosines inverse of
@@ -13,7 +13,7 @@ import pytest
 from conftest import FD_STEP, FINITE_DIFFERENCE
 from robustarm.kinematics import DhChain, DhLink
 from robustarm.models import PlanarArm
-from robustarm.task_space import (
+from robustarm.references.task_space import (
     CirclePath,
     LinePath,
     PathError,
@@ -21,7 +21,7 @@ from robustarm.task_space import (
     TaskSpaceReference,
     ViaPointPath,
 )
-from robustarm.trajectories import Reference
+from robustarm.references.joint import Reference
 
 # Paths are closed forms of a few dozen flops on O(1) numbers: round-off only.
 PATH_EXACT = 1e-12

@@ -5,6 +5,10 @@ The public names are re-exported here; see ARCHITECTURE.md for the layout.
 
 from importlib import metadata as _metadata
 
+from . import _compat
+
+_compat.install()
+
 from .analysis import (
     PlantBoundUse,
     StepMetrics,
@@ -28,7 +32,7 @@ from .control import (
     StatefulControlLaw,
     tune_controllers,
 )
-from .controller_comparison import ControllerComparison, compare_controllers
+from .studies.compare import ControllerComparison, compare_controllers
 from .design import (
     PoleClusteringCertificate,
     PoleClusteringDesign,
@@ -43,9 +47,9 @@ from .design import (
     tune_ultimate,
     ultimate_gain,
 )
-from .design.pid_adjust import PidAdjustment, adjust_pid
+from .pipeline.pid_adjust import PidAdjustment, adjust_pid
 from .design.lmi_strip import LmiDesign, LmiStripSpec, design_lmi_strip
-from .jobs import ScenarioRun, design_scenario, run_scenario
+from .pipeline.arm import ScenarioRun, design_scenario, run_scenario
 from .kinematics import DhChain, DhLink, KinematicModel, forward_kinematics
 from .kinematics.ik import IkResult, inverse_kinematics
 from .models import (
@@ -59,10 +63,10 @@ from .models import (
     inverse_dynamics,
     transfer_function_plant,
 )
-from .joint_jobs import JointRun, PidDesign, design_joint, run_joint
+from .pipeline.joint import JointRun, PidDesign, design_joint, run_joint
 from .scenario import JointScenario, Scenario, ScenarioError, load_scenario, parse_scenario
-from .strip_optimization import OptimizedDesign, optimize_strip
-from .lmi_optimization import LmiRun, optimize_lmi
+from .studies.strip import OptimizedDesign, optimize_strip
+from .studies.lmi import LmiRun, optimize_lmi
 from .simulate import (
     SimulationOptions,
     SimulationResult,
@@ -71,8 +75,8 @@ from .simulate import (
     simulate_pid_loop,
     simulate_state_feedback,
 )
-from .trajectories import ConstantReference, CosineReference, QuinticReference, Reference
-from .task_space import CirclePath, LinePath, PathError, TaskSpaceReference, ViaPointPath
+from .references.joint import ConstantReference, CosineReference, QuinticReference, Reference
+from .references.task_space import CirclePath, LinePath, PathError, TaskSpaceReference, ViaPointPath
 
 try:
     __version__ = _metadata.version("robustarm")

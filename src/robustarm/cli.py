@@ -13,14 +13,16 @@ from pathlib import Path
 
 import numpy as np
 
-from . import jobs, joint_jobs
-from .jobs import design_summary, run_scenario, trajectory_columns
+from .pipeline import arm as jobs
+
+from .pipeline import joint as joint_jobs
+from .pipeline.arm import design_summary, run_scenario, trajectory_columns
 from .analysis import verification
 from .report import figures, io, joint_figures, pictures, verification_figures
 from .report.reproduce import reproduce
 from .scenario import JointScenario, Scenario, load_scenario
-from .lmi_optimization import lmi_summary, optimize_lmi
-from .strip_optimization import OBJECTIVES, optimize_strip
+from .studies.lmi import lmi_summary, optimize_lmi
+from .studies.strip import OBJECTIVES, optimize_strip
 
 
 class _UsageError(Exception):
@@ -283,7 +285,7 @@ def _cmd_optimize(args) -> int:
 
 
 def _cmd_campaign(args) -> int:
-    from .campaign import run_campaign, stderr_progress  # pyarrow and the pools only for this command
+    from .studies.campaign import run_campaign, stderr_progress  # pyarrow and the pools only for this command
 
     result = run_campaign(args.scenario, samples=args.samples, seed=args.seed, executor=args.executor,
                           out_dir=args.out, resume=args.resume, progress=stderr_progress, simulator=args.engine)
@@ -293,7 +295,7 @@ def _cmd_campaign(args) -> int:
 
 
 def _cmd_compare(args) -> int:
-    from .controller_comparison import METRICS, compare_controllers
+    from .studies.compare import METRICS, compare_controllers
     from .report import compare_report
     from .report.controller_figures import LABELS
 

@@ -1,6 +1,6 @@
 """Analysis: tracking metrics and system norms."""
 
-from .hinf import hinf_norm
+from ..lti.hinf import hinf_norm
 from .metrics import TrackingMetrics, tracking_metrics
 
 from .step_metrics import StepMetrics, step_metrics

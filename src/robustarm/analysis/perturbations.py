@@ -22,7 +22,7 @@ import scipy.optimize
 
 from .. import _validate
 from ..design.pole_clustering import PoleClusteringSpec, error_dynamics
-from .hinf import hinf_norm
+from ..lti.hinf import hinf_norm
 
 FAMILIES = ("dense", "rank_one", "diagonal", "skew")
 """Structures of sampled perturbations: Gaussian, ``u v'``, diagonal, skew-symmetric."""

@@ -29,7 +29,7 @@ import numpy as np
 from .. import _validate
 from ..design.pole_clustering import PoleClusteringDesign, PoleClusteringSpec, error_dynamics
 from ..models.manipulator import validate_arm
-from .hinf import hinf_norm
+from ..lti.hinf import hinf_norm
 from .perturbations import (
     FAMILIES,
     OBJECTIVES,

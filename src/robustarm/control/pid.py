@@ -25,7 +25,6 @@ import control
 import numpy as np
 
 from .. import _validate
-from ..design.pid import PidGains
 
 ANTI_WINDUP = ("none", "clamping", "back_calculation")
 """Anti-windup schemes understood by :class:`PidController`."""
@@ -44,6 +43,63 @@ smaller steps. Ramping ``I'`` to 0 between ``limit`` and
 the integral term winds up only about ``CLAMPING_RAMP * limit`` (12 mV at 12 V)
 beyond where exact clamping would stop it.
 """
+
+
+@dataclass(frozen=True)
+class PidGains:
+    """Parallel-form PID gains ``u = Kp e + Ki int(e) dt + Kd de/dt``.
+
+    Parameters
+    ----------
+    Kp : float
+        Proportional gain, V/rad (> 0).
+    Ki : float
+        Integral gain, V/(rad s) (>= 0; 0 for PD).
+    Kd : float
+        Derivative gain, V s/rad (>= 0; 0 for PI).
+    rule : str
+        How the gains were obtained, e.g. ``"ziegler_nichols"``.
+    Ku, Tu : float or None
+        Ultimate gain (V/rad) and period (s) the rule started from, if any.
+    """
+
+    Kp: float
+    Ki: float
+    Kd: float
+    rule: str = "manual"
+    Ku: float | None = None
+    Tu: float | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "Kp", _validate.positive_number("Kp", self.Kp))
+        object.__setattr__(self, "Ki", _validate.positive_number("Ki", self.Ki, allow_zero=True))
+        object.__setattr__(self, "Kd", _validate.positive_number("Kd", self.Kd, allow_zero=True))
+        if not isinstance(self.rule, str) or not self.rule:
+            raise TypeError(f"rule: expected a non-empty string, got {self.rule!r}")
+        for name in ("Ku", "Tu"):
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, _validate.positive_number(name, getattr(self, name)))
+
+    @property
+    def Ti(self) -> float:
+        """Integral time ``Kp / Ki``, s (``inf`` when ``Ki == 0``)."""
+        return self.Kp / self.Ki if self.Ki > 0 else math.inf
+
+    @property
+    def Td(self) -> float:
+        """Derivative time ``Kd / Kp``, s."""
+        return self.Kd / self.Kp
+
+    @classmethod
+    def from_times(cls, Kp: float, Ti: float, Td: float, **kwargs) -> "PidGains":
+        """Gains from the ideal (ISA) form ``Kp (1 + 1/(Ti s) + Td s)``; ``Ti = inf`` for PD."""
+        Kp = _validate.positive_number("Kp", Kp)
+        pd_only = isinstance(Ti, (int, float, np.floating)) and Ti == math.inf
+        Ki = 0.0 if pd_only else Kp / _validate.positive_number("Ti", Ti)
+        Td = _validate.positive_number("Td", Td, allow_zero=True)
+        return cls(Kp=Kp, Ki=Ki, Kd=Kp * Td, **kwargs)
+
+
 
 
 @dataclass(frozen=True)

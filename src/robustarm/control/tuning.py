@@ -70,7 +70,7 @@ import numpy as np
 from .. import _validate
 from ..models.manipulator import ArmModel, validate_arm
 from ..models.regressor import RegressorModel, regressor_model
-from ..trajectories import Reference
+from ..references.joint import Reference
 from .adaptive import SlotineLiAdaptiveLaw
 from .computed_torque import ComputedTorqueLaw, ControlLaw, StatefulControlLaw
 from .independent_pid import IndependentJointPid

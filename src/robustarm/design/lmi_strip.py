@@ -38,7 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import _validate
-from ..analysis.hinf import hinf_norm
+from ..lti.hinf import hinf_norm
 from ._lmi_blocks import _Data, _brl_lmi, _lmis, _multipliers, _strict, frequency_scale, velocity_selector
 
 OBJECTIVES = ("min_gain", "min_hinf")

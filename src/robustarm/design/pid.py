@@ -27,6 +27,8 @@ import scipy.linalg
 import scipy.optimize
 
 from .. import _validate
+from ..control.pid import PidGains
+from ..lti.siso import _num_den, describe_plant, siso_plant  # noqa: F401 (re-exported)
 
 # A root of Im N(jw)D(-jw) counts as real when its imaginary part is below this
 # fraction of its modulus (np.roots is accurate to ~1e-8 relative for the
@@ -63,61 +65,6 @@ class UltimateGain:
         _validate.positive_number("omega_u", self.omega_u)
 
 
-@dataclass(frozen=True)
-class PidGains:
-    """Parallel-form PID gains ``u = Kp e + Ki int(e) dt + Kd de/dt``.
-
-    Parameters
-    ----------
-    Kp : float
-        Proportional gain, V/rad (> 0).
-    Ki : float
-        Integral gain, V/(rad s) (>= 0; 0 for PD).
-    Kd : float
-        Derivative gain, V s/rad (>= 0; 0 for PI).
-    rule : str
-        How the gains were obtained, e.g. ``"ziegler_nichols"``.
-    Ku, Tu : float or None
-        Ultimate gain (V/rad) and period (s) the rule started from, if any.
-    """
-
-    Kp: float
-    Ki: float
-    Kd: float
-    rule: str = "manual"
-    Ku: float | None = None
-    Tu: float | None = None
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "Kp", _validate.positive_number("Kp", self.Kp))
-        object.__setattr__(self, "Ki", _validate.positive_number("Ki", self.Ki, allow_zero=True))
-        object.__setattr__(self, "Kd", _validate.positive_number("Kd", self.Kd, allow_zero=True))
-        if not isinstance(self.rule, str) or not self.rule:
-            raise TypeError(f"rule: expected a non-empty string, got {self.rule!r}")
-        for name in ("Ku", "Tu"):
-            if getattr(self, name) is not None:
-                object.__setattr__(self, name, _validate.positive_number(name, getattr(self, name)))
-
-    @property
-    def Ti(self) -> float:
-        """Integral time ``Kp / Ki``, s (``inf`` when ``Ki == 0``)."""
-        return self.Kp / self.Ki if self.Ki > 0 else math.inf
-
-    @property
-    def Td(self) -> float:
-        """Derivative time ``Kd / Kp``, s."""
-        return self.Kd / self.Kp
-
-    @classmethod
-    def from_times(cls, Kp: float, Ti: float, Td: float, **kwargs) -> "PidGains":
-        """Gains from the ideal (ISA) form ``Kp (1 + 1/(Ti s) + Td s)``; ``Ti = inf`` for PD."""
-        Kp = _validate.positive_number("Kp", Kp)
-        pd_only = isinstance(Ti, (int, float, np.floating)) and Ti == math.inf
-        Ki = 0.0 if pd_only else Kp / _validate.positive_number("Ti", Ti)
-        Td = _validate.positive_number("Td", Td, allow_zero=True)
-        return cls(Kp=Kp, Ki=Ki, Kd=Kp * Td, **kwargs)
-
-
 ULTIMATE_RULES: dict[str, tuple[float, float, float]] = {
     "ziegler_nichols": (0.6, 1.0 / 2.0, 1.0 / 8.0),
     "pessen": (0.7, 0.4, 0.15),
@@ -125,101 +72,6 @@ ULTIMATE_RULES: dict[str, tuple[float, float, float]] = {
     "no_overshoot": (0.2, 1.0 / 2.0, 1.0 / 3.0),
 }
 """Ultimate-sensitivity rules: name -> (Kp/Ku, Ti/Tu, Td/Tu)."""
-
-
-# --------------------------------------------------------------------------- plants
-
-def describe_plant(tf: control.TransferFunction) -> str:
-    """One-line ``G(s) = (num) / (den)`` for error messages."""
-    def poly(coeffs: np.ndarray) -> str:
-        order = len(coeffs) - 1
-        terms = []
-        for k, c in enumerate(coeffs):
-            if c == 0:
-                continue
-            power = order - k
-            var = "" if power == 0 else ("s" if power == 1 else f"s^{power}")
-            text = f"{c:.6g}"
-            coeff = "" if (var and text == "1") else ("-" if (var and text == "-1") else text + " ")
-            terms.append((coeff + var).strip())
-        return " + ".join(terms).replace("+ -", "- ") or "0"
-    num, den = _num_den(tf)
-    return f"G(s) = ({poly(num)}) / ({poly(den)})"
-
-
-def _num_den(tf: control.TransferFunction) -> tuple[np.ndarray, np.ndarray]:
-    num = np.trim_zeros(np.atleast_1d(np.asarray(tf.num[0][0], dtype=float)), "f")
-    den = np.trim_zeros(np.atleast_1d(np.asarray(tf.den[0][0], dtype=float)), "f")
-    return (num if num.size else np.zeros(1)), den
-
-
-def siso_plant(name: str, plant: object, *, strictly_proper: bool = False) -> control.TransferFunction:
-    """Return ``plant`` as a continuous-time SISO, proper ``control.TransferFunction``.
-
-    Parameters
-    ----------
-    name : str
-        Argument name used in messages.
-    plant : control.TransferFunction, control.StateSpace, (num, den) or str
-        Anything :func:`control.tf` accepts.
-    strictly_proper : bool
-        Also require numerator degree < denominator degree (no feedthrough).
-
-    Raises
-    ------
-    TypeError
-        If ``plant`` cannot be turned into a transfer function.
-    ValueError
-        If it is not SISO, not continuous-time, has a zero or non-finite
-        denominator, or is non-proper.
-    """
-    tf = _as_tf(name, plant)
-    if tf.ninputs != 1 or tf.noutputs != 1:
-        raise ValueError(f"{name}: expected a SISO system, got {tf.noutputs} outputs and {tf.ninputs} inputs")
-    if not tf.isctime():
-        raise ValueError(f"{name}: expected a continuous-time system, got sampling time dt = {tf.dt!r}")
-    num, den = _num_den(tf)
-    if den.size == 0 or not np.all(np.isfinite(den)) or not np.all(np.isfinite(num)):
-        raise ValueError(f"{name}: expected finite coefficients and a non-zero denominator, got {tf!r}")
-    text = describe_plant(tf)
-    if num.size > den.size:
-        raise ValueError(f"{name}: expected a proper transfer function (numerator degree <= denominator degree), "
-                         f"got the non-proper {text} (degree {num.size - 1} over {den.size - 1})")
-    if strictly_proper and num.size == den.size and np.any(num != 0):
-        raise ValueError(f"{name}: expected a strictly proper plant (no direct feedthrough), got {text}")
-    return control.tf(num, den)
-
-
-def _as_tf(name: str, plant: object) -> control.TransferFunction:
-    if isinstance(plant, control.TransferFunction):
-        return plant
-    try:
-        if isinstance(plant, (tuple, list)) and len(plant) == 2:
-            return control.tf(*plant)
-        if isinstance(plant, control.StateSpace) and plant.ninputs == plant.noutputs == 1 and plant.nstates:
-            return _ss_to_tf(plant)
-        if isinstance(plant, (control.StateSpace, str)):
-            return control.tf(plant)
-    except Exception as exc:  # python-control raises several types for bad input
-        raise TypeError(f"{name}: could not make a transfer function of {plant!r}: {exc}") from exc
-    raise TypeError(f"{name}: expected a control.TransferFunction, control.StateSpace or (num, den), "
-                    f"got {plant!r} ({type(plant).__name__})")
-
-
-def _ss_to_tf(sys: control.StateSpace) -> control.TransferFunction:
-    """SISO ``C (sI - A)^-1 B + D`` as ``(det(sI - A + BC) + (D - 1) det(sI - A)) / det(sI - A)``.
-
-    Each numerator coefficient is a difference of two characteristic-polynomial
-    coefficients; where it cancels to within 1e-12 of their size it is round-off
-    (e.g. ``1.8e-15 s^2`` from a controllable form) and is set to zero, so
-    spurious far-away zeros (and phase crossings) do not appear.
-    """
-    A, B, C = (np.asarray(m, dtype=float) for m in (sys.A, sys.B, sys.C))
-    D = float(np.asarray(sys.D, dtype=float)[0, 0])
-    closed, open_ = np.poly(A - B @ C), np.poly(A)
-    num = closed + (D - 1.0) * open_
-    num[np.abs(num) <= 1e-12 * (np.abs(closed) + np.abs(D - 1.0) * np.abs(open_))] = 0.0
-    return control.tf(num if np.any(num) else [0.0], open_, dt=sys.dt)
 
 
 # --------------------------------------------------------------------------- ultimate gain

@@ -22,7 +22,7 @@ import scipy.linalg
 import scipy.optimize
 
 from .. import _validate
-from ..analysis.hinf import hinf_norm
+from ..lti.hinf import hinf_norm
 
 R_MIN = 0.5
 """Smallest admissible gain parameter, first condition of eq. (4.19)."""

@@ -10,42 +10,9 @@ there is none).
 
 from __future__ import annotations
 
-from typing import Protocol, runtime_checkable
-
-import numpy as np
-
 from .dh import CONVENTIONS, PRISMATIC, REVOLUTE, DhChain, DhLink, rotation_log
-
-
-@runtime_checkable
-class KinematicModel(Protocol):
-    """An arm whose frames and end-effector Jacobian can be computed."""
-
-    @property
-    def n_joints(self) -> int: ...
-
-    @property
-    def joint_limits(self) -> np.ndarray: ...
-
-    def link_frames(self, q) -> np.ndarray: ...
-
-    def jacobian(self, q) -> np.ndarray: ...
-
-
-def validate_kinematic(name: str, model: object) -> KinematicModel:
-    """Raise ``TypeError`` unless ``model`` meets :class:`KinematicModel`."""
-    if not isinstance(model, KinematicModel):
-        raise TypeError(f"{name}: expected a model with n_joints, joint_limits, link_frames and jacobian "
-                        f"(a DhChain, PlanarArm, PinocchioArm ...), got {type(model).__name__}")
-    return model
-
-
-def forward_kinematics(model: KinematicModel, q) -> np.ndarray:
-    """The end effector's 4x4 homogeneous pose in the world frame at joint coordinates ``q``."""
-    return validate_kinematic("model", model).link_frames(q)[-1]
-
-
-from .ik import STATUSES, IkResult, inverse_kinematics, planar_two_link_ik  # noqa: E402
+from .ik import STATUSES, IkResult, inverse_kinematics, planar_two_link_ik
+from .protocol import KinematicModel, forward_kinematics, validate_kinematic
 
 __all__ = [
     "CONVENTIONS",

@@ -23,9 +23,10 @@ from numpy.typing import ArrayLike
 
 from .. import _validate
 from .dh import DhChain, _float_array, _homogeneous, rotation_log
+from .protocol import validate_kinematic
 
 if TYPE_CHECKING:
-    from . import KinematicModel
+    from .protocol import KinematicModel
 
 STATUSES = ("success", "max_iterations", "out_of_reach", "joint_limits")
 
@@ -345,7 +346,6 @@ def inverse_kinematics(model: KinematicModel, target: ArrayLike, q0: ArrayLike |
     TypeError, ValueError
         For a model that is not kinematic or malformed arguments, naming the argument.
     """
-    from . import validate_kinematic  # the package imports this module
     model = validate_kinematic("model", model)
     n = int(model.n_joints)
     position, rotation, rows = _parse_target(target, position_only)

@@ -49,7 +49,15 @@ def inverse_dynamics(model: ArmModel, q: np.ndarray, qdot: np.ndarray, qddot: np
 
 
 def forward_dynamics(model: ArmModel, q: np.ndarray, qdot: np.ndarray, tau: np.ndarray) -> np.ndarray:
-    """Acceleration ``q'' = M^-1 (tau - C q' - N)``; a model's own ``forward_dynamics`` (e.g. ABA) when it has one."""
+    """Acceleration ``q'' = M^-1 (tau - C q' - N - tau_f)``.
+
+    ``tau_f`` is the model's ``friction_torque(qdot)`` when it has one (a
+    :class:`ScaledArm` with friction); a model's own ``forward_dynamics``
+    (e.g. ABA) is used when it has one.
+    """
+    friction = getattr(model, "friction_torque", None)
+    if friction is not None:
+        tau = tau - friction(qdot)
     own = getattr(model, "forward_dynamics", None)
     if own is not None:
         return own(q, qdot, tau)
@@ -57,14 +65,21 @@ def forward_dynamics(model: ArmModel, q: np.ndarray, qdot: np.ndarray, tau: np.n
     return np.linalg.solve(model.mass_matrix(q), rhs)
 
 
+COULOMB_SMOOTHING = 1e-3
+"""rad/s: the Coulomb friction torque is ``c tanh(qdot / COULOMB_SMOOTHING)`` (both simulators)."""
+
+
 @dataclass(frozen=True)
 class ScaledArm:
-    """An arm whose terms are scaled copies of another's.
+    """The true plant: another arm's terms scaled, a payload added, joint friction.
 
     The dissertation's perturbed plant (section 4.2):
     ``M = (1 + mass_error) M0``, ``C = (1 + coriolis_error) C0``,
     ``N = (1 + gravity_error) N0``; with 0.4, 0.2, 0.2 it is the plant of
-    figures 4.3-4.6.
+    figures 4.3-4.6. ``M0, C0, N0`` are the base arm's carrying ``payload``
+    (kg at the last tip; planar arms), and the joints feel the friction torque
+    ``viscous qdot + coulomb tanh(qdot / COULOMB_SMOOTHING)``, which no
+    controller's model knows.
 
     Parameters
     ----------
@@ -72,12 +87,19 @@ class ScaledArm:
         The nominal arm.
     mass_error, coriolis_error, gravity_error : float
         Relative errors; each must be > -1 so the scaled term keeps its sign.
+    payload : float
+        kg (>= 0) at the last link's tip; needs a base with ``with_payload`` (a PlanarArm).
+    viscous, coulomb : float or sequence of float
+        N m s/rad and N m (>= 0): one number for every joint, or one per joint.
     """
 
     base: ArmModel
     mass_error: float = 0.0
     coriolis_error: float = 0.0
     gravity_error: float = 0.0
+    payload: float = 0.0
+    viscous: float | tuple[float, ...] = 0.0
+    coulomb: float | tuple[float, ...] = 0.0
 
     def __post_init__(self) -> None:
         validate_arm("base", self.base)
@@ -86,16 +108,49 @@ class ScaledArm:
             if value <= -1.0:
                 raise ValueError(f"{field}: expected a relative error > -1, got {value!r}")
             object.__setattr__(self, field, value)
+        payload = _validate.positive_number("payload", self.payload, allow_zero=True)
+        object.__setattr__(self, "payload", payload)
+        loaded = self.base
+        if payload:
+            if not hasattr(self.base, "with_payload"):
+                raise ValueError(f"payload: a payload at the last tip needs a planar arm, not a "
+                                 f"{type(self.base).__name__}")
+            loaded = self.base.with_payload(payload)
+        object.__setattr__(self, "_loaded", loaded)
+        n = self.base.n_joints
+        for field in ("viscous", "coulomb"):
+            value = getattr(self, field)
+            if isinstance(value, (tuple, list, np.ndarray)):
+                arr = _validate.finite_vector(field, value, n)
+                if np.any(arr < 0):
+                    raise ValueError(f"{field}: expected numbers >= 0, got {arr.tolist()}")
+                object.__setattr__(self, field, tuple(arr.tolist()))
+            else:
+                object.__setattr__(self, field, _validate.positive_number(field, value, allow_zero=True))
 
     @property
     def n_joints(self) -> int:
         return self.base.n_joints
 
+    @property
+    def loaded(self) -> ArmModel:
+        """The base arm with the payload."""
+        return self._loaded
+
+    @property
+    def has_friction(self) -> bool:
+        return bool(np.any(np.asarray(self.viscous) > 0) or np.any(np.asarray(self.coulomb) > 0))
+
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
-        return (1.0 + self.mass_error) * self.base.mass_matrix(q)
+        return (1.0 + self.mass_error) * self._loaded.mass_matrix(q)
 
     def coriolis(self, q: np.ndarray, qdot: np.ndarray) -> np.ndarray:
-        return (1.0 + self.coriolis_error) * self.base.coriolis(q, qdot)
+        return (1.0 + self.coriolis_error) * self._loaded.coriolis(q, qdot)
 
     def gravity(self, q: np.ndarray) -> np.ndarray:
-        return (1.0 + self.gravity_error) * self.base.gravity(q)
+        return (1.0 + self.gravity_error) * self._loaded.gravity(q)
+
+    def friction_torque(self, qdot: np.ndarray) -> np.ndarray:
+        """Joint friction at ``qdot``, N m (zero without friction)."""
+        qdot = np.asarray(qdot, dtype=float)
+        return np.asarray(self.viscous) * qdot + np.asarray(self.coulomb) * np.tanh(qdot / COULOMB_SMOOTHING)

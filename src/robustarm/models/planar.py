@@ -21,6 +21,8 @@ so it meets :class:`~robustarm.kinematics.KinematicModel`.
 
 from __future__ import annotations
 
+import dataclasses
+
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -98,6 +100,11 @@ class PlanarArm(ChainKinematics):
     @property
     def n_joints(self) -> int:
         return len(self.masses)
+
+    def with_payload(self, mass: float) -> "PlanarArm":
+        """The same arm carrying a point payload of ``mass`` kg (>= 0) at the last link's tip."""
+        mass = _validate.positive_number("payload", mass, allow_zero=True)
+        return dataclasses.replace(self, masses=self.masses[:-1] + (self.masses[-1] + mass,))
 
     def _link_angles(self, q: np.ndarray) -> np.ndarray:
         return np.cumsum(_validate.state_vector("q", q, self.n_joints))

@@ -5,8 +5,9 @@ from __future__ import annotations
 import tempfile
 from importlib import resources
 
-from ..campaign import METRICS, histogram_figure, run_campaign
-from . import figures, html
+from ..studies.campaign import METRICS, histogram_figure, run_campaign
+from . import figures
+from . import html
 
 SAMPLES, SEED = 400, 2016
 

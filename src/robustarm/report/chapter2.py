@@ -10,10 +10,12 @@ import numpy as np
 from ..analysis.step_metrics import StepMetrics, step_metrics
 from ..control.pid import PidController
 from ..design.pid import tune_ultimate, ultimate_gain
-from ..design.pid_adjust import adjust_pid
+from ..pipeline.pid_adjust import adjust_pid
 from ..models.dc_motor import chapter2_joint, chapter2_printed_plant
 from ..simulate.siso import SisoResult, simulate_pid_loop
-from . import figures, html, joint_figures
+from . import figures
+from . import html
+from . import joint_figures
 from .comparison import Comparison, comparison_table, fmt
 
 STEP = math.pi  # the 180 degree step of sec. 2.4

@@ -10,7 +10,9 @@ from ..design import noise
 from ..design.pole_placement import place_state_feedback
 from ..models.dc_motor import ctms_motor
 from ..simulate.linear import simulate_state_feedback
-from . import figures, html, joint_figures
+from . import figures
+from . import html
+from . import joint_figures
 from .comparison import Comparison, comparison_table
 
 F_NOISE = np.array([[0.02], [-0.035], [0.0]])  # eq. (3.21)

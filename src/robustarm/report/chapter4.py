@@ -10,11 +10,12 @@ from importlib import resources
 import numpy as np
 
 from ..design.pole_clustering import R_MIN
-from ..jobs import ScenarioRun, design_summary, run_scenario
+from ..pipeline.arm import ScenarioRun, design_summary, run_scenario
 from ..models.manipulator import ScaledArm
 from ..models.planar import PlanarArm
 from ..scenario import Scenario, parse_scenario
-from . import figures, html
+from . import figures
+from . import html
 from .comparison import Comparison, comparison_table, fmt
 
 SEED_SCENARIO = "seed_two_link.toml"

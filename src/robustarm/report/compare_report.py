@@ -6,7 +6,9 @@ from pathlib import Path
 
 import numpy as np
 
-from . import html, io
+from . import html
+
+from . import io
 from . import pictures as pictures_module
 from .controllers_section import controllers_section
 

@@ -4,7 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import controller_figures, figures, html
+from . import controller_figures
+
+from . import figures
+
+from . import html
 from .controller_figures import LABELS
 
 

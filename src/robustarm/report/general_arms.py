@@ -17,8 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..controller_comparison import compare_controllers
-from ..jobs import run_scenario
+from ..studies.compare import compare_controllers
+from ..pipeline.arm import run_scenario
 from ..scenario import parse_scenario
 from . import html
 from .controllers_section import controllers_section

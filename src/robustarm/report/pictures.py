@@ -17,7 +17,8 @@ def picture_figures(scenario, result, *, prefix: str = "arm") -> list[html.Figur
     model = scenario.nominal
     if not isinstance(model, KinematicModel) or result is None or len(result.t) < 2:
         return []
-    from . import arm_drawing, figures
+    from . import arm_drawing
+    from . import figures
 
     picks = np.unique(np.linspace(0, len(result.t) - 1, 3).round().astype(int))
     fig = arm_drawing.draw_arm(model, result.q[picks], labels=[f"t = {result.t[i]:.3g} s" for i in picks],

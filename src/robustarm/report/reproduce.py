@@ -8,7 +8,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from . import html, io
+from . import html
+
+from . import io
 from .chapter2 import chapter2
 from .chapter3 import chapter3
 from .chapter4 import chapter4, seed_scenario

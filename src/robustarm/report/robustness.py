@@ -12,9 +12,9 @@ import numpy as np  # noqa: E402
 
 from ..analysis import verification  # noqa: E402
 from ..design.pole_clustering import design_pole_clustering  # noqa: E402
-from ..jobs import design_summary, run_scenario  # noqa: E402
-from ..lmi_optimization import lmi_summary, optimize_lmi  # noqa: E402
-from ..strip_optimization import optimize_strip  # noqa: E402
+from ..pipeline.arm import design_summary, run_scenario  # noqa: E402
+from ..studies.lmi import lmi_summary, optimize_lmi  # noqa: E402
+from ..studies.strip import optimize_strip  # noqa: E402
 from . import figures, html, verification_figures  # noqa: E402
 from .chapter4 import seed_scenario  # noqa: E402
 

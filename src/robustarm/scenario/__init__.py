@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from ._tables import ScenarioError
+from .campaign import CampaignSpec, parse_campaign
 from .arm import ARM_MODELS, Scenario, parse_arm_scenario
 from .joint import (
     JOINT_MODELS,
@@ -30,8 +31,6 @@ from .joint import (
 def parse_scenario(data: Mapping[str, Any], *, source: str = "<scenario>") -> Scenario | JointScenario:
     """Validate a parsed TOML document; the plant's model picks the kind of scenario."""
     if "campaign" in data:
-        from ..campaign import parse_campaign  # the campaign stack (pyarrow) only when asked for
-
         parse_campaign(data, source)
         data = {k: v for k, v in data.items() if k != "campaign"}
     plant = data.get("plant")
@@ -63,7 +62,7 @@ def read_toml(path: str | Path) -> dict:
 def load_scenario(path: str | Path) -> Scenario | JointScenario:
     """Read and validate a TOML scenario file.
 
-    A ``[campaign]`` table is validated by :mod:`robustarm.campaign` and
+    A ``[campaign]`` table is validated by :mod:`robustarm.studies.campaign` and
     otherwise ignored, so a campaign's scenario also designs and simulates.
 
     Raises
@@ -76,6 +75,7 @@ def load_scenario(path: str | Path) -> Scenario | JointScenario:
 
 
 __all__ = [
+    "CampaignSpec",
     "JointScenario",
     "NoiseSettings",
     "PidSettings",
@@ -83,6 +83,7 @@ __all__ = [
     "ScenarioError",
     "StateFeedbackSettings",
     "load_scenario",
+    "parse_campaign",
     "parse_scenario",
     "read_toml",
 ]

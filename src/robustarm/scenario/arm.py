@@ -13,7 +13,7 @@ from ..models.manipulator import ArmModel, ScaledArm
 from ..models.planar import STANDARD_GRAVITY, PlanarArm
 from ..models.seed import SeedTwoLinkArm
 from ..simulate.closed_loop import SimulationOptions
-from ..trajectories import ConstantReference, CosineReference, QuinticReference, Reference
+from ..references.joint import ConstantReference, CosineReference, QuinticReference, Reference
 from . import robots
 from .compare import CompareSettings, parse_compare
 from .task import TASK_TYPES, task_reference
@@ -25,13 +25,16 @@ ENGINES = ("reference", "rk4", "dopri5")
 
 @dataclass(frozen=True)
 class Effects:
-    """What a real arm adds, simulated by the batched engine (``[simulation] engine``).
+    """What a real arm adds to the rigid, continuous loop, as the scenario states it (a view, for the results).
 
     ``payload`` (kg at the last link's tip, planar arms), ``viscous`` (N m s/rad)
-    and ``coulomb`` (N m) friction in the true plant come from
-    ``[plant.perturbation]``; ``control_period`` (s, zero-order hold; 0 is
-    continuous), ``noise_q`` (rad) and ``noise_qdot`` (rad/s) measurement-noise
-    standard deviations and ``noise_seed`` from ``[simulation]``.
+    and ``coulomb`` (N m) friction of the true plant come from
+    ``[plant.perturbation]`` and live in ``Scenario.plant`` (a
+    :class:`~robustarm.models.ScaledArm`); ``control_period`` (s, zero-order
+    hold; 0 is continuous), ``noise_q`` (rad) and ``noise_qdot`` (rad/s)
+    measurement-noise standard deviations and ``noise_seed`` from
+    ``[simulation]`` live in ``Scenario.options``. ``engine`` and ``dt`` choose
+    the simulator (``[simulation] engine``). Both simulators honour all of them.
     """
 
     engine: str = "reference"
@@ -46,7 +49,7 @@ class Effects:
 
     @property
     def active(self) -> bool:
-        """True when anything beyond the reference path's rigid, continuous, noise-free loop is asked for."""
+        """True when anything beyond the rigid, continuous, noise-free loop is asked for."""
         return bool(self.control_period or self.noise_q or self.noise_qdot or self.payload
                     or np.any(self.viscous) or np.any(self.coulomb))
 
@@ -86,12 +89,23 @@ class Scenario:
     settle_time: float
     source: str
     data: dict
-    effects: Effects = Effects()
+    engine: str = "reference"
+    dt: float = 1e-3
     compare: CompareSettings = CompareSettings()
 
     @property
     def n_joints(self) -> int:
         return self.nominal.n_joints
+
+    @property
+    def effects(self) -> Effects:
+        """The real-arm effects the scenario states (the plant's and the options'), and the engine."""
+        plant, o = self.plant, self.options
+        scaled = isinstance(plant, ScaledArm)
+        return Effects(engine=self.engine, dt=self.dt, control_period=o.control_period, noise_q=o.noise_q,
+                       noise_qdot=o.noise_qdot, noise_seed=o.noise_seed,
+                       payload=plant.payload if scaled else 0.0, viscous=plant.viscous if scaled else 0.0,
+                       coulomb=plant.coulomb if scaled else 0.0)
 
 
 def _arm(table: Table) -> ArmModel:
@@ -119,17 +133,18 @@ def _non_negative(table: Table, key: str, n: int):
     return tuple(values.tolist()) if isinstance(value, list) else float(value)
 
 
-def _perturbed(source: str, plant: Table, base: ArmModel) -> tuple[ArmModel, dict]:
+def _perturbed(source: str, plant: Table, base: ArmModel) -> ArmModel:
+    """The true plant: ``base`` with ``[plant.perturbation]``'s errors, payload and friction."""
     table = Table(source, "plant.perturbation", plant.data.get("perturbation"), required=False)
+    friction = {key: _non_negative(table, key, base.n_joints) for key in ("viscous", "coulomb")}
+    payload = _non_negative(table, "payload", 1)
     model = table.build(ScaledArm, rename={"mass_error": "mass", "coriolis_error": "coriolis",
                                            "gravity_error": "gravity"},
                         base=base, mass_error=table.get("mass", 0.0),
-                        coriolis_error=table.get("coriolis", 0.0), gravity_error=table.get("gravity", 0.0))
-    extra = {key: _non_negative(table, key, base.n_joints) for key in ("viscous", "coulomb")}
-    payload = _non_negative(table, "payload", 1)
-    extra["payload"] = payload if isinstance(payload, float) else payload[0]
+                        coriolis_error=table.get("coriolis", 0.0), gravity_error=table.get("gravity", 0.0),
+                        payload=payload if isinstance(payload, float) else payload[0], **friction)
     table.finish()
-    return model, extra
+    return model
 
 
 def _spec(table: Table, n: int) -> PoleClusteringSpec:
@@ -161,19 +176,30 @@ def _reference(table: Table) -> Reference:
     return reference
 
 
-def _options(table: Table, n: int) -> tuple[SimulationOptions, float]:
+def _options(table: Table, n: int) -> tuple[SimulationOptions, float, str, float]:
+    """``[simulation]``: the options (with zero-order hold and measurement noise), settle time, engine and dt."""
     limit = table.get("torque_limit", None, kind=(int, float, list))
     if isinstance(limit, (int, float)):
         limit = [limit] * n
     elif isinstance(limit, list) and len(limit) != n:
         raise table.error(f"expected {n} entries (one per joint) or one number, got {len(limit)}", "torque_limit")
     defaults = SimulationOptions(t_final=1.0)
+    sampled = {}
+    for key in ("control_period", "noise_q", "noise_qdot"):
+        value = table.get(key, 0.0, kind=NUMBER)
+        if not np.isfinite(value) or value < 0:
+            raise table.error(f"expected a finite number >= 0, got {value!r}", key)
+        sampled[key] = float(value)
+    seed = table.get("noise_seed", 0, kind=int)
+    if seed < 0:
+        raise table.error(f"expected an integer >= 0, got {seed!r}", "noise_seed")
     options = table.build(
         SimulationOptions, t_final=table.get("t_final"), output_dt=table.get("output_dt", defaults.output_dt),
         rtol=table.get("rtol", defaults.rtol), atol=table.get("atol", defaults.atol),
         method=table.get("method", defaults.method), torque_limit=limit,
         divergence_bound=table.get("divergence_bound", defaults.divergence_bound),
         max_rhs_evaluations=table.get("max_rhs_evaluations", defaults.max_rhs_evaluations),
+        noise_seed=seed, **sampled,
     )
     settle = table.get("settle_time", 0.8 * options.t_final, kind=NUMBER)
     if not 0 <= settle <= options.t_final:
@@ -181,18 +207,11 @@ def _options(table: Table, n: int) -> tuple[SimulationOptions, float]:
     engine = table.get("engine", "reference", kind=str)
     if engine not in ENGINES:
         raise table.error(f"expected one of {list(ENGINES)}, got {engine!r}", "engine")
-    effects = {"engine": engine}
-    for key, default in (("dt", 1e-3), ("control_period", 0.0), ("noise_q", 0.0), ("noise_qdot", 0.0)):
-        value = table.get(key, default, kind=NUMBER)
-        if not np.isfinite(value) or value < 0 or (key == "dt" and value == 0):
-            raise table.error(f"expected a finite number {'> 0' if key == 'dt' else '>= 0'}, got {value!r}", key)
-        effects[key] = float(value)
-    seed = table.get("noise_seed", 0, kind=int)
-    if seed < 0:
-        raise table.error(f"expected an integer >= 0, got {seed!r}", "noise_seed")
-    effects["noise_seed"] = seed
+    dt = table.get("dt", 1e-3, kind=NUMBER)
+    if not np.isfinite(dt) or dt <= 0:
+        raise table.error(f"expected a finite number > 0, got {dt!r}", "dt")
     table.finish()
-    return options, float(settle), effects
+    return options, float(settle), engine, float(dt)
 
 
 ARM_MODELS = ("seed_two_link", "planar", "dh", "urdf")
@@ -233,7 +252,7 @@ def parse_arm_scenario(data: Mapping[str, Any], *, source: str = "<scenario>") -
         true_table.finish()
         if true_base.n_joints != n:
             raise true_table.error(f"expected an arm of {n} joints like [plant], got {true_base.n_joints}")
-    true_plant, plant_effects = _perturbed(source, plant, true_base)
+    true_plant = _perturbed(source, plant, true_base)
     spec = _spec(Table(source, "controller", data.get("controller")), n)
     ref_table = Table(source, "reference", data.get("reference"))
     initial = Table(source, "initial", data.get("initial"), required=False)
@@ -247,15 +266,11 @@ def parse_arm_scenario(data: Mapping[str, Any], *, source: str = "<scenario>") -
     q_ref, qdot_ref, _ = reference.evaluate(0.0)
     q0, qdot0 = vector(initial, "q", n, q_ref), vector(initial, "qdot", n, qdot_ref)
     initial.finish()
-    options, settle, sim_effects = _options(Table(source, "simulation", data.get("simulation")), n)
-    effects = Effects(**sim_effects, **plant_effects)
-    if effects.active and effects.engine == "reference":
-        raise ScenarioError(f"{source}: [simulation] engine: friction, payload, measurement noise and control_period "
-                            "are simulated by the batched engine: set engine = 'rk4' or 'dopri5'")
+    options, settle, engine, dt = _options(Table(source, "simulation", data.get("simulation")), n)
     why = batched_engine_refuses(nominal, reference, true_plant)
-    if effects.engine != "reference" and why:
+    if engine != "reference" and why:
         raise ScenarioError(f"{source}: [simulation] engine: {why}; use engine = 'reference'")
     compare = parse_compare(Table(source, "compare", data.get("compare"), required=False))
     return Scenario(nominal=nominal, plant=true_plant, spec=spec, reference=reference, q0=q0, qdot0=qdot0,
-                    options=options, settle_time=settle, source=source, data=dict(data), effects=effects,
+                    options=options, settle_time=settle, source=source, data=dict(data), engine=engine, dt=dt,
                     compare=compare)

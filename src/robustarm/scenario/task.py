@@ -22,7 +22,7 @@
     times = [1.5, 3.0]              # s, one per point, increasing
     profile = "smooth"              # or "stop" (rest at each point)
 
-Each becomes a :class:`~robustarm.task_space.TaskSpaceReference` through the
+Each becomes a :class:`~robustarm.references.task_space.TaskSpaceReference` through the
 inverse kinematics of the controller's model; ``[initial] q`` is required.
 A path that leaves the workspace, meets a singularity or a joint limit is a
 :class:`ScenarioError` naming the time and the point.
@@ -54,7 +54,7 @@ def _dimension(table: Table, key: str) -> int:
 def task_reference(table: Table, model, q0: np.ndarray):
     """The ``[reference]`` of a Cartesian path as a joint reference for ``model`` from ``q0``."""
     from ..kinematics import KinematicModel
-    from ..task_space import CirclePath, LinePath, PathError, TaskSpaceReference, ViaPointPath
+    from ..references.task_space import CirclePath, LinePath, PathError, TaskSpaceReference, ViaPointPath
 
     kind = table.get("type", kind=str)
     if not isinstance(model, KinematicModel):

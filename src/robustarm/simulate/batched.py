@@ -27,7 +27,7 @@ import numpy as np
 from ..models.manipulator import ScaledArm
 from ..models.planar import PlanarArm
 from ..models.seed import SeedTwoLinkArm
-from ..trajectories import ConstantReference, CosineReference, QuinticReference
+from ..references.joint import ConstantReference, CosineReference, QuinticReference
 from . import _kernels as _k
 from .closed_loop import DIVERGED, MAX_EVALUATIONS, SUCCESS, SimulationOptions, SimulationResult
 
@@ -388,6 +388,12 @@ def simulate_batch(batch: BatchSpec, *, method: str = "rk4", dt: float = 1e-3, r
         rhs_evaluations=m[:, _k.METRIC_RHS].astype(np.int64), method=method, settle_time=settle)
 
 
+def status_names(result: BatchResult) -> list:
+    """Each member's status as a :class:`~robustarm.errors.Status` (a step failure is the solver's, not divergence)."""
+    names = {STATUS_OK: SUCCESS, STATUS_DIVERGED: DIVERGED, STATUS_STEP_FAILURE: MAX_EVALUATIONS}
+    return [names[int(code)] for code in result.status]
+
+
 def batch_from_scenario(scenario, *, K=None, **overrides) -> BatchSpec:
     """A batch from a robustarm arm ``Scenario`` (one member unless ``overrides`` give per-member arrays).
 
@@ -395,7 +401,7 @@ def batch_from_scenario(scenario, *, K=None, **overrides) -> BatchSpec:
     errors come from ``scenario.plant`` (a ScaledArm of the nominal model, or the
     nominal model itself); ``overrides`` replace any :class:`BatchSpec` field.
     """
-    from ..jobs import design_scenario
+    from ..pipeline.arm import design_scenario
 
     nominal = scenario.nominal
     plant = scenario.plant

@@ -18,7 +18,8 @@ from .. import _validate
 from ..errors import Status
 from ..control.computed_torque import ControlLaw, StatefulControlLaw
 from ..models.manipulator import ArmModel, forward_dynamics, validate_arm
-from ..trajectories import Reference
+from ..references.joint import Reference
+from .noise import measurement_noise
 
 METHODS = {
     "Radau": scipy.integrate.Radau,
@@ -80,6 +81,15 @@ class SimulationOptions:
         The run stops as diverged once any ``|q|`` or ``|qdot|`` exceeds this.
     max_rhs_evaluations : int
         The run stops once the solver has used this many right-hand sides.
+    control_period : float
+        s; 0 (the default) is a continuous-time law. Otherwise the law is
+        sampled at ``k control_period`` and its torque held (zero-order hold).
+    noise_q, noise_qdot : float or sequence of float
+        Standard deviations of Gaussian measurement noise on q (rad) and q-dot
+        (rad/s) at each controller instant (needs ``control_period > 0``).
+    noise_seed, noise_stream : int
+        The noise of this run is :func:`~robustarm.simulate.noise.measurement_noise`
+        of ``(noise_seed, noise_stream)``.
     """
 
     t_final: float
@@ -90,6 +100,11 @@ class SimulationOptions:
     torque_limit: tuple[float, ...] | None = None
     divergence_bound: float = 1e6
     max_rhs_evaluations: int = 2_000_000
+    control_period: float = 0.0
+    noise_q: float | tuple[float, ...] = 0.0
+    noise_qdot: float | tuple[float, ...] = 0.0
+    noise_seed: int = 0
+    noise_stream: int = 0
 
     def __post_init__(self) -> None:
         t_final = _validate.positive_number("t_final", self.t_final)
@@ -107,6 +122,39 @@ class SimulationOptions:
         if isinstance(self.max_rhs_evaluations, bool) or not isinstance(self.max_rhs_evaluations, int) \
                 or self.max_rhs_evaluations < 1:
             raise ValueError(f"max_rhs_evaluations: expected an integer >= 1, got {self.max_rhs_evaluations!r}")
+        period = _validate.positive_number("control_period", self.control_period, allow_zero=True)
+        if period > t_final:
+            raise ValueError(f"control_period: expected a number <= t_final = {t_final:g} (0 for a continuous law), "
+                             f"got {period!r}")
+        object.__setattr__(self, "control_period", period)
+        for name in ("noise_q", "noise_qdot"):
+            value = getattr(self, name)
+            if isinstance(value, (tuple, list, np.ndarray)):
+                arr = _validate.finite_vector(name, value)
+                if np.any(arr < 0):
+                    raise ValueError(f"{name}: expected standard deviations >= 0, got {arr.tolist()}")
+                object.__setattr__(self, name, tuple(arr.tolist()))
+            else:
+                object.__setattr__(self, name, _validate.positive_number(name, value, allow_zero=True))
+        if period == 0 and (np.any(np.asarray(self.noise_q) > 0) or np.any(np.asarray(self.noise_qdot) > 0)):
+            raise ValueError("noise_q/noise_qdot: measurement noise is sampled at the controller instants; "
+                             "set control_period > 0")
+        for name in ("noise_seed", "noise_stream"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
+                raise ValueError(f"{name}: expected an integer >= 0, got {value!r}")
+
+    @property
+    def sampled(self) -> bool:
+        """True for a sampled law with zero-order hold."""
+        return self.control_period > 0
+
+    def controller_times(self) -> np.ndarray:
+        """The controller instants ``k control_period`` up to the last output sample (empty when continuous)."""
+        if not self.sampled:
+            return np.zeros(0)
+        t_end = self.output_times()[-1]
+        return np.arange(int(np.floor(t_end / self.control_period + 1e-9)) + 1) * self.control_period
 
     def output_times(self) -> np.ndarray:
         count = int(np.floor(self.t_final / self.output_dt + 1e-9)) + 1
@@ -172,6 +220,86 @@ def _check_n(name: str, obj, n: int) -> None:
         raise ValueError(f"{name}: expected {n} joints (the plant's), got {obj.n_joints}")
 
 
+class _ClosedLoop:
+    """The right-hand side of one run: the arm under the law, continuous or held (zero-order hold)."""
+
+    def __init__(self, plant, law, reference, options: SimulationOptions, n: int, z0: np.ndarray):
+        self.plant, self.law, self.reference, self.options, self.n = plant, law, reference, options, n
+        self.stateful = isinstance(law, StatefulControlLaw)
+        self.z0 = z0
+        self.limit = None if options.torque_limit is None else np.asarray(options.torque_limit)
+        self.evaluations = 0
+        self.filled = 1  # output samples written (the initial state is the first)
+        self.held: tuple[np.ndarray, np.ndarray] | None = None   # (torque command, law-state rate) held
+        self.last = [None, None, None]  # t, y, rhs(t, y) of the latest evaluation
+
+    def command(self, t, q, qdot, z):
+        """The law's torque (before the limit) and its state's rate at a (measured) state."""
+        if self.stateful:
+            return self.law.torque_and_rate(t, q, qdot, *self.reference.evaluate(t), z)
+        return self.law.torque(t, q, qdot, *self.reference.evaluate(t)), self.z0
+
+    def clip(self, tau):
+        return tau if self.limit is None else np.clip(tau, -self.limit, self.limit)
+
+    def hold(self, t, y, noise_q, noise_qdot):
+        """Sample the law at ``t`` from the measured state (state plus noise) and hold its output."""
+        n = self.n
+        self.held = self.command(t, y[:n] + noise_q, y[n:2 * n] + noise_qdot, y[2 * n:])
+        return self.held[0]
+
+    def rhs(self, t, y):
+        self.evaluations += 1
+        options, n = self.options, self.n
+        if self.evaluations > options.max_rhs_evaluations:
+            raise _Stop(MAX_EVALUATIONS, f"stopped after {options.max_rhs_evaluations} right-hand-side evaluations")
+        if not np.all(np.isfinite(y)) or np.max(np.abs(y)) > options.divergence_bound:
+            raise _Stop(DIVERGED, f"state left |x| <= {options.divergence_bound:g} near t = {t:.6g} s")
+        tau, zdot = self.held if self.held is not None else self.command(t, y[:n], y[n:2 * n], y[2 * n:])
+        value = np.concatenate([y[n:2 * n], forward_dynamics(self.plant, y[:n], y[n:2 * n], self.clip(tau)), zdot])
+        self.last[:] = t, np.array(y, dtype=float), value.copy()
+        return value
+
+    def jacobian(self, t, y):
+        # Radau and BDF ask for J at the state they just evaluated; reuse that value.
+        y = np.asarray(y, dtype=float)
+        f = self.last[2] if self.last[0] == t and np.array_equal(self.last[1], y) else self.rhs(t, y)
+        return _forward_difference_jacobian(self.rhs, t, y, f)
+
+    def integrate(self, t0: float, t1: float, y0: np.ndarray, t_out: np.ndarray, states: np.ndarray) -> np.ndarray:
+        """Integrate from ``(t0, y0)`` to ``t1``, sampling ``states`` at ``t_out``; the state at ``t1``.
+
+        ``self.filled`` counts the samples written; raises ``_Stop`` with the
+        status when the run cannot continue.
+        """
+        options = self.options
+        extra = {"jac": self.jacobian} if options.method in _TAKES_JACOBIAN else {}
+        solver = METHODS[options.method](self.rhs, t0, y0, t1, rtol=options.rtol, atol=options.atol, **extra)
+        while solver.status == "running":
+            failure = solver.step()
+            if solver.status == "failed":
+                raise _Stop(SOLVER_FAILED, f"{options.method} failed near t = {solver.t:.6g} s: {failure}")
+            self.filled = sample_dense(solver, t_out, states, self.filled)
+            if not np.all(np.isfinite(solver.y)) or np.max(np.abs(solver.y)) > options.divergence_bound:
+                raise _Stop(DIVERGED, f"state left |x| <= {options.divergence_bound:g} near t = {solver.t:.6g} s")
+        return solver.y
+
+
+def _run_held(loop: _ClosedLoop, y0: np.ndarray, t_out: np.ndarray, states: np.ndarray, commands: list) -> None:
+    """Zero-order hold: one solve per control period, the law sampled (with noise) at each instant."""
+    options = loop.options
+    instants = options.controller_times()
+    shape = np.broadcast_to(np.asarray(options.noise_q, dtype=float), (loop.n,))
+    noise_q, noise_qdot = measurement_noise(options.noise_seed, options.noise_stream, len(instants), shape,
+                                            np.broadcast_to(np.asarray(options.noise_qdot, dtype=float), (loop.n,)))
+    y = y0
+    for k, t0 in enumerate(instants):
+        commands.append(loop.hold(t0, y, noise_q[k], noise_qdot[k]))
+        t1 = instants[k + 1] if k + 1 < len(instants) else options.t_final
+        if t1 - t0 > 1e-12 * max(1.0, t0):
+            y = loop.integrate(t0, t1, y.copy(), t_out, states)
+
+
 def simulate(plant: ArmModel, law: ControlLaw, reference: Reference, q0, qdot0,
              options: SimulationOptions) -> SimulationResult:
     """Simulate ``plant`` driven by ``law`` tracking ``reference``.
@@ -179,7 +307,7 @@ def simulate(plant: ArmModel, law: ControlLaw, reference: Reference, q0, qdot0,
     Parameters
     ----------
     plant : ArmModel
-        The true arm.
+        The true arm (its ``friction_torque``, when it has one, acts against the motion).
     law : ControlLaw or StatefulControlLaw
         E.g. :class:`~robustarm.control.ComputedTorqueLaw` on a nominal model;
         a stateful law's state is integrated with the arm's (and counted in
@@ -188,6 +316,9 @@ def simulate(plant: ArmModel, law: ControlLaw, reference: Reference, q0, qdot0,
     q0, qdot0 : array_like, rad and rad/s
         Initial state.
     options : SimulationOptions
+        With ``control_period > 0`` the law is sampled at the controller
+        instants from the measured (noisy) state and its torque and state rate
+        held until the next (zero-order hold), as in the compiled engine.
 
     Returns
     -------
@@ -201,69 +332,32 @@ def simulate(plant: ArmModel, law: ControlLaw, reference: Reference, q0, qdot0,
     _check_n("reference", reference, n)
     q0 = _validate.state_vector("q0", q0, n)
     qdot0 = _validate.state_vector("qdot0", qdot0, n)
-    limit = None if options.torque_limit is None else np.asarray(options.torque_limit)
-    if limit is not None and limit.shape != (n,):
-        raise ValueError(f"torque_limit: expected {n} entries, got {limit.shape[0]}")
-
+    if options.torque_limit is not None and len(options.torque_limit) != n:
+        raise ValueError(f"torque_limit: expected {n} entries, got {len(options.torque_limit)}")
+    for name in ("noise_q", "noise_qdot"):
+        value = getattr(options, name)
+        if isinstance(value, tuple) and len(value) != n:
+            raise ValueError(f"{name}: expected one number or {n} entries (one per joint), got {len(value)}")
     stateful = isinstance(law, StatefulControlLaw)
     z0 = np.asarray(law.initial_state(), dtype=float).reshape(-1) if stateful else np.zeros(0)
     if stateful and z0.shape != (law.n_states,):
         raise ValueError(f"law: initial_state() has {z0.size} entries, expected n_states = {law.n_states}")
 
-    def command_and_rate(t, y):
-        q, qdot = y[:n], y[n:2 * n]
-        if stateful:
-            return law.torque_and_rate(t, q, qdot, *reference.evaluate(t), y[2 * n:])
-        return law.torque(t, q, qdot, *reference.evaluate(t)), z0
-
-    def torque_and_rate(t, y):
-        tau, zdot = command_and_rate(t, y)
-        return (tau if limit is None else np.clip(tau, -limit, limit)), zdot
-
-    evaluations = 0
-    last = [None, None, None]  # t, y, rhs(t, y) of the latest evaluation
-
-    def rhs(t, y):
-        nonlocal evaluations
-        evaluations += 1
-        if evaluations > options.max_rhs_evaluations:
-            raise _Stop(MAX_EVALUATIONS, f"stopped after {options.max_rhs_evaluations} right-hand-side evaluations")
-        if not np.all(np.isfinite(y)) or np.max(np.abs(y)) > options.divergence_bound:
-            raise _Stop(DIVERGED, f"state left |x| <= {options.divergence_bound:g} near t = {t:.6g} s")
-        tau, zdot = torque_and_rate(t, y)
-        value = np.concatenate([y[n:2 * n], forward_dynamics(plant, y[:n], y[n:2 * n], tau), zdot])
-        last[:] = t, np.array(y, dtype=float), value.copy()
-        return value
-
-    def jacobian(t, y):
-        # Radau and BDF ask for J at the state they just evaluated; reuse that value.
-        y = np.asarray(y, dtype=float)
-        if last[0] == t and np.array_equal(last[1], y):
-            f = last[2]
-        else:
-            f = rhs(t, y)
-        return _forward_difference_jacobian(rhs, t, y, f)
-
+    loop = _ClosedLoop(plant, law, reference, options, n, z0)
     t_out = options.output_times()
     states = np.empty((len(t_out), 2 * n + z0.size))
     states[0] = np.concatenate([q0, qdot0, z0])
-    filled, status, message = 1, SUCCESS, "reached t_final"
+    status, message, commands = SUCCESS, "reached t_final", []
     try:
-        extra = {"jac": jacobian} if options.method in _TAKES_JACOBIAN else {}
-        solver = METHODS[options.method](rhs, 0.0, states[0].copy(), options.t_final,
-                                         rtol=options.rtol, atol=options.atol, **extra)
-        while solver.status == "running":
-            failure = solver.step()
-            if solver.status == "failed":
-                status, message = SOLVER_FAILED, f"{options.method} failed near t = {solver.t:.6g} s: {failure}"
-                break
-            filled = sample_dense(solver, t_out, states, filled)
-            if not np.all(np.isfinite(solver.y)) or np.max(np.abs(solver.y)) > options.divergence_bound:
-                raise _Stop(DIVERGED, f"state left |x| <= {options.divergence_bound:g} near t = {solver.t:.6g} s")
+        if options.sampled:
+            _run_held(loop, states[0].copy(), t_out, states, commands)
+        else:
+            loop.integrate(0.0, options.t_final, states[0].copy(), t_out, states)
     except _Stop as stop:
         status, message = stop.args
     except (ValueError, np.linalg.LinAlgError) as exc:
         status, message = SOLVER_FAILED, f"{type(exc).__name__}: {exc}"
+    filled = loop.filled
     states = states[:filled]
     t_out = t_out[:filled]
     finite = np.all(np.isfinite(states), axis=1) & (np.max(np.abs(states), axis=1) <= options.divergence_bound)
@@ -272,14 +366,20 @@ def simulate(plant: ArmModel, law: ControlLaw, reference: Reference, q0, qdot0,
         states, t_out = states[:keep], t_out[:keep]
     q_ref, qdot_ref, _ = reference.evaluate(t_out)
     q_ref, qdot_ref = q_ref.reshape(len(t_out), n), qdot_ref.reshape(len(t_out), n)
-    command = np.array([command_and_rate(t, y)[0] for t, y in zip(t_out, states)]).reshape(len(t_out), n)
-    tau = command if limit is None else np.clip(command, -limit, limit)
-    if limit is None or len(t_out) == 0:
+    if options.sampled:  # the command held at each sample: the latest instant at or before it
+        index = np.floor(t_out / options.control_period + 1e-9).astype(int)
+        command = np.asarray(commands, dtype=float).reshape(-1, n)[np.minimum(index, len(commands) - 1)] \
+            if len(t_out) else np.zeros((0, n))
+    else:
+        command = np.array([loop.command(t, y[:n], y[n:2 * n], y[2 * n:])[0]
+                            for t, y in zip(t_out, states)]).reshape(len(t_out), n)
+    tau = loop.clip(command)
+    if loop.limit is None or len(t_out) == 0:
         saturated = np.zeros(n)
     else:
-        saturated = np.mean(np.abs(tau) >= limit * (1 - 1e-12), axis=0)
+        saturated = np.mean(np.abs(tau) >= loop.limit * (1 - 1e-12), axis=0)
     return SimulationResult(t=t_out, q=states[:, :n], qdot=states[:, n:2 * n], q_ref=q_ref, qdot_ref=qdot_ref,
-                            tau=tau, status=status, message=message, rhs_evaluations=evaluations,
+                            tau=tau, status=status, message=message, rhs_evaluations=loop.evaluations,
                             saturated=saturated, options=options, controller_state=states[:, 2 * n:],
                             tau_command=command)
 

@@ -9,7 +9,6 @@ sampled every ``output_dt``.
 
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass
 
 import control
@@ -18,13 +17,12 @@ import scipy.integrate
 
 from .. import _validate
 from ..control.pid import PidController
-from ..design.pid import siso_plant
+from ..lti.siso import plant_state_space
 from .closed_loop import SOLVER_FAILED, SUCCESS, sample_dense  # one status vocabulary, one sampling step
 
 STIFF_METHODS = ("LSODA", "Radau", "BDF")
 """Solvers accepted by :func:`simulate_pid_loop`."""
 
-_DEFAULT_STATE = re.compile(r"^x\[\d+\]$")
 
 
 @dataclass(frozen=True)
@@ -69,28 +67,6 @@ class SisoResult:
     def error(self) -> np.ndarray:
         """Tracking error ``r - y``, rad."""
         return self.r - self.y
-
-
-def plant_state_space(plant: object) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple[str, ...]]:
-    """``A, B, C`` and state names of a strictly proper, continuous SISO plant.
-
-    A ``control.StateSpace`` keeps its matrices and, unless they are
-    python-control's defaults ``x[i]``, its state names; anything else goes
-    through :func:`~robustarm.design.pid.siso_plant` and gets ``x1 .. xn``.
-    """
-    if isinstance(plant, control.StateSpace):
-        siso_plant("plant", plant, strictly_proper=True)
-        sys = plant
-        names = tuple(str(name) for name in sys.state_labels)
-        if all(_DEFAULT_STATE.match(name) for name in names):
-            names = tuple(f"x{i + 1}" for i in range(sys.nstates))
-    else:
-        sys = control.ss(siso_plant("plant", plant, strictly_proper=True))
-        names = tuple(f"x{i + 1}" for i in range(sys.nstates))
-    A, B, C = (np.asarray(m, dtype=float) for m in (sys.A, sys.B, sys.C))
-    if np.any(np.asarray(sys.D, dtype=float) != 0):
-        raise ValueError(f"plant: expected a strictly proper plant (D = 0), got D = {np.asarray(sys.D).tolist()}")
-    return A, B[:, 0], C[0], names
 
 
 def simulate_pid_loop(plant: object, controller: PidController, reference: float, *, t_final: float,

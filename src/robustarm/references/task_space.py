@@ -1,6 +1,6 @@
 """Joint references that make the end effector follow a Cartesian path.
 
-:class:`TaskSpaceReference` samples a path of :mod:`robustarm.task_space_paths`
+:class:`TaskSpaceReference` samples a path of :mod:`robustarm.references.paths`
 (re-exported here), solves the inverse kinematics at each sample and
 represents ``q(t)`` by the piecewise quintic Hermite polynomial through the
 samples' ``q``, ``qdot`` and ``qddot``: C2, and ``evaluate`` returns its exact
@@ -50,11 +50,11 @@ from numpy.polynomial.polynomial import polyval
 from scipy.interpolate import PPoly
 from scipy.optimize import brentq
 
-from . import _validate
-from .kinematics import validate_kinematic
-from .kinematics.ik import inverse_kinematics
-from .task_space_paths import CirclePath, LinePath, TaskPath, ViaPointPath, _Task, quintic_time_law
-from .trajectories import _shape, _times
+from .. import _validate
+from ..kinematics import validate_kinematic
+from ..kinematics.ik import inverse_kinematics
+from .paths import CirclePath, LinePath, TaskPath, ViaPointPath, _Task, quintic_time_law
+from .joint import _shape, _times
 
 ORIENTATIONS = (None, "hold")
 START_TOLERANCE = 1e-6

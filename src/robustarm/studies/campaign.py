@@ -35,120 +35,17 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import threadpoolctl
 
-from .scenario import Scenario, ScenarioError, parse_scenario, read_toml
-from .scenario._tables import NUMBER, Table
-from .scenario.arm import batched_engine_refuses
+from ..scenario import Scenario, ScenarioError, parse_scenario, read_toml
+from ..errors import InputError
+from ..scenario.campaign import PARAMETERS, CampaignSpec, parse_campaign
+from ..analysis.metrics import ROW_METRICS, ROW_UNITS, JointMetricArrays, joint_metrics, run_figures
 
-PARAMETERS = ("mass", "coriolis", "gravity", "q0_offset", "payload", "viscous", "coulomb", "noise_q")
-ENGINE_ONLY = ("payload", "viscous", "coulomb", "noise_q")
-"""Parameters only the batched engine simulates."""
-METRICS = ("max_error", "final_error", "rms_error", "max_error_after_settle", "peak_torque", "saturation_time")
-METRIC_UNITS = {"max_error": "rad", "final_error": "rad", "rms_error": "rad", "max_error_after_settle": "rad",
-                "peak_torque": "N m", "saturation_time": "s"}
+METRICS = ROW_METRICS
+METRIC_UNITS = {m: ROW_UNITS[m] for m in ROW_METRICS}
 SCHEMA = pa.schema([("sample", pa.int64())] + [(p, pa.float64()) for p in PARAMETERS]
                    + [(m, pa.float64()) for m in METRICS] + [("status", pa.string()), ("passed", pa.bool_())])
 MANIFEST_VERSION = 1
 EXECUTORS = "'local', 'serial' or 'dask://HOST:PORT'"
-
-
-# --- the [campaign] table ---------------------------------------------------
-
-@dataclass(frozen=True)
-class CampaignSpec:
-    """The ``[campaign]`` table: uniform ranges ``(low, high)`` and pass/fail limits.
-
-    Attributes
-    ----------
-    mass, coriolis, gravity : (float, float)
-        Ranges of the true plant's relative errors (each > -1); equal ends fix the value.
-    q0_offset : (float, float)
-        Range of the offset added to every joint's initial angle, rad.
-    payload, viscous, coulomb, noise_q : (float, float)
-        Ranges (each >= 0) of the payload at the last tip (kg, planar arms), the
-        viscous (N m s/rad) and Coulomb (N m) friction of every joint, and the
-        angle-measurement noise (rad; needs ``[simulation] control_period``).
-    pass_max_error_after_settle : float
-        A sample passes if its max error after settling is at most this, rad ...
-    pass_peak_torque : float or None
-        ... and (if given) its peak torque at most this, N m, and the run succeeded.
-    chunk_size : int
-        Samples per chunk (one task, one parquet file).
-    """
-
-    mass: tuple[float, float]
-    coriolis: tuple[float, float]
-    gravity: tuple[float, float]
-    q0_offset: tuple[float, float] = (0.0, 0.0)
-    payload: tuple[float, float] = (0.0, 0.0)
-    viscous: tuple[float, float] = (0.0, 0.0)
-    coulomb: tuple[float, float] = (0.0, 0.0)
-    noise_q: tuple[float, float] = (0.0, 0.0)
-    pass_max_error_after_settle: float = 5e-3
-    pass_peak_torque: float | None = None
-    chunk_size: int = 100
-
-    def ranges(self) -> dict[str, tuple[float, float]]:
-        return {p: getattr(self, p) for p in PARAMETERS}
-
-    def as_dict(self) -> dict:
-        return {p: list(getattr(self, p)) for p in PARAMETERS} | {
-            "pass_max_error_after_settle": self.pass_max_error_after_settle,
-            "pass_peak_torque": self.pass_peak_torque, "chunk_size": self.chunk_size}
-
-
-def _range(table: Table, key: str, default: tuple[float, float] | None = None, *,
-           above: float | None = None) -> tuple[float, float]:
-    value = table.get(key, ... if default is None else None, kind=list)
-    if value is None:
-        return default
-    if len(value) != 2:
-        raise table.error(f"expected a two-number list [low, high], got {value!r}", key)
-    for i, v in enumerate(value):
-        if isinstance(v, bool) or not isinstance(v, NUMBER):
-            raise table.error(f"expected a number, got {v!r}", f"{key}[{i}]")
-        if not math.isfinite(v):
-            raise table.error(f"expected a finite number, got {v!r}", f"{key}[{i}]")
-    low, high = float(value[0]), float(value[1])
-    if low > high:
-        raise table.error(f"expected low <= high, got [{low!r}, {high!r}]", key)
-    if above is not None and low <= above:
-        what = f"relative errors > {above:g}" if above == -1.0 else "numbers >= 0"
-        raise table.error(f"expected {what}, got low = {low!r}", key)
-    return low, high
-
-
-def _positive(table: Table, key: str, default: float | None) -> float | None:
-    value = table.get(key, default, kind=NUMBER)
-    if value is None:
-        return None
-    if not (math.isfinite(value) and value > 0):
-        raise table.error(f"expected a finite number > 0, got {value!r}", key)
-    return float(value)
-
-
-def parse_campaign(data: Mapping[str, Any], source: str = "<scenario>") -> CampaignSpec:
-    """The :class:`CampaignSpec` of a scenario document's ``[campaign]`` table.
-
-    Raises
-    ------
-    ScenarioError
-        (a ``ValueError``) naming the file, ``[campaign]`` and the key.
-    """
-    if "campaign" not in data:
-        raise ScenarioError(f"{source}: [campaign]: missing table; a campaign needs [campaign] with "
-                            f"mass, coriolis and gravity ranges")
-    table = Table(source, "campaign", data["campaign"])
-    ranges = {key: _range(table, key, above=-1.0) for key in ("mass", "coriolis", "gravity")}
-    q0_offset = _range(table, "q0_offset", (0.0, 0.0))
-    effects = {key: _range(table, key, (0.0, 0.0), above=-1e-300) for key in ENGINE_ONLY}
-    pass_error = _positive(table, "pass_max_error_after_settle", 5e-3)
-    pass_torque = _positive(table, "pass_peak_torque", None)
-    chunk_size = table.get("chunk_size", 100, kind=int)
-    if chunk_size < 1:
-        raise table.error(f"expected an integer >= 1, got {chunk_size!r}", "chunk_size")
-    table.finish()
-    return CampaignSpec(q0_offset=q0_offset, pass_max_error_after_settle=pass_error, pass_peak_torque=pass_torque,
-                        chunk_size=chunk_size, **ranges, **effects)
 
 
 def split_scenario(data: Mapping[str, Any], source: str = "<scenario>") -> tuple[Scenario, CampaignSpec]:
@@ -195,39 +92,39 @@ def _check_int(name: str, value: object, minimum: int) -> int:
 
 # --- simulating one chunk -------------------------------------------------------
 
+def _samples(scenario: Scenario, params: Mapping[str, np.ndarray]) -> list[Scenario]:
+    """Each sample as a scenario: the plant's errors replaced, offsets, payload, friction and noise added."""
+    from ..pipeline.arm import perturbed
+
+    return [perturbed(scenario, mass=float(params["mass"][j]), coriolis=float(params["coriolis"][j]),
+                      gravity=float(params["gravity"][j]), q0_offset=float(params["q0_offset"][j]),
+                      payload=float(params["payload"][j]), viscous=float(params["viscous"][j]),
+                      coulomb=float(params["coulomb"][j]), noise_q=float(params["noise_q"][j]),
+                      noise_stream=int(params["sample"][j]))
+            for j in range(len(params["sample"]))]
+
+
+def _rows(metrics, status) -> dict[str, np.ndarray]:
+    figures = run_figures(metrics, status)
+    return {m: np.asarray(figures[m], dtype=float) for m in METRICS} | {
+        "status": np.asarray([str(s) for s in status], dtype=object)}
+
+
 def _simulate_chunk(scenario: Scenario, design, params: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
-    """The reference simulator: ``robustarm.run_scenario`` on each sample's plant.
+    """The reference simulator: :func:`robustarm.pipeline.run_scenario` on each sample (the SciPy path).
 
-    Returns one array per metric of :data:`METRICS` (max over joints) and
-    ``status``. A sample whose simulation raises gets status ``"error: ..."``
-    and NaN metrics instead of failing the chunk.
+    Returns one array per metric of :data:`METRICS` (the worst joint's, NaN for
+    a run that stopped early; :func:`robustarm.analysis.metrics.run_figures`) and ``status``.
     """
-    from .jobs import run_scenario
+    from ..pipeline.arm import run_scenario
+    from ..pipeline.engine import reference_path
 
-    used = [p for p in ENGINE_ONLY if np.any(np.asarray(params[p]) != 0)]
-    if used:
-        raise ValueError(f"[campaign] {used[0]}: only the batched engine simulates {', '.join(used)}; "
-                         "run with the batched engine (--engine batched)")
-    n = len(params["sample"])
-    out = {m: np.full(n, np.nan) for m in METRICS}
-    status = []
-    for j in range(n):
-        plant = dataclasses.replace(scenario.plant, mass_error=float(params["mass"][j]),
-                                    coriolis_error=float(params["coriolis"][j]),
-                                    gravity_error=float(params["gravity"][j]))
-        sample = dataclasses.replace(scenario, plant=plant, q0=scenario.q0 + float(params["q0_offset"][j]))
-        try:
-            metrics = run_scenario(sample, design).metrics
-        except Exception as exc:  # one bad sample must not lose the chunk
-            status.append(f"error: {type(exc).__name__}: {exc}")
-            continue
-        for name in ("max_error", "final_error", "rms_error", "max_error_after_settle", "peak_torque"):
-            values = np.asarray(getattr(metrics, name), dtype=float)
-            out[name][j] = np.nan if np.isnan(values).any() else values.max()
-        out["saturation_time"][j] = max(metrics.saturated_fraction) * scenario.options.t_final
-        status.append(metrics.status)
-    out["status"] = np.asarray(status, dtype=object)
-    return out
+    runs = [run_scenario(reference_path(sample), design).result for sample in _samples(scenario, params)]
+    parts = [joint_metrics(r.t, r.error, r.tau, tau_command=r.tau_command, torque_limit=r.options.torque_limit,
+                           settle_time=scenario.settle_time) for r in runs]
+    stacked = JointMetricArrays(**{f: np.concatenate([getattr(p, f) for p in parts])
+                                   for f in JointMetricArrays.__dataclass_fields__})
+    return _rows(stacked, [r.status for r in runs])
 
 
 BATCHED_RTOL, BATCHED_ATOL = 1e-6, 1e-8
@@ -235,32 +132,13 @@ BATCHED_RTOL, BATCHED_ATOL = 1e-6, 1e-8
 
 
 def _simulate_chunk_batched(scenario: Scenario, design, params: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
-    """The compiled engine: the whole chunk as one batch (:func:`robustarm.simulate.batched.simulate_batch`)."""
-    from .simulate.batched import STATUS_OK, batch_from_scenario, simulate_batch
+    """The compiled engine: the whole chunk as one batch (:func:`robustarm.pipeline.engine.simulate_batch_rows`)."""
+    from ..pipeline.engine import simulate_many
 
-    q0 = scenario.q0[None, :] + np.asarray(params["q0_offset"], dtype=float)[:, None]
-    effects = scenario.effects
-    n = scenario.n_joints
-
-    def per_member(name, fixed):  # the sampled value added to the scenario's own, one row per member
-        return np.asarray(params[name], dtype=float)[:, None] + np.broadcast_to(np.asarray(fixed, dtype=float), (n,))
-
-    batch = batch_from_scenario(scenario, K=design.K, mass_error=np.asarray(params["mass"], dtype=float),
-                                coriolis_error=np.asarray(params["coriolis"], dtype=float),
-                                gravity_error=np.asarray(params["gravity"], dtype=float), q0=q0,
-                                qdot0=np.broadcast_to(scenario.qdot0, q0.shape).copy(),
-                                payload=np.asarray(params["payload"], dtype=float) + effects.payload,
-                                viscous=per_member("viscous", effects.viscous),
-                                coulomb=per_member("coulomb", effects.coulomb),
-                                noise_q=np.asarray(params["noise_q"], dtype=float) + effects.noise_q,
-                                noise_qdot=effects.noise_qdot, control_period=effects.control_period,
-                                seed=effects.noise_seed, noise_stream=np.asarray(params["sample"]))
-    method = "rk4" if effects.engine == "rk4" else "dopri5"  # the scenario's engine, Dormand-Prince by default
-    result = simulate_batch(batch, method=method, dt=effects.dt, rtol=BATCHED_RTOL, atol=BATCHED_ATOL,
-                            store_trajectories=False)
-    out = {name: np.asarray(getattr(result, name), dtype=float) for name in METRICS}
-    out["status"] = np.where(np.asarray(result.status) == STATUS_OK, "success", "diverged").astype(object)
-    return out
+    samples = _samples(scenario, params)
+    method = "rk4" if scenario.engine == "rk4" else "dopri5"  # the scenario's engine, Dormand-Prince by default
+    metrics, status = simulate_many(samples, design.K, method=method, rtol=BATCHED_RTOL, atol=BATCHED_ATOL)
+    return _rows(metrics, status)
 
 
 # name -> f(scenario, design, params) -> dict of metric arrays and "status"
@@ -295,7 +173,7 @@ def run_chunk(scenario_data: Mapping[str, Any], source: str, spec: CampaignSpec,
     Top level and with plain arguments (the TOML document, not objects) so
     process pools and dask workers can run it.
     """
-    from .jobs import design_scenario
+    from ..pipeline.arm import design_scenario
 
     data = {k: v for k, v in scenario_data.items() if k != "campaign"}
     scenario = parse_scenario(data, source=source)
@@ -469,7 +347,7 @@ def summarize(table: pa.Table) -> dict:
 
 def histogram_figure(table: pa.Table, *, title: str = "Monte Carlo campaign"):
     """One histogram panel per metric (finite values)."""
-    from .report.figures import plt
+    from ..report.figures import plt
 
     fig, axes = plt.subplots(2, 3, figsize=(12, 6.5), constrained_layout=True)
     for ax, name in zip(axes.flat, METRICS):
@@ -488,17 +366,19 @@ def histogram_figure(table: pa.Table, *, title: str = "Monte Carlo campaign"):
 
 def _choose_simulator(simulator: str, scenario: Scenario, spec: CampaignSpec, source: str) -> str:
     """``auto`` resolved, and every reason the chosen simulator cannot run the campaign — before anything is written."""
-    why = batched_engine_refuses(scenario.nominal, scenario.reference, scenario.plant)
-    engine_only = [p for p in ENGINE_ONLY if tuple(getattr(spec, p)) != (0.0, 0.0)]
+    from ..pipeline.engine import compiled_refuses
+
+    why = compiled_refuses(scenario)
     if simulator == "auto":
         simulator = "reference" if why else "batched"
     if simulator == "batched" and why:
-        raise ValueError(f"{source}: --engine batched: {why}; use --engine reference (or auto)")
-    if simulator == "reference" and engine_only:
-        hint = (f"and the batched engine cannot run this scenario ({why})" if why
-                else "run with --engine batched (or auto)")
-        raise ValueError(f"{source}: [campaign] {engine_only[0]}: only the batched engine simulates "
-                         f"{', '.join(engine_only)}; {hint}")
+        raise InputError(f"{source}: --engine batched: {why}; use --engine reference (or auto)")
+    # every sample must be a valid scenario: check the corners of the box before anything is written
+    corner = {p: np.array([spec.ranges()[p][1]]) for p in PARAMETERS} | {"sample": np.array([0])}
+    try:
+        _samples(scenario, corner)
+    except InputError as exc:
+        raise InputError(f"{source}: [campaign] {exc}") from None
     return simulator
 
 
@@ -586,7 +466,7 @@ def run_campaign(scenario_path_or_data: str | os.PathLike | Mapping[str, Any], *
 
 def _finish(out_dir: Path, table: pa.Table, manifest: dict, executor: str, *, chunks_run: int,
             chunks_skipped: int) -> CampaignResult:
-    from .report import figures, io
+    from ..report import figures, io
 
     settings = {k: manifest[k] for k in ("source", "seed", "samples", "chunk_size", "scenario_digest",
                                          "simulator", "campaign", "model")} | {"executor": executor}

@@ -1,10 +1,10 @@
 """Cartesian paths of the end effector (positions, m) with analytic time derivatives.
 
 Each path gives ``evaluate(t) -> (x, xdot, xddot)`` in the convention of
-:mod:`robustarm.trajectories`: for a scalar ``t`` each is shape ``(d,)``, for
+:mod:`robustarm.references.joint`: for a scalar ``t`` each is shape ``(d,)``, for
 an array of times shape ``(len(t), d)``, with ``d = 2`` (a planar arm's x, y)
 or ``d = 3``. Every path lies still at its start before ``t_start`` and at its
-end after ``t_end``. :class:`~robustarm.task_space.TaskSpaceReference` turns a
+end after ``t_end``. :class:`~robustarm.references.task_space.TaskSpaceReference` turns a
 path into a joint reference through the inverse kinematics (its task
 coordinates, the Jacobian rows and errors, are this module's ``_Task``).
 """
@@ -17,9 +17,9 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 from scipy.interpolate import make_interp_spline
 
-from . import _validate
-from .kinematics.ik import rotation_log
-from .trajectories import QuinticReference, _shape, _times, quintic_time_law
+from .. import _validate
+from ..kinematics.ik import rotation_log
+from .joint import QuinticReference, _shape, _times, quintic_time_law
 
 
 @runtime_checkable

@@ -14,11 +14,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .control.computed_torque import ComputedTorqueLaw
-from .analysis.metrics import TrackingMetrics, tracking_metrics
-from .design.lmi_strip import LmiDesign, LmiStripSpec, design_lmi_strip
-from .scenario import Scenario
-from .simulate.closed_loop import SimulationResult, simulate
+from ..analysis.metrics import TrackingMetrics, tracking_metrics
+from ..design.lmi_strip import LmiDesign, LmiStripSpec, design_lmi_strip
+from ..scenario import Scenario
+from ..pipeline.engine import simulate_gain
+from ..simulate.closed_loop import SimulationResult
 
 BISECTION_STEPS = 12
 
@@ -51,9 +51,8 @@ def _spec(scenario: Scenario, objective: str, alpha1: float) -> LmiStripSpec:
 
 
 def _run(scenario: Scenario, design: LmiDesign) -> tuple[SimulationResult, TrackingMetrics]:
-    law = ComputedTorqueLaw(scenario.nominal, design.K)
     options = dataclasses.replace(scenario.options, torque_limit=None)
-    result = simulate(scenario.plant, law, scenario.reference, scenario.q0, scenario.qdot0, options)
+    result = simulate_gain(dataclasses.replace(scenario, options=options), design.K)
     return result, tracking_metrics(result, settle_time=scenario.settle_time)
 
 

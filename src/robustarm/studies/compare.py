@@ -15,12 +15,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .analysis.metrics import tracking_metrics
-from .control import tuning
-from .design.pole_clustering import PoleClusteringDesign, design_pole_clustering
-from .models.manipulator import ScaledArm
-from .scenario import Scenario
-from .simulate.closed_loop import SimulationResult, simulate
+from ..analysis.metrics import joint_metrics
+from ..analysis.metrics import run_figures as analysis_run_figures
+from ..control import tuning
+from ..design.pole_clustering import PoleClusteringDesign, design_pole_clustering
+from ..models.manipulator import ScaledArm
+from ..scenario import Scenario
+from ..pipeline.engine import simulate_law
+from ..simulate.closed_loop import SimulationResult
 
 METRICS = ("max_error_after_settle", "final_error", "rms_error", "peak_torque", "torque_roughness")
 """The scalar figures of a run, each the worst over the joints: rad, rad, rad, N m, N m/s (m, N, N/s for a
@@ -55,19 +57,16 @@ class RunFigures:
 
 
 def run_figures(result: SimulationResult, settle_time: float, plant=None) -> RunFigures:
-    """The :class:`RunFigures` of ``result`` (``plant``: the sweep row it ran on, or None)."""
-    metrics = tracking_metrics(result, settle_time=settle_time)
-    reached = result.ok
-    worst = (lambda values: float(np.max(values)) if reached else float("nan"))
-    if len(result.t) > 1 and reached:
-        roughness = float(np.max(np.sum(np.abs(np.diff(result.tau, axis=0)), axis=0) / (result.t[-1] - result.t[0])))
-    else:
-        roughness = float("nan")
+    """The :class:`RunFigures` of ``result`` (``plant``: the sweep row it ran on, or None).
+
+    The figures are :func:`robustarm.analysis.metrics.run_figures`'s: the worst
+    joint's, NaN for a run that stopped early -- the definition a campaign row uses.
+    """
+    m = joint_metrics(result.t, result.error, result.tau, tau_command=result.tau_command,
+                      torque_limit=result.options.torque_limit, settle_time=settle_time)
+    row = analysis_run_figures(m, [result.status])
     return RunFigures(plant=plant, status=result.status, message=result.message,
-                      max_error_after_settle=worst(metrics.max_error_after_settle),
-                      final_error=worst(metrics.final_error),
-                      rms_error=worst(metrics.rms_error), peak_torque=worst(metrics.peak_torque),
-                      torque_roughness=roughness)
+                      **{name: float(row[name][0]) for name in METRICS})
 
 
 @dataclass(frozen=True)
@@ -129,9 +128,10 @@ class ControllerComparison:
                 "tuning_rule": tuning.RULE, "metrics": {m: UNITS[m] for m in METRICS}}
 
 
-def _sweep_base(scenario: Scenario):
-    plant = scenario.plant
-    return plant.base if isinstance(plant, ScaledArm) else plant
+def _sweep_plant(scenario: Scenario, row):
+    """The scenario's true plant with the sweep row's (mass, coriolis, gravity) errors; payload and friction kept."""
+    plant = scenario.plant if isinstance(scenario.plant, ScaledArm) else ScaledArm(scenario.plant)
+    return dataclasses.replace(plant, mass_error=row[0], coriolis_error=row[1], gravity_error=row[2])
 
 
 def _own_errors(scenario: Scenario) -> tuple[float, float, float] | None:
@@ -193,7 +193,7 @@ def compare_controllers(scenario: Scenario, controllers=None, *, design: PoleClu
     names = settings.controllers
     design = design_pole_clustering(scenario.spec) if design is None else design
     say = progress or (lambda text: None)
-    base, own = _sweep_base(scenario), _own_errors(scenario)
+    own = _own_errors(scenario)
     outcomes = []
     for name in names:
         rule = tuning.RULES[name]
@@ -208,7 +208,7 @@ def compare_controllers(scenario: Scenario, controllers=None, *, design: PoleClu
             say(f"compare: {name} skipped: {exc}")
             continue
         say(f"compare: {name} on the scenario's plant")
-        result = simulate(scenario.plant, law, scenario.reference, scenario.q0, scenario.qdot0, scenario.options)
+        result = simulate_law(scenario, law, command="compare")
         figures = run_figures(result, scenario.settle_time)
         sweep = []
         for row in settings.sweep:
@@ -216,8 +216,7 @@ def compare_controllers(scenario: Scenario, controllers=None, *, design: PoleClu
                 sweep.append(dataclasses.replace(figures, plant=row))
                 continue
             say(f"compare: {name} on the plant with errors (mass, coriolis, gravity) = {row}")
-            plant = ScaledArm(base, *row)
-            run = simulate(plant, law, scenario.reference, scenario.q0, scenario.qdot0, scenario.options)
+            run = simulate_law(scenario, law, _sweep_plant(scenario, row), command="compare")
             sweep.append(run_figures(run, scenario.settle_time, plant=row))
         outcomes.append(ControllerOutcome(name, rule, result, figures, tuple(sweep), gains=law_gains(law),
                                           note=_note(name, scenario, design, settings)))

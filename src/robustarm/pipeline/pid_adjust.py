@@ -26,7 +26,7 @@ from .. import _validate
 from ..analysis.step_metrics import StepMetrics, step_metrics
 from ..control.pid import PidController
 from ..simulate.siso import SisoResult, plant_state_space, simulate_pid_loop
-from .pid import PidGains
+from ..design.pid import PidGains
 
 OVERSHOOT_ALLOWED = 5.0
 """Overshoot, %, above which the cost is penalised."""

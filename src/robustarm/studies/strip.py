@@ -31,9 +31,9 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.optimize
 
-from .design.pole_clustering import PoleClusteringDesign, PoleClusteringSpec, design_pole_clustering
-from .jobs import ScenarioRun, run_scenario
-from .scenario import Scenario
+from ..design.pole_clustering import PoleClusteringDesign, PoleClusteringSpec, design_pole_clustering
+from ..pipeline.arm import ScenarioRun, run_scenario
+from ..scenario import Scenario
 
 OBJECTIVES = ("min_peak_torque", "max_decay", "min_delta")
 SEARCH_RTOL = 1e-6

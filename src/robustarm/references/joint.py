@@ -11,7 +11,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from . import _validate
+from .. import _validate
 
 
 @runtime_checkable

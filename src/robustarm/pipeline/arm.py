@@ -2,15 +2,17 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
 
-from .analysis.metrics import TrackingMetrics, tracking_metrics
-from .control.computed_torque import ComputedTorqueLaw
-from .design.pole_clustering import PoleClusteringDesign, design_pole_clustering
-from .scenario import Scenario
-from .simulate.closed_loop import SimulationResult, simulate
+from ..analysis.metrics import TrackingMetrics, tracking_metrics
+from ..design.pole_clustering import PoleClusteringDesign, design_pole_clustering
+from ..models.manipulator import ScaledArm
+from ..scenario import Scenario
+from ..simulate.closed_loop import SimulationResult
+from .engine import simulate_gain
 
 
 @dataclass(frozen=True)
@@ -25,9 +27,9 @@ class ScenarioRun:
 
 def design_scenario(scenario):
     """The scenario's controller design: the robust pole-clustering design of an arm,
-    or a single joint's PID / state feedback (:func:`robustarm.joint_jobs.design_joint`)."""
+    or a single joint's PID / state feedback (:func:`robustarm.pipeline.joint.design_joint`)."""
     if not isinstance(scenario, Scenario):
-        from .joint_jobs import design_joint  # single joints import the PID stack: only when needed
+        from .joint import design_joint  # single joints import the PID stack: only when needed
 
         return design_joint(scenario)
     return design_pole_clustering(scenario.spec)
@@ -35,26 +37,35 @@ def design_scenario(scenario):
 
 def run_scenario(scenario, design=None):
     """Design (unless given) and simulate the scenario: a :class:`ScenarioRun` for an arm,
-    a :class:`~robustarm.joint_jobs.JointRun` for a single joint."""
+    a :class:`~robustarm.pipeline.joint.JointRun` for a single joint."""
     if not isinstance(scenario, Scenario):
-        from .joint_jobs import run_joint
+        from .joint import run_joint
 
         return run_joint(scenario, design)
     design = design_scenario(scenario) if design is None else design
-    effects = scenario.effects
-    if effects.engine != "reference":
-        from .simulate.batched import simulate_one  # the compiled engine only when the scenario asks for it
-
-        result = simulate_one(scenario, method=effects.engine, dt=effects.dt, rtol=scenario.options.rtol,
-                              atol=scenario.options.atol, K=design.K, payload=effects.payload,
-                              viscous=np.asarray(effects.viscous, dtype=float),
-                              coulomb=np.asarray(effects.coulomb, dtype=float), noise_q=effects.noise_q,
-                              noise_qdot=effects.noise_qdot, control_period=effects.control_period,
-                              seed=effects.noise_seed)
-        return ScenarioRun(scenario, design, result, tracking_metrics(result, settle_time=scenario.settle_time))
-    law = ComputedTorqueLaw(scenario.nominal, design.K)
-    result = simulate(scenario.plant, law, scenario.reference, scenario.q0, scenario.qdot0, scenario.options)
+    result = simulate_gain(scenario, design.K)
     return ScenarioRun(scenario, design, result, tracking_metrics(result, settle_time=scenario.settle_time))
+
+
+def perturbed(scenario: Scenario, *, mass: float, coriolis: float, gravity: float, q0_offset: float = 0.0,
+              payload: float = 0.0, viscous: float = 0.0, coulomb: float = 0.0, noise_q: float = 0.0,
+              noise_stream: int = 0) -> Scenario:
+    """The scenario with its true plant's relative errors replaced and the other changes added to its own.
+
+    ``mass``, ``coriolis``, ``gravity`` replace ``[plant.perturbation]``'s; the
+    initial-angle offset (rad, every joint), payload (kg), viscous and Coulomb
+    friction (every joint) and angle-noise level are added to the scenario's;
+    ``noise_stream`` numbers this run's noise draw. A campaign's samples are
+    made here, for both simulators.
+    """
+    plant = scenario.plant if isinstance(scenario.plant, ScaledArm) else ScaledArm(scenario.plant)
+    add = (lambda own, extra: float(own) + extra if np.ndim(own) == 0 else tuple(np.asarray(own) + extra))
+    plant = dataclasses.replace(plant, mass_error=mass, coriolis_error=coriolis, gravity_error=gravity,
+                                payload=plant.payload + payload, viscous=add(plant.viscous, viscous),
+                                coulomb=add(plant.coulomb, coulomb))
+    options = dataclasses.replace(scenario.options, noise_q=add(scenario.options.noise_q, noise_q),
+                                  noise_stream=noise_stream)
+    return dataclasses.replace(scenario, plant=plant, q0=scenario.q0 + q0_offset, options=options)
 
 
 def design_summary(design: PoleClusteringDesign) -> dict:

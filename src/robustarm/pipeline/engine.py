@@ -1,0 +1,124 @@
+"""The engine choice, and lowering a scenario to the compiled engine.
+
+:func:`simulate_gain` is the one place an arm scenario's robust law (computed
+torque on the nominal model plus ``u = -K x``) is simulated: on the adaptive
+SciPy path (``[simulation] engine = "reference"``) or on the compiled batched
+engine (``"rk4"``, ``"dopri5"``). Both honour every effect a scenario states --
+the true plant's errors, payload and friction (``Scenario.plant``), the torque
+limit, the zero-order hold and the measurement noise (``Scenario.options``).
+:func:`lower` turns scenarios that differ only in their plant, start and noise
+stream into one :class:`~robustarm.simulate.batched.BatchSpec` (``K`` is
+required: the engine knows no scenarios and designs nothing).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+
+import numpy as np
+
+from ..analysis.metrics import joint_metrics
+from ..control.computed_torque import ComputedTorqueLaw
+from ..errors import InputError
+from ..models.manipulator import ScaledArm
+from ..scenario import Scenario
+from ..scenario.arm import batched_engine_refuses
+from ..simulate.closed_loop import SimulationResult, simulate
+
+COMPILED_ENGINES = ("rk4", "dopri5")
+
+
+def compiled_refuses(scenario: Scenario) -> str:
+    """Why the compiled engine cannot simulate ``scenario``: "" when it can."""
+    return batched_engine_refuses(scenario.nominal, scenario.reference, scenario.plant)
+
+
+def _plant_fields(plant) -> dict:
+    if isinstance(plant, ScaledArm):
+        return {"mass_error": plant.mass_error, "coriolis_error": plant.coriolis_error,
+                "gravity_error": plant.gravity_error, "payload": plant.payload,
+                "viscous": np.broadcast_to(np.asarray(plant.viscous, dtype=float), (plant.n_joints,)),
+                "coulomb": np.broadcast_to(np.asarray(plant.coulomb, dtype=float), (plant.n_joints,))}
+    n = plant.n_joints
+    return {"mass_error": 0.0, "coriolis_error": 0.0, "gravity_error": 0.0, "payload": 0.0,
+            "viscous": np.zeros(n), "coulomb": np.zeros(n)}
+
+
+def lower(scenarios: Sequence[Scenario], K, *, settle_time: float | None = None):
+    """One batch member per scenario; they must share the nominal arm, reference and timing.
+
+    Per member: the plant's errors, payload and friction, ``q0``, ``qdot0``,
+    the measurement-noise levels and ``noise_stream``. Raises
+    :class:`~robustarm.errors.InputError` naming ``[simulation] engine`` when the
+    compiled engine cannot run them.
+    """
+    from ..simulate.batched import BatchSpec  # numba compiles on first use
+
+    first = scenarios[0]
+    why = compiled_refuses(first)
+    if why:
+        raise InputError(f"{first.source}: [simulation] engine: {why}; use engine = 'reference'")
+    opts = first.options
+    fields = [_plant_fields(s.plant) for s in scenarios]
+    column = (lambda key: np.array([f[key] for f in fields], dtype=float))
+    noise = (lambda name: np.array([np.broadcast_to(np.asarray(getattr(s.options, name), dtype=float),
+                                                    (first.n_joints,)) for s in scenarios]))
+    return BatchSpec(
+        nominal=first.nominal, K=np.asarray(K, dtype=float), reference=first.reference, t_final=opts.t_final,
+        q0=np.array([s.q0 for s in scenarios], dtype=float), qdot0=np.array([s.qdot0 for s in scenarios], dtype=float),
+        mass_error=column("mass_error"), coriolis_error=column("coriolis_error"),
+        gravity_error=column("gravity_error"), payload=column("payload"), viscous=column("viscous"),
+        coulomb=column("coulomb"), noise_q=noise("noise_q"), noise_qdot=noise("noise_qdot"),
+        output_dt=opts.output_dt, torque_limit=None if opts.torque_limit is None else np.asarray(opts.torque_limit),
+        control_period=opts.control_period, seed=opts.noise_seed,
+        noise_stream=np.array([s.options.noise_stream for s in scenarios], dtype=np.int64),
+        settle_time=first.settle_time if settle_time is None else settle_time,
+        divergence_bound=opts.divergence_bound)
+
+
+def simulate_gain(scenario: Scenario, K) -> SimulationResult:
+    """The scenario's manoeuvre under the robust law with gain ``K``, on the scenario's engine."""
+    if scenario.engine in COMPILED_ENGINES:
+        from ..simulate.batched import simulate_one
+
+        return simulate_one(lower([scenario], K), method=scenario.engine, dt=scenario.dt,
+                            rtol=scenario.options.rtol, atol=scenario.options.atol)
+    law = ComputedTorqueLaw(scenario.nominal, K)
+    return simulate(scenario.plant, law, scenario.reference, scenario.q0, scenario.qdot0, scenario.options)
+
+
+def simulate_law(scenario: Scenario, law, plant=None, *, command: str) -> SimulationResult:
+    """Any law on the scenario's plant (or ``plant``), start, reference and options, on the reference path.
+
+    The compiled engine runs the robust law only, so a scenario that asks for it
+    is refused, naming ``[simulation] engine`` and ``command``.
+    """
+    if scenario.engine in COMPILED_ENGINES:
+        raise InputError(f"{scenario.source}: [simulation] engine = {scenario.engine!r}: {command} runs control "
+                         "laws the compiled engine does not have; use engine = 'reference' for this command")
+    return simulate(scenario.plant if plant is None else plant, law, scenario.reference, scenario.q0,
+                    scenario.qdot0, scenario.options)
+
+
+def reference_path(scenario: Scenario) -> Scenario:
+    """The scenario on the adaptive SciPy path, whatever its ``[simulation] engine``."""
+    return dataclasses.replace(scenario, engine="reference")
+
+
+def simulate_many(scenarios: Sequence[Scenario], K, *, method: str, rtol: float, atol: float,
+                  dt: float | None = None):
+    """Scenarios sharing arm, reference and timing as one compiled batch: their metrics and statuses.
+
+    Returns ``(JointMetricArrays, statuses)``, the metrics by
+    :func:`robustarm.analysis.metrics.joint_metrics` -- the same definition as
+    for a run of the reference path.
+    """
+    from ..simulate import batched
+
+    batch = lower(scenarios, K)
+    res = batched.simulate_batch(batch, method=method, dt=scenarios[0].dt if dt is None else dt, rtol=rtol,
+                                 atol=atol)
+    metrics = joint_metrics(res.t, res.q_ref - res.q, res.tau, tau_command=getattr(res, "tau_command", None),
+                            torque_limit=batch.torque_limit, n_valid=res.n_valid, settle_time=batch.settle)
+    return metrics, batched.status_names(res)

@@ -1,0 +1,115 @@
+"""The ``[campaign]`` table of an arm scenario: uniform parameter ranges and pass/fail limits.
+
+Parsed here (no pyarrow, nothing run); :mod:`robustarm.studies.campaign` runs it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from ._tables import NUMBER, ScenarioError, Table
+
+PARAMETERS = ("mass", "coriolis", "gravity", "q0_offset", "payload", "viscous", "coulomb", "noise_q")
+ENGINE_ONLY = ("payload", "viscous", "coulomb", "noise_q")
+"""Parameters only the batched engine simulates."""
+
+
+@dataclass(frozen=True)
+class CampaignSpec:
+    """The ``[campaign]`` table: uniform ranges ``(low, high)`` and pass/fail limits.
+
+    Attributes
+    ----------
+    mass, coriolis, gravity : (float, float)
+        Ranges of the true plant's relative errors (each > -1); equal ends fix the value.
+    q0_offset : (float, float)
+        Range of the offset added to every joint's initial angle, rad.
+    payload, viscous, coulomb, noise_q : (float, float)
+        Ranges (each >= 0) of the payload at the last tip (kg, planar arms), the
+        viscous (N m s/rad) and Coulomb (N m) friction of every joint, and the
+        angle-measurement noise (rad; needs ``[simulation] control_period``).
+    pass_max_error_after_settle : float
+        A sample passes if its max error after settling is at most this, rad ...
+    pass_peak_torque : float or None
+        ... and (if given) its peak torque at most this, N m, and the run succeeded.
+    chunk_size : int
+        Samples per chunk (one task, one parquet file).
+    """
+
+    mass: tuple[float, float]
+    coriolis: tuple[float, float]
+    gravity: tuple[float, float]
+    q0_offset: tuple[float, float] = (0.0, 0.0)
+    payload: tuple[float, float] = (0.0, 0.0)
+    viscous: tuple[float, float] = (0.0, 0.0)
+    coulomb: tuple[float, float] = (0.0, 0.0)
+    noise_q: tuple[float, float] = (0.0, 0.0)
+    pass_max_error_after_settle: float = 5e-3
+    pass_peak_torque: float | None = None
+    chunk_size: int = 100
+
+    def ranges(self) -> dict[str, tuple[float, float]]:
+        return {p: getattr(self, p) for p in PARAMETERS}
+
+    def as_dict(self) -> dict:
+        return {p: list(getattr(self, p)) for p in PARAMETERS} | {
+            "pass_max_error_after_settle": self.pass_max_error_after_settle,
+            "pass_peak_torque": self.pass_peak_torque, "chunk_size": self.chunk_size}
+
+
+def _range(table: Table, key: str, default: tuple[float, float] | None = None, *,
+           above: float | None = None) -> tuple[float, float]:
+    value = table.get(key, ... if default is None else None, kind=list)
+    if value is None:
+        return default
+    if len(value) != 2:
+        raise table.error(f"expected a two-number list [low, high], got {value!r}", key)
+    for i, v in enumerate(value):
+        if isinstance(v, bool) or not isinstance(v, NUMBER):
+            raise table.error(f"expected a number, got {v!r}", f"{key}[{i}]")
+        if not math.isfinite(v):
+            raise table.error(f"expected a finite number, got {v!r}", f"{key}[{i}]")
+    low, high = float(value[0]), float(value[1])
+    if low > high:
+        raise table.error(f"expected low <= high, got [{low!r}, {high!r}]", key)
+    if above is not None and low <= above:
+        what = f"relative errors > {above:g}" if above == -1.0 else "numbers >= 0"
+        raise table.error(f"expected {what}, got low = {low!r}", key)
+    return low, high
+
+
+def _positive(table: Table, key: str, default: float | None) -> float | None:
+    value = table.get(key, default, kind=NUMBER)
+    if value is None:
+        return None
+    if not (math.isfinite(value) and value > 0):
+        raise table.error(f"expected a finite number > 0, got {value!r}", key)
+    return float(value)
+
+
+def parse_campaign(data: Mapping[str, Any], source: str = "<scenario>") -> CampaignSpec:
+    """The :class:`CampaignSpec` of a scenario document's ``[campaign]`` table.
+
+    Raises
+    ------
+    ScenarioError
+        (a ``ValueError``) naming the file, ``[campaign]`` and the key.
+    """
+    if "campaign" not in data:
+        raise ScenarioError(f"{source}: [campaign]: missing table; a campaign needs [campaign] with "
+                            f"mass, coriolis and gravity ranges")
+    table = Table(source, "campaign", data["campaign"])
+    ranges = {key: _range(table, key, above=-1.0) for key in ("mass", "coriolis", "gravity")}
+    q0_offset = _range(table, "q0_offset", (0.0, 0.0))
+    effects = {key: _range(table, key, (0.0, 0.0), above=-1e-300) for key in ENGINE_ONLY}
+    pass_error = _positive(table, "pass_max_error_after_settle", 5e-3)
+    pass_torque = _positive(table, "pass_peak_torque", None)
+    chunk_size = table.get("chunk_size", 100, kind=int)
+    if chunk_size < 1:
+        raise table.error(f"expected an integer >= 1, got {chunk_size!r}", "chunk_size")
+    table.finish()
+    return CampaignSpec(q0_offset=q0_offset, pass_max_error_after_settle=pass_error, pass_peak_torque=pass_torque,
+                        chunk_size=chunk_size, **ranges, **effects)
