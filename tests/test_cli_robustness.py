@@ -56,8 +56,7 @@ def test_optimize_lmi_json(capsys):
 
 @pytest.mark.parametrize(("argv", "expected"), [
     (["optimize", SEED, "--objective", "max_decay"], "needs a per-joint torque limit"),
-    (["optimize", SEED, "--objective", "max_decay", "--torque-limit", "100", "--max-evaluations", "10"],
-     "no certified design found"),
+    (["optimize", SEED, "--torque-limit", "-5"], "--torque-limit: expected a number > 0"),
     (["verify", SEED, "--samples", "0"], "--samples: expected an integer >= 1"),
     (["verify", SCENARIOS / "seed_one_link_pid.toml"], "needs an arm scenario"),
     (["optimize", SEED, "--objective", "fastest"], "invalid choice"),
@@ -65,3 +64,29 @@ def test_optimize_lmi_json(capsys):
 def test_bad_robustness_input_exits_2(capsys, argv, expected):
     code, _, err = run_cli(capsys, *argv)
     assert code == 2 and err.count("\n") == 1 and expected in err, err
+
+
+def test_a_search_that_finds_nothing_is_a_status_not_bad_input(capsys):
+    """No certified design under 100 N m: the search ran and found nothing -- exit 1, the status in the output."""
+    code, out, err = run_cli(capsys, "optimize", SEED, "--objective", "max_decay", "--torque-limit", "100",
+                             "--max-evaluations", "10", "--json")
+    assert code == 1 and err.count("\n") == 1 and "no_certified_design" in err, err
+    data = json.loads(out)
+    assert data["status"] == "no_certified_design" and "no certified design found" in data["message"]
+
+
+def test_an_internal_fault_is_exit_1_not_bad_input(capsys, monkeypatch):
+    """A LAPACK failure inside the design (the H-infinity norm of the nominal loop) is not the user's input: one 'internal error' line, exit 1; --debug
+    adds the traceback."""
+    import numpy as np
+
+    import robustarm.design.pole_clustering as pole_clustering
+
+    def broken(*args, **kwargs):
+        raise np.linalg.LinAlgError("injected fault")
+
+    monkeypatch.setattr(pole_clustering, "hinf_norm", broken)
+    code, _, err = run_cli(capsys, "design", SEED)
+    assert code == 1 and err.startswith("robustarm: internal error: LinAlgError") and err.count("\n") == 1, err
+    code, _, err = run_cli(capsys, "--debug", "design", SEED)
+    assert code == 1 and "Traceback" in err

@@ -11,15 +11,16 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
+from .errors import InputError, InputTypeError
 
 
 def finite_number(name: str, value: object) -> float:
     """Return ``value`` as a float, or raise naming ``name``."""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise TypeError(f"{name}: expected a number, got {value!r} ({type(value).__name__})")
+        raise InputTypeError(f"{name}: expected a number, got {value!r} ({type(value).__name__})")
     value = float(value)
     if not math.isfinite(value):
-        raise ValueError(f"{name}: expected a finite number, got {value!r}")
+        raise InputError(f"{name}: expected a finite number, got {value!r}")
     return value
 
 
@@ -28,7 +29,7 @@ def positive_number(name: str, value: object, *, allow_zero: bool = False) -> fl
     value = finite_number(name, value)
     if value < 0 or (value == 0 and not allow_zero):
         need = ">= 0" if allow_zero else "> 0"
-        raise ValueError(f"{name}: expected a number {need}, got {value!r}")
+        raise InputError(f"{name}: expected a number {need}, got {value!r}")
     return value
 
 
@@ -36,19 +37,19 @@ def number_in(name: str, value: object, low: float, high: float) -> float:
     """Return a finite float in the open interval (low, high)."""
     value = finite_number(name, value)
     if not low < value < high:
-        raise ValueError(f"{name}: expected a number in ({low:g}, {high:g}), got {value!r}")
+        raise InputError(f"{name}: expected a number in ({low:g}, {high:g}), got {value!r}")
     return value
 
 
 def finite_vector(name: str, value: object, length: int | None = None) -> np.ndarray:
     """Return a 1-D float array of finite entries, of ``length`` if given."""
     if isinstance(value, (str, bytes)) or not isinstance(value, (Sequence, np.ndarray)):
-        raise TypeError(f"{name}: expected a list of numbers, got {value!r}")
+        raise InputTypeError(f"{name}: expected a list of numbers, got {value!r}")
     items = [finite_number(f"{name}[{i}]", v) for i, v in enumerate(value)]
     if length is not None and len(items) != length:
-        raise ValueError(f"{name}: expected {length} entries, got {len(items)}")
+        raise InputError(f"{name}: expected {length} entries, got {len(items)}")
     if not items:
-        raise ValueError(f"{name}: expected at least one entry, got an empty list")
+        raise InputError(f"{name}: expected at least one entry, got an empty list")
     return np.asarray(items, dtype=float)
 
 
@@ -57,7 +58,7 @@ def positive_vector(name: str, value: object, length: int | None = None) -> np.n
     arr = finite_vector(name, value, length)
     for i, v in enumerate(arr.tolist()):
         if v <= 0:
-            raise ValueError(f"{name}[{i}]: expected a number > 0, got {v!r}")
+            raise InputError(f"{name}[{i}]: expected a number > 0, got {v!r}")
     return arr
 
 
@@ -65,7 +66,7 @@ def state_vector(name: str, value: object, length: int) -> np.ndarray:
     """Return a copy of a 1-D array of ``length`` finite entries (no type coercion of lists)."""
     arr = np.asarray(value, dtype=float)
     if arr.shape != (length,):
-        raise ValueError(f"{name}: expected shape ({length},), got {arr.shape}")
+        raise InputError(f"{name}: expected shape ({length},), got {arr.shape}")
     if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name}: expected finite entries, got {arr.tolist()}")
+        raise InputError(f"{name}: expected finite entries, got {arr.tolist()}")
     return arr

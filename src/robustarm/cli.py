@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import traceback
 from pathlib import Path
 
 import numpy as np
@@ -18,6 +19,7 @@ from .pipeline import arm as jobs
 from .pipeline import joint as joint_jobs
 from .pipeline.arm import design_summary, run_scenario, trajectory_columns
 from .analysis import verification
+from .errors import InputError, NoCertifiedDesign, Status
 from .report import figures, io, joint_figures, pictures, verification_figures
 from .report.reproduce import reproduce
 from .scenario import JointScenario, Scenario, load_scenario
@@ -43,6 +45,7 @@ def _version() -> str:
 def _parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="robustarm", description="Design, certify and simulate robust controllers for robot arms.")
     parser.add_argument("--version", action="version", version=f"robustarm {_version()}")
+    parser.add_argument("--debug", action="store_true", help="show the traceback of an internal error")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     design = sub.add_parser("design", help="gains and certificate of a scenario's controller")
     design.add_argument("scenario", type=Path)
@@ -193,7 +196,7 @@ def _check_animation(fmt: str | None) -> None:
     try:
         arm_drawing.check_writer(fmt)
     except RuntimeError as exc:
-        raise ValueError(f"--animate {fmt}: {exc}") from None
+        raise InputError(f"--animate {fmt}: {exc}") from None
 
 
 def _settings(path: Path, scenario) -> dict:
@@ -209,8 +212,8 @@ def _design(scenario, path: Path):
     """The scenario's design; a design-time ValueError names the file and [controller]."""
     try:
         return jobs.design_scenario(scenario)
-    except ValueError as exc:
-        raise ValueError(f"{path}: [controller] {exc}") from None
+    except InputError as exc:
+        raise InputError(f"{path}: [controller] {exc}") from None
 
 
 def _run(scenario, path: Path, design=None):
@@ -218,14 +221,14 @@ def _run(scenario, path: Path, design=None):
     design = _design(scenario, path) if design is None else design
     try:
         return run_scenario(scenario, design)
-    except ValueError as exc:
-        raise ValueError(f"{path}: {exc}") from None
+    except InputError as exc:
+        raise InputError(f"{path}: {exc}") from None
 
 
 def _arm_scenario(path: Path) -> Scenario:
     scenario = load_scenario(path)
     if not isinstance(scenario, Scenario):
-        raise ValueError(f"{path}: [plant] model: this command needs an arm scenario "
+        raise InputError(f"{path}: [plant] model: this command needs an arm scenario "
                          f"(model = 'seed_two_link', 'planar', 'dh' or 'urdf')")
     return scenario
 
@@ -233,9 +236,9 @@ def _arm_scenario(path: Path) -> Scenario:
 def _cmd_verify(args) -> int:
     scenario = _arm_scenario(args.scenario)
     if args.samples < 1:
-        raise ValueError(f"--samples: expected an integer >= 1, got {args.samples}")
+        raise InputError(f"--samples: expected an integer >= 1, got {args.samples}")
     if args.delta_w is not None and not (np.isfinite(args.delta_w) and args.delta_w > 0):
-        raise ValueError(f"--delta-w: expected a number > 0, got {args.delta_w}")
+        raise InputError(f"--delta-w: expected a number > 0, got {args.delta_w}")
     design = _design(scenario, args.scenario)
     check = verification.verify_design(design, samples=args.samples, seed=args.seed, progress=_progress)
     run = _run(scenario, args.scenario, design)
@@ -263,15 +266,24 @@ def _cmd_verify(args) -> int:
 def _cmd_optimize(args) -> int:
     scenario = _arm_scenario(args.scenario)
     if args.max_evaluations < 1:
-        raise ValueError(f"--max-evaluations: expected an integer >= 1, got {args.max_evaluations}")
-    if args.method == "lmi":
-        result = optimize_lmi(scenario, objective=args.objective, torque_limit=args.torque_limit)
-        summary = lmi_summary(result)
-    else:
-        result = optimize_strip(scenario, objective=args.objective, torque_limit=args.torque_limit,
-                                max_evaluations=args.max_evaluations, progress=_progress)
-        summary = design_summary(result.design) | result.as_dict()
-    summary |= {"method": args.method}
+        raise InputError(f"--max-evaluations: expected an integer >= 1, got {args.max_evaluations}")
+    if args.torque_limit is not None and not (np.isfinite(args.torque_limit) and args.torque_limit > 0):
+        raise InputError(f"--torque-limit: expected a number > 0 (N m), got {args.torque_limit}")
+    try:
+        if args.method == "lmi":
+            result = optimize_lmi(scenario, objective=args.objective, torque_limit=args.torque_limit)
+            summary = lmi_summary(result)
+        else:
+            result = optimize_strip(scenario, objective=args.objective, torque_limit=args.torque_limit,
+                                    max_evaluations=args.max_evaluations, progress=_progress)
+            summary = design_summary(result.design) | result.as_dict()
+    except NoCertifiedDesign as exc:  # a search that found nothing: its status, exit 1
+        if args.json:
+            print(io.dumps({"status": exc.status, "message": str(exc), "method": args.method,
+                            "objective": args.objective,
+                            "provenance": io.provenance(_settings(args.scenario, scenario))}), end="")
+        raise
+    summary |= {"method": args.method, "status": Status.SUCCESS}
     if args.json:
         print(io.dumps(summary | {"provenance": io.provenance(_settings(args.scenario, scenario)
                                                   | {"objective": args.objective})}), end="")
@@ -300,7 +312,7 @@ def _cmd_compare(args) -> int:
     from .report.controller_figures import LABELS
 
     if args.animate and args.out is None:
-        raise ValueError(f"--animate: expected --out DIR to write motion.{args.animate} into")
+        raise InputError(f"--animate: expected --out DIR to write motion.{args.animate} into")
     _check_animation(args.animate)
     scenario = _arm_scenario(args.scenario)
     names = None if args.controllers is None else tuple(n.strip() for n in args.controllers.split(",") if n.strip())
@@ -342,8 +354,20 @@ COMMANDS = {"design": _cmd_design, "simulate": _cmd_simulate, "verify": _cmd_ver
             "campaign": _cmd_campaign, "compare": _cmd_compare, "reproduce": _cmd_reproduce}
 
 
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split())
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Run the CLI; returns the exit status."""
+    """Run the CLI; returns the exit status.
+
+    2: a usage error or bad input (:class:`~robustarm.errors.InputError`), one
+    line; 1: a run that stopped early or a search that found nothing (said in
+    the output), or an internal error (one line ``internal error: ...``;
+    ``--debug`` shows the traceback); 130: interrupted.
+    """
+    argv = sys.argv[1:] if argv is None else list(argv)
+    debug = "--debug" in argv
     try:
         args = _parser().parse_args(argv)
         return COMMANDS[args.command](args)
@@ -352,15 +376,20 @@ def main(argv: list[str] | None = None) -> int:
     except _UsageError as exc:
         print(f"robustarm: error: {exc} (see robustarm --help)", file=sys.stderr)
         return 2
-    except (ValueError, TypeError) as exc:
-        message = " ".join(str(exc).split())
-        print(f"robustarm: error: {message}", file=sys.stderr)
+    except InputError as exc:
+        print(f"robustarm: error: {_one_line(exc)}", file=sys.stderr)
         return 2
+    except NoCertifiedDesign as exc:
+        print(f"robustarm: {exc.status}: {_one_line(exc)}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print("robustarm: interrupted", file=sys.stderr)
         return 130
-    except Exception as exc:  # the last resort: one line, not a traceback
-        print(f"robustarm: internal error: {type(exc).__name__}: {exc}", file=sys.stderr)
+    except Exception as exc:  # not bad input: a numerical library's error or a bug
+        if debug:
+            traceback.print_exc()
+        print(f"robustarm: internal error: {type(exc).__name__}: {_one_line(exc)} (run with --debug for the "
+              "traceback)", file=sys.stderr)
         return 1
 
 

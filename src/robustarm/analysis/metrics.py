@@ -32,6 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import InputError
 from .. import _validate
 from ..errors import Status
 from ..simulate.closed_loop import SimulationResult
@@ -66,7 +67,7 @@ def _batched(name: str, value, ndim: int) -> np.ndarray:
     if arr.ndim == ndim - 1:
         arr = arr[None]
     if arr.ndim != ndim:
-        raise ValueError(f"{name}: expected {ndim - 1} or {ndim} dimensions, got shape {arr.shape}")
+        raise InputError(f"{name}: expected {ndim - 1} or {ndim} dimensions, got shape {arr.shape}")
     return arr
 
 
@@ -96,7 +97,7 @@ def joint_metrics(t, error, tau, *, tau_command=None, torque_limit=None, n_valid
     command = tau if tau_command is None else _batched("tau_command", tau_command, 3)
     nb, T, n = error.shape
     if t.shape != (T,) or tau.shape != error.shape or command.shape != error.shape:
-        raise ValueError(f"t, error, tau, tau_command: expected shapes ({T},) and {error.shape}, got {t.shape}, "
+        raise InputError(f"t, error, tau, tau_command: expected shapes ({T},) and {error.shape}, got {t.shape}, "
                          f"{error.shape}, {tau.shape}, {command.shape}")
     valid_count = np.full(nb, T) if n_valid is None else np.broadcast_to(np.asarray(n_valid, dtype=int), (nb,))
     valid = np.arange(T)[None, :] < valid_count[:, None]                         # (B, T)

@@ -20,6 +20,7 @@ import numpy as np
 import scipy.linalg
 import scipy.optimize
 
+from ..errors import InputError, InputTypeError
 from .. import _validate
 from ..design.pole_clustering import PoleClusteringSpec, error_dynamics
 from ..lti.hinf import hinf_norm
@@ -36,7 +37,7 @@ ON_BOUND = 1.0 - 1e-9
 
 def _integer(name: str, value: object, low: int) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
-        raise ValueError(f"{name}: expected an integer >= {low}, got {value!r}")
+        raise InputError(f"{name}: expected an integer >= {low}, got {value!r}")
     return int(value)
 
 
@@ -91,14 +92,14 @@ class PerturbationSamples:
 
 def _families(families: object, n: int) -> tuple[str, ...]:
     if isinstance(families, str) or not isinstance(families, Sequence) or not families:
-        raise ValueError(f"families: expected a non-empty sequence of names from {FAMILIES}, got {families!r}")
+        raise InputError(f"families: expected a non-empty sequence of names from {FAMILIES}, got {families!r}")
     for name in families:
         if name not in FAMILIES:
-            raise ValueError(f"families: expected names from {FAMILIES}, got {name!r}")
+            raise InputError(f"families: expected names from {FAMILIES}, got {name!r}")
     if len(set(families)) != len(families):
-        raise ValueError(f"families: expected distinct names, got {tuple(families)!r}")
+        raise InputError(f"families: expected distinct names, got {tuple(families)!r}")
     if "skew" in families and n < 2:
-        raise ValueError("families: 'skew' needs n >= 2 (the only 1x1 skew-symmetric matrix is 0), got n = 1")
+        raise InputError("families: 'skew' needs n >= 2 (the only 1x1 skew-symmetric matrix is 0), got n = 1")
     return tuple(families)
 
 
@@ -409,9 +410,9 @@ def _start_pair(index: int, pair: object, n: int) -> tuple[np.ndarray, np.ndarra
     try:
         E, F = (np.array(X, dtype=float) for X in pair)
     except (TypeError, ValueError) as exc:
-        raise TypeError(f"initial[{index}]: expected a pair (E, F) of {n}x{n} arrays, got {pair!r}") from exc
+        raise InputTypeError(f"initial[{index}]: expected a pair (E, F) of {n}x{n} arrays, got {pair!r}") from exc
     if E.shape != (n, n) or F.shape != (n, n) or not (np.all(np.isfinite(E)) and np.all(np.isfinite(F))):
-        raise ValueError(f"initial[{index}]: expected finite E and F of shape ({n}, {n}), got {E.shape} and {F.shape}")
+        raise InputError(f"initial[{index}]: expected finite E and F of shape ({n}, {n}), got {E.shape} and {F.shape}")
     return E, F
 
 
@@ -454,7 +455,7 @@ def adversarial_search(K, spec: PoleClusteringSpec, *, objective: str, starts: i
     spec = _spec(spec)
     K = _gain(K, spec)
     if objective not in OBJECTIVES:
-        raise ValueError(f"objective: expected one of {OBJECTIVES}, got {objective!r}")
+        raise InputError(f"objective: expected one of {OBJECTIVES}, got {objective!r}")
     starts = _integer("starts", starts, 1)
     seed = _integer("seed", seed, 0)
     max_evaluations = _integer("max_evaluations", max_evaluations, starts)
@@ -475,7 +476,7 @@ def adversarial_search(K, spec: PoleClusteringSpec, *, objective: str, starts: i
 
 def _spec(spec: object) -> PoleClusteringSpec:
     if not isinstance(spec, PoleClusteringSpec):
-        raise TypeError(f"spec: expected a PoleClusteringSpec, got {type(spec).__name__}")
+        raise InputTypeError(f"spec: expected a PoleClusteringSpec, got {type(spec).__name__}")
     return spec
 
 
@@ -484,9 +485,9 @@ def _gain(K: object, spec: PoleClusteringSpec) -> np.ndarray:
     try:
         K = np.array(K, dtype=float)
     except (TypeError, ValueError) as exc:
-        raise TypeError(f"K: expected a {n}x{2 * n} array of numbers, got {K!r}") from exc
+        raise InputTypeError(f"K: expected a {n}x{2 * n} array of numbers, got {K!r}") from exc
     if K.shape != (n, 2 * n):
-        raise ValueError(f"K: expected shape ({n}, {2 * n}) for spec.n_joints = {n}, got {K.shape}")
+        raise InputError(f"K: expected shape ({n}, {2 * n}) for spec.n_joints = {n}, got {K.shape}")
     if not np.all(np.isfinite(K)):
-        raise ValueError("K: expected finite entries")
+        raise InputError("K: expected finite entries")
     return K

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import InputError
 from .. import _validate
 
 SETTLING_BAND = 0.02
@@ -104,9 +105,9 @@ def step_metrics(t: object, y: object, u: object, reference: float) -> StepMetri
     u = _validate.finite_vector("u", u, len(t))
     r = _validate.finite_number("reference", reference)
     if r == 0:
-        raise ValueError("reference: expected a non-zero step height, got 0.0")
+        raise InputError("reference: expected a non-zero step height, got 0.0")
     if len(t) < 2 or np.any(np.diff(t) <= 0):
-        raise ValueError(f"t: expected at least 2 strictly increasing times, got {len(t)} samples"
+        raise InputError(f"t: expected at least 2 strictly increasing times, got {len(t)} samples"
                          + ("" if len(t) < 2 else f" with min step {float(np.min(np.diff(t))):g}"))
     z = y / r                                     # normalised, rising towards 1
     t10 = _first_crossing(t, z, 0.1)

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import InputError, InputTypeError
 from .. import _validate
 from ..design.pole_clustering import PoleClusteringDesign, PoleClusteringSpec, error_dynamics
 from ..models.manipulator import validate_arm
@@ -247,9 +248,9 @@ def _verify(K, spec, *, samples, seed, adversarial, progress, families, starts, 
     spec = _spec(spec)
     K = _gain(K, spec)
     if progress is not None and not callable(progress):
-        raise TypeError(f"progress: expected a callable taking a str, or None, got {progress!r}")
+        raise InputTypeError(f"progress: expected a callable taking a str, or None, got {progress!r}")
     if not isinstance(adversarial, bool):
-        raise TypeError(f"adversarial: expected True or False, got {adversarial!r}")
+        raise InputTypeError(f"adversarial: expected True or False, got {adversarial!r}")
     families = default_families(spec.n_joints) if families is None else families
     perturbations = sample_perturbations(spec.n_joints, delta_e=spec.delta_e, delta_f=spec.delta_f,
                                          samples=samples, seed=seed, families=families)
@@ -333,11 +334,11 @@ def verify_design(design: PoleClusteringDesign, **options) -> VerificationResult
     makes ``guarantee_confirmed`` False whatever the samples show.
     """
     if not isinstance(design, PoleClusteringDesign):
-        raise TypeError(f"design: expected a PoleClusteringDesign, got {type(design).__name__}")
+        raise InputTypeError(f"design: expected a PoleClusteringDesign, got {type(design).__name__}")
     unknown = set(options) - {"samples", "seed", "adversarial", "progress", "families", "starts",
                               "max_evaluations"}
     if unknown:
-        raise TypeError(f"verify_design: unexpected keyword arguments {sorted(unknown)}")
+        raise InputTypeError(f"verify_design: unexpected keyword arguments {sorted(unknown)}")
     defaults = dict(samples=1000, seed=0, adversarial=True, progress=None, families=None, starts=4,
                     max_evaluations=1500)
     return _verify(design.K, design.spec, **(defaults | options), alpha2_prime=float(design.alpha2_prime),
@@ -425,20 +426,20 @@ def _perturbation_terms(plant, nominal, q, qdot, qdot_d, qddot_d) -> tuple[float
 def _run_arrays(result, reference, n: int) -> tuple[np.ndarray, ...]:
     for name in ("t", "q", "qdot", "q_ref"):
         if not hasattr(result, name):
-            raise TypeError(f"result: expected a SimulationResult (with t, q, qdot, q_ref), "
+            raise InputTypeError(f"result: expected a SimulationResult (with t, q, qdot, q_ref), "
                             f"got {type(result).__name__}")
     t = np.asarray(result.t, dtype=float)
     q, qdot = np.asarray(result.q, dtype=float), np.asarray(result.qdot, dtype=float)
     if len(t) == 0:
-        raise ValueError(f"result: expected a run with at least one output sample, got none ({result.status})")
+        raise InputError(f"result: expected a run with at least one output sample, got none ({result.status})")
     if q.shape != (len(t), n) or qdot.shape != (len(t), n):
-        raise ValueError(f"result: expected q and qdot of shape ({len(t)}, {n}), got {q.shape} and {qdot.shape}")
+        raise InputError(f"result: expected q and qdot of shape ({len(t)}, {n}), got {q.shape} and {qdot.shape}")
     if getattr(reference, "n_joints", None) != n or not callable(getattr(reference, "evaluate", None)):
-        raise TypeError(f"reference: expected a Reference with {n} joints, got {type(reference).__name__}")
+        raise InputTypeError(f"reference: expected a Reference with {n} joints, got {type(reference).__name__}")
     q_d, qdot_d, qddot_d = (np.asarray(v, dtype=float).reshape(len(t), n) for v in reference.evaluate(t))
     gap = float(np.max(np.abs(q_d - np.asarray(result.q_ref, dtype=float))))
     if not gap <= 1e-9 * max(1.0, float(np.max(np.abs(q_d)))):
-        raise ValueError(f"reference: expected the reference the run tracked, but its q_d differs from "
+        raise InputError(f"reference: expected the reference the run tracked, but its q_d differs from "
                          f"result.q_ref by up to {gap:.3g} rad")
     return t, q, qdot, qdot_d, qddot_d
 
@@ -476,7 +477,7 @@ def plant_bound_use(plant, nominal, result, reference, spec: PoleClusteringSpec,
     n = spec.n_joints
     for name, arm in (("plant", plant), ("nominal", nominal)):
         if arm.n_joints != n:
-            raise ValueError(f"{name}: expected {n} joints (spec.n_joints), got {arm.n_joints}")
+            raise InputError(f"{name}: expected {n} joints (spec.n_joints), got {arm.n_joints}")
     delta_w = None if delta_w is None else _validate.positive_number("delta_w", delta_w)
     t, q, qdot, qdot_d, qddot_d = _run_arrays(result, reference, n)
     norms = np.array([_perturbation_terms(plant, nominal, *row) for row in zip(q, qdot, qdot_d, qddot_d)])

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import InputTypeError
 from .. import _validate
 from ..models.regressor import RegressorModel
 from .pd_gravity import gain_matrix
@@ -62,7 +63,7 @@ class SlotineLiAdaptiveLaw:
     def __post_init__(self) -> None:
         model = self.regressor_model
         if not isinstance(model, RegressorModel):
-            raise TypeError(f"regressor_model: expected a model with n_joints, n_parameters, parameters() and "
+            raise InputTypeError(f"regressor_model: expected a model with n_joints, n_parameters, parameters() and "
                             f"regressor(q, qdot, v, a), got {type(model).__name__}")
         n, p = model.n_joints, model.n_parameters
         object.__setattr__(self, "lam", gain_matrix("lam", self.lam, n))

@@ -15,6 +15,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from ..errors import InputError
 from ..models.manipulator import ArmModel, validate_arm
 
 
@@ -70,9 +71,9 @@ class ComputedTorqueLaw:
         K = np.array(self.K, dtype=float)
         n = self.nominal.n_joints
         if K.shape != (n, 2 * n):
-            raise ValueError(f"K: expected shape ({n}, {2 * n}) for a {n}-joint model, got {K.shape}")
+            raise InputError(f"K: expected shape ({n}, {2 * n}) for a {n}-joint model, got {K.shape}")
         if not np.all(np.isfinite(K)):
-            raise ValueError("K: expected finite entries")
+            raise InputError("K: expected finite entries")
         K.setflags(write=False)
         object.__setattr__(self, "K", K)
 

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import InputError, InputTypeError
 from .. import _validate
 from ..models.manipulator import ArmModel, validate_arm
 
@@ -31,27 +32,27 @@ def gain_matrix(name: str, value: object, n: int, *, allow_zero: bool = False) -
     """
     arr = np.asarray(value, dtype=float) if not isinstance(value, (str, bytes)) else None
     if arr is None or arr.dtype == object:
-        raise TypeError(f"{name}: expected a number, {n} numbers or an ({n}, {n}) matrix, got {value!r}")
+        raise InputTypeError(f"{name}: expected a number, {n} numbers or an ({n}, {n}) matrix, got {value!r}")
     if arr.ndim == 0:
         out = _validate.positive_number(name, float(arr), allow_zero=allow_zero) * np.eye(n)
     elif arr.ndim == 1:
         entries = _validate.finite_vector(name, arr, n)
         for i, v in enumerate(entries.tolist()):
             if v < 0 or (v == 0 and not allow_zero):
-                raise ValueError(f"{name}[{i}]: expected a number {'>= 0' if allow_zero else '> 0'}, got {v!r}")
+                raise InputError(f"{name}[{i}]: expected a number {'>= 0' if allow_zero else '> 0'}, got {v!r}")
         out = np.diag(entries)
     elif arr.shape == (n, n):
         if not np.all(np.isfinite(arr)):
-            raise ValueError(f"{name}: expected finite entries, got {arr.tolist()}")
+            raise InputError(f"{name}: expected finite entries, got {arr.tolist()}")
         if not np.allclose(arr, arr.T, rtol=0.0, atol=1e-12 * max(1.0, float(np.max(np.abs(arr))))):
-            raise ValueError(f"{name}: expected a symmetric matrix, got {arr.tolist()}")
+            raise InputError(f"{name}: expected a symmetric matrix, got {arr.tolist()}")
         out = 0.5 * (arr + arr.T)
         low = float(np.min(np.linalg.eigvalsh(out)))
         if low < 0 or (low == 0 and not allow_zero):
             need = "positive semidefinite" if allow_zero else "positive definite"
-            raise ValueError(f"{name}: expected a {need} matrix, got smallest eigenvalue {low!r}")
+            raise InputError(f"{name}: expected a {need} matrix, got smallest eigenvalue {low!r}")
     else:
-        raise ValueError(f"{name}: expected a number, {n} numbers or an ({n}, {n}) matrix, got shape {arr.shape}")
+        raise InputError(f"{name}: expected a number, {n} numbers or an ({n}, {n}) matrix, got shape {arr.shape}")
     out = np.array(out, dtype=float)
     out.setflags(write=False)
     return out
@@ -66,7 +67,7 @@ def joint_vector(name: str, value: object, n: int, *, allow_zero: bool = False) 
         out = _validate.finite_vector(name, np.asarray(value, dtype=float), n)
         for i, v in enumerate(out.tolist()):
             if v < 0 or (v == 0 and not allow_zero):
-                raise ValueError(f"{name}[{i}]: expected a number {'>= 0' if allow_zero else '> 0'}, got {v!r}")
+                raise InputError(f"{name}[{i}]: expected a number {'>= 0' if allow_zero else '> 0'}, got {v!r}")
     out.setflags(write=False)
     return out
 

@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 import control
 import numpy as np
 
+from ..errors import InputError, InputTypeError
 from .. import _validate
 
 ANTI_WINDUP = ("none", "clamping", "back_calculation")
@@ -75,7 +76,7 @@ class PidGains:
         object.__setattr__(self, "Ki", _validate.positive_number("Ki", self.Ki, allow_zero=True))
         object.__setattr__(self, "Kd", _validate.positive_number("Kd", self.Kd, allow_zero=True))
         if not isinstance(self.rule, str) or not self.rule:
-            raise TypeError(f"rule: expected a non-empty string, got {self.rule!r}")
+            raise InputTypeError(f"rule: expected a non-empty string, got {self.rule!r}")
         for name in ("Ku", "Tu"):
             if getattr(self, name) is not None:
                 object.__setattr__(self, name, _validate.positive_number(name, getattr(self, name)))
@@ -137,23 +138,23 @@ class PidController:
 
     def __post_init__(self) -> None:
         if not isinstance(self.gains, PidGains):
-            raise TypeError(f"gains: expected a PidGains, got {self.gains!r} ({type(self.gains).__name__})")
+            raise InputTypeError(f"gains: expected a PidGains, got {self.gains!r} ({type(self.gains).__name__})")
         object.__setattr__(self, "derivative_filter",
                            _validate.positive_number("derivative_filter", self.derivative_filter))
         if self.output_limit is not None:
             object.__setattr__(self, "output_limit", _validate.positive_number("output_limit", self.output_limit))
         if not isinstance(self.anti_windup, str) or self.anti_windup not in ANTI_WINDUP:
-            raise ValueError(f"anti_windup: expected one of {list(ANTI_WINDUP)}, got {self.anti_windup!r}")
+            raise InputError(f"anti_windup: expected one of {list(ANTI_WINDUP)}, got {self.anti_windup!r}")
         if self.anti_windup != "none" and self.output_limit is None:
-            raise ValueError(f"anti_windup: expected 'none' when output_limit is None (nothing saturates), "
+            raise InputError(f"anti_windup: expected 'none' when output_limit is None (nothing saturates), "
                              f"got {self.anti_windup!r}")
         if self.tracking_time is not None:
             if self.anti_windup != "back_calculation":
-                raise ValueError(f"tracking_time: expected None unless anti_windup = 'back_calculation' "
+                raise InputError(f"tracking_time: expected None unless anti_windup = 'back_calculation' "
                                  f"(anti_windup is {self.anti_windup!r}), got {self.tracking_time!r}")
             object.__setattr__(self, "tracking_time", _validate.positive_number("tracking_time", self.tracking_time))
         if not isinstance(self.derivative_on, str) or self.derivative_on not in DERIVATIVE_ON:
-            raise ValueError(f"derivative_on: expected one of {list(DERIVATIVE_ON)}, got {self.derivative_on!r}")
+            raise InputError(f"derivative_on: expected one of {list(DERIVATIVE_ON)}, got {self.derivative_on!r}")
         object.__setattr__(self, "_law", self._coefficients())
 
     def _coefficients(self) -> tuple:

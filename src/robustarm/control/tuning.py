@@ -67,6 +67,7 @@ from collections.abc import Iterable
 
 import numpy as np
 
+from ..errors import InputError, InputTypeError
 from .. import _validate
 from ..models.manipulator import ArmModel, validate_arm
 from ..models.regressor import RegressorModel, regressor_model
@@ -124,13 +125,13 @@ def stiffness_frequencies(robust_K: object, n_joints: int) -> np.ndarray:
     """``omega_i = sqrt(K[i, i])``, rad/s, from a robust gain of shape ``(n, 2n)``."""
     K = np.asarray(robust_K, dtype=float)
     if K.shape != (n_joints, 2 * n_joints):
-        raise ValueError(f"robust_K: expected shape ({n_joints}, {2 * n_joints}), got {K.shape}")
+        raise InputError(f"robust_K: expected shape ({n_joints}, {2 * n_joints}), got {K.shape}")
     if not np.all(np.isfinite(K)):
-        raise ValueError("robust_K: expected finite entries")
+        raise InputError("robust_K: expected finite entries")
     position = np.diag(K[:, :n_joints]).copy()
     for i, v in enumerate(position.tolist()):
         if v <= 0:
-            raise ValueError(f"robust_K[{i}, {i}]: expected a position gain > 0, got {v!r}")
+            raise InputError(f"robust_K[{i}, {i}]: expected a position gain > 0, got {v!r}")
     return np.sqrt(position)
 
 
@@ -172,7 +173,7 @@ def adaptation_rate_matrix(model: RegressorModel, kd: np.ndarray, reference: Ref
 
 def _check_samples(samples: object) -> None:
     if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 2:
-        raise ValueError(f"samples: expected an integer >= 2, got {samples!r}")
+        raise InputError(f"samples: expected an integer >= 2, got {samples!r}")
 
 
 def _gain_bounds(model, nominal, omega, kd, reference, q0, qdot0, horizon, samples):
@@ -184,7 +185,7 @@ def _gain_bounds(model, nominal, omega, kd, reference, q0, qdot0, horizon, sampl
     rate = S @ adaptation_rate_matrix(model, kd, reference, horizon=horizon, samples=samples) @ S
     top = float(np.max(np.linalg.eigvalsh(rate)))
     if top <= 0:
-        raise ValueError("reference: the regressor vanishes along it, so the rule gives no adaptation "
+        raise InputError("reference: the regressor vanishes along it, so the rule gives no adaptation "
                          "gain; pass adaptation_gain")
     q_d, qdot_d, _ = reference.evaluate(0.0)
     s0 = qdot_d - qdot0 + omega * (q_d - q0)
@@ -264,7 +265,7 @@ def tune_controllers(nominal: ArmModel, robust_K: object, reference: Reference, 
     names = [names] if isinstance(names, str) else list(names)
     unknown = [name for name in names if name not in CONTROLLER_NAMES]
     if unknown:
-        raise ValueError(f"names: expected names from {list(CONTROLLER_NAMES)}, got unknown {unknown}")
+        raise InputError(f"names: expected names from {list(CONTROLLER_NAMES)}, got unknown {unknown}")
     n = nominal.n_joints
     omega = stiffness_frequencies(robust_K, n)
     q0 = _validate.state_vector("q0", q0, n)
@@ -282,7 +283,7 @@ def tune_controllers(nominal: ArmModel, robust_K: object, reference: Reference, 
             margin = _validate.positive_number("sliding_margin", sliding_margin)
             bound = model_error_bound(nominal, reference, uncertainty, horizon=horizon, samples=samples)
             if not np.max(bound) > 0:
-                raise ValueError(f"reference: the model-error bound along it is zero on every joint (no motion, no "
+                raise InputError(f"reference: the model-error bound along it is zero on every joint (no motion, no "
                                  f"gravity), so the rule gives no switching gain; got bound {bound.tolist()}")
             bound = np.maximum(bound, SLIDING_FLOOR * np.max(bound))  # a joint the reference never loads
             phi = omega * SLIDING_PRECISION if boundary_layer is None else joint_vector("boundary_layer",
@@ -291,8 +292,8 @@ def tune_controllers(nominal: ArmModel, robust_K: object, reference: Reference, 
         elif name == "adaptive":
             try:
                 model = regressor_model(nominal)
-            except TypeError as exc:
-                raise TypeError(f"adaptive: the nominal model has no regressor, so Slotine-Li cannot be built "
+            except InputTypeError as exc:
+                raise InputTypeError(f"adaptive: the nominal model has no regressor, so Slotine-Li cannot be built "
                                 f"({exc})") from exc
             kd = np.diag(omega * J)
             if adaptation_gain is None:

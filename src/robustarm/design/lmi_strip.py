@@ -37,6 +37,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import InfeasibleSpec, InputError, InputTypeError
 from .. import _validate
 from ..lti.hinf import hinf_norm
 from ._lmi_blocks import _Data, _brl_lmi, _lmis, _multipliers, _strict, frequency_scale, velocity_selector
@@ -105,23 +106,23 @@ class LmiStripSpec:
 
     def __post_init__(self) -> None:
         if isinstance(self.n_joints, bool) or not isinstance(self.n_joints, (int, np.integer)) or self.n_joints < 1:
-            raise ValueError(f"n_joints: expected an integer >= 1, got {self.n_joints!r}")
+            raise InputError(f"n_joints: expected an integer >= 1, got {self.n_joints!r}")
         _validate.positive_number("delta_e", self.delta_e, allow_zero=True)
         if not _validate.positive_number("delta_f", self.delta_f, allow_zero=True) < 1.0:
-            raise ValueError(f"delta_f: expected a number in [0, 1), got {self.delta_f!r}")
+            raise InputError(f"delta_f: expected a number in [0, 1), got {self.delta_f!r}")
         alpha1 = _validate.positive_number("alpha1", self.alpha1, allow_zero=True)
         if _validate.finite_number("alpha2", self.alpha2) <= alpha1:
-            raise ValueError(f"alpha2: expected a number > alpha1 = {alpha1:g}, got {self.alpha2!r}")
+            raise InputError(f"alpha2: expected a number > alpha1 = {alpha1:g}, got {self.alpha2!r}")
         if self.gamma is not None:
             _validate.positive_number("gamma", self.gamma)
         if self.objective not in OBJECTIVES:
-            raise ValueError(f"objective: expected one of {', '.join(OBJECTIVES)}, got {self.objective!r}")
+            raise InputError(f"objective: expected one of {', '.join(OBJECTIVES)}, got {self.objective!r}")
         if self.sector_angle is not None:
             _validate.number_in("sector_angle", self.sector_angle, 0.0, math.pi / 2)
         if not isinstance(self.sector_robust, bool):
-            raise TypeError(f"sector_robust: expected True or False, got {self.sector_robust!r}")
+            raise InputTypeError(f"sector_robust: expected True or False, got {self.sector_robust!r}")
         if self.solver not in SOLVERS:
-            raise ValueError(f"solver: expected one of {', '.join(SOLVERS)}, got {self.solver!r}")
+            raise InputError(f"solver: expected one of {', '.join(SOLVERS)}, got {self.solver!r}")
 
     @property
     def strip_text(self) -> str:
@@ -340,9 +341,9 @@ def _diagnose(cp, spec: LmiStripSpec, d: _Data, attempts: list[str]) -> Exceptio
     """A ValueError naming the first requirement that cannot be met (RuntimeError if none is found)."""
     message = _infeasible_region(cp, spec, d)
     if message is not None:
-        return ValueError(message)
+        return InfeasibleSpec(message)
     if spec.gamma is not None:
-        return ValueError(f"no gain keeps ||T_xw||_inf <= gamma = {spec.gamma:g} for every admissible A_c while "
+        return InfeasibleSpec(f"no gain keeps ||T_xw||_inf <= gamma = {spec.gamma:g} for every admissible A_c while "
                           f"placing its poles in {spec.strip_text} with delta_f = {spec.delta_f:g}, delta_e = "
                           f"{spec.delta_e:g} (bounded-real and D-stability LMIs with a common Lyapunov matrix; "
                           f"solver: {attempts[-1]})")
@@ -414,7 +415,7 @@ def design_lmi_strip(spec: LmiStripSpec) -> LmiDesign:
     if not certificate.lmis_hold and status.startswith("optimal_inaccurate"):
         message = _infeasible_region(cp, spec, d)  # an inaccurate "solution" of an infeasible problem
         if message is not None:
-            raise ValueError(message)
+            raise InputError(message)
     return LmiDesign(spec=spec, K=K, X=X, Y=-K @ X, multipliers=multipliers, gamma=gamma,
                      synthesis_gamma=synthesis_gamma, X_analysis=X_a, analysis_multipliers=lams_a,
                      gain_bound=gain_bound, omega=d.omega, A=d.A, B=d.B, closed_loop_poles=poles,

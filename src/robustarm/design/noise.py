@@ -37,6 +37,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import InputError
 from .. import _validate
 from .pole_placement import _column, _matrix, _row, _square, augment_integral, place_state_feedback
 
@@ -62,7 +63,7 @@ def noise_gain_least_squares(B: object, F: object) -> float | np.ndarray:
     B = _matrix("B", np.reshape(B, (-1, 1)) if np.ndim(B) == 1 else B)
     F = _matrix("F", np.reshape(F, (-1, 1)) if np.ndim(F) == 1 else F)
     if F.shape[0] != B.shape[0]:
-        raise ValueError(f"F: expected {B.shape[0]} rows (as B), got shape {F.shape}")
+        raise InputError(f"F: expected {B.shape[0]} rows (as B), got shape {F.shape}")
     K_n = np.linalg.lstsq(B, F, rcond=None)[0]
     return float(K_n[0, 0]) + 0.0 if K_n.size == 1 else K_n  # + 0.0: no "-0.0"
 
@@ -79,7 +80,7 @@ def _loop(A: object, B: object, C: object, K: object, F: object):
     B, C, F = _column("B", B, n), _row("C", C, n), _column("F", F, n)
     K = _matrix("K", np.reshape(K, (1, -1)) if np.ndim(K) == 1 else K)
     if K.shape not in ((1, n), (1, n + 1)):
-        raise ValueError(f"K: expected shape (1, {n}) or (1, {n + 1}) with an integrator, got shape {K.shape}")
+        raise InputError(f"K: expected shape (1, {n}) or (1, {n + 1}) with an integrator, got shape {K.shape}")
     K_x = K[:, :n]
     if K.shape[1] == n + 1:
         A, B = augment_integral(A, B, C)
@@ -87,7 +88,7 @@ def _loop(A: object, B: object, C: object, K: object, F: object):
     A_cl = A - B @ K
     worst = float(np.max(np.linalg.eigvals(A_cl).real))
     if worst >= 0:
-        raise ValueError(f"K: expected a stabilising gain (every eigenvalue of A - B K in Re s < 0), "
+        raise InputError(f"K: expected a stabilising gain (every eigenvalue of A - B K in Re s < 0), "
                          f"got max Re = {worst:.6g}; the noise response has no steady state")
     return A_cl, B, C, K, K_x, F
 
@@ -95,7 +96,7 @@ def _loop(A: object, B: object, C: object, K: object, F: object):
 def _phasors(A, B, C, K, F, omega: float, model: str, K_n: float):
     """Complex amplitudes of y and u per unit noise amplitude at ``omega``."""
     if model not in NOISE_MODELS:
-        raise ValueError(f"model: expected one of {list(NOISE_MODELS)}, got {model!r}")
+        raise InputError(f"model: expected one of {list(NOISE_MODELS)}, got {model!r}")
     A_cl, B, C, K, K_x, F = _loop(A, B, C, K, F)
     if model == "process":
         g, feedthrough = F - B * K_n, -K_n
@@ -174,7 +175,7 @@ def noise_gain_frequency_weighted(A: object, B: object, C: object, K: object, F:
     A_cl, B, C, _, _, F = _loop(A, B, C, K, F)
     g_F, g_B = (C @ np.linalg.solve(1j * omega * np.eye(A_cl.shape[0]) - A_cl, np.hstack([F, B])))[0]
     if g_B == 0:
-        raise ValueError(f"omega: C (j omega I - (A - BK))^-1 B vanishes at omega = {omega!r}, so K_n has no effect")
+        raise InputError(f"omega: C (j omega I - (A - BK))^-1 B vanishes at omega = {omega!r}, so K_n has no effect")
     return float((np.conj(g_B) * g_F).real / abs(g_B) ** 2)
 
 

@@ -26,6 +26,7 @@ import numpy as np
 import scipy.linalg
 import scipy.optimize
 
+from ..errors import InputError
 from .. import _validate
 from ..control.pid import PidGains
 from ..lti.siso import _num_den, describe_plant, siso_plant  # noqa: F401 (re-exported)
@@ -144,7 +145,7 @@ def ultimate_gain(plant: object) -> UltimateGain:
     tf = siso_plant("plant", plant)
     crossings = phase_crossings(tf)
     if crossings.size == 0:
-        raise ValueError(f"plant: expected a loop whose phase crosses -180 deg, got {describe_plant(tf)}, "
+        raise InputError(f"plant: expected a loop whose phase crosses -180 deg, got {describe_plant(tf)}, "
                          "which has no -180 deg crossing (no finite ultimate gain; "
                          "first- and second-order lags never reach it)")
     omega = float(crossings[0])
@@ -169,7 +170,7 @@ def tune_ultimate(plant: object, rule: str = "ziegler_nichols") -> PidGains:
         the rule's factors, with ``Ku`` and ``Tu`` recorded.
     """
     if not isinstance(rule, str) or rule not in ULTIMATE_RULES:
-        raise ValueError(f"rule: expected one of {sorted(ULTIMATE_RULES)}, got {rule!r}")
+        raise InputError(f"rule: expected one of {sorted(ULTIMATE_RULES)}, got {rule!r}")
     ultimate = ultimate_gain(plant)
     kp, ti, td = ULTIMATE_RULES[rule]
     return PidGains.from_times(kp * ultimate.Ku, ti * ultimate.Tu, td * ultimate.Tu,
@@ -201,7 +202,7 @@ class ReactionCurve:
 
 
 def _no_reaction_curve(tf: control.TransferFunction, why: str) -> ValueError:
-    return ValueError(f"plant: {describe_plant(tf)} has no S-shaped reaction curve ({why}); "
+    return InputError(f"plant: {describe_plant(tf)} has no S-shaped reaction curve ({why}); "
                       "the Ziegler-Nichols step-response rule cannot be applied")
 
 

@@ -21,6 +21,7 @@ import numpy as np
 import scipy.linalg
 import scipy.optimize
 
+from ..errors import InfeasibleSpec, InputError
 from .. import _validate
 from ..lti.hinf import hinf_norm
 
@@ -68,14 +69,14 @@ class PoleClusteringSpec:
 
     def __post_init__(self) -> None:
         if isinstance(self.n_joints, bool) or not isinstance(self.n_joints, (int, np.integer)) or self.n_joints < 1:
-            raise ValueError(f"n_joints: expected an integer >= 1, got {self.n_joints!r}")
+            raise InputError(f"n_joints: expected an integer >= 1, got {self.n_joints!r}")
         _validate.number_in("delta_f", self.delta_f, 0.0, 1.0)
         _validate.positive_number("delta_e", self.delta_e)
         _validate.positive_number("delta", self.delta)
         alpha1 = _validate.positive_number("alpha1", self.alpha1, allow_zero=True)
         alpha2 = _validate.finite_number("alpha2", self.alpha2)
         if alpha2 <= alpha1:
-            raise ValueError(f"alpha2: expected a number > alpha1 = {alpha1:g}, got {alpha2!r}")
+            raise InputError(f"alpha2: expected a number > alpha1 = {alpha1:g}, got {alpha2!r}")
         for name in ("epsilon1", "epsilon2", "r"):
             if getattr(self, name) is not None:
                 _validate.positive_number(name, getattr(self, name))
@@ -106,14 +107,14 @@ def _q_matrix(Q: object, size: int) -> np.ndarray:
     elif arr.ndim == 1:
         arr = np.diag(_validate.finite_vector("Q", arr, size))
     elif arr.shape != (size, size):
-        raise ValueError(f"Q: expected a scalar, {size} diagonal entries or a {size}x{size} matrix, got shape {arr.shape}")
+        raise InputError(f"Q: expected a scalar, {size} diagonal entries or a {size}x{size} matrix, got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
-        raise ValueError("Q: expected finite entries")
+        raise InputError("Q: expected finite entries")
     if not np.allclose(arr, arr.T, rtol=1e-12, atol=0.0):
-        raise ValueError("Q: expected a symmetric matrix")
+        raise InputError("Q: expected a symmetric matrix")
     low = float(np.min(np.linalg.eigvalsh(arr)))
     if low < -1e-12 * max(1.0, float(np.max(np.abs(arr)))):
-        raise ValueError(f"Q: expected positive semidefinite, got smallest eigenvalue {low:g}")
+        raise InputError(f"Q: expected positive semidefinite, got smallest eigenvalue {low:g}")
     return arr
 
 
@@ -224,12 +225,12 @@ def error_dynamics(n_joints: int) -> tuple[np.ndarray, np.ndarray]:
 def _check_epsilons(spec: PoleClusteringSpec, epsilon1: float, epsilon2: float) -> None:
     bound1 = spec.epsilon1_bound
     if not 0 < epsilon1 < bound1:
-        raise ValueError(
+        raise InfeasibleSpec(
             f"epsilon1 = {epsilon1:g} violates (4.15): need 0 < epsilon1 < (1 - delta_f)/delta_e = {bound1:.6g}"
         )
     bound2 = spec.epsilon2_bound(epsilon1)
     if not 0 < epsilon2 < bound2:
-        raise ValueError(
+        raise InfeasibleSpec(
             f"epsilon2 = {epsilon2:g} violates (4.15)-(4.16): need 0 < epsilon2 < "
             f"min(1, delta^2) (1 - delta_f - epsilon1 delta_e)/delta = {bound2:.6g}"
         )
@@ -256,11 +257,11 @@ def riccati_4_16(spec: PoleClusteringSpec, epsilon1: float, epsilon2: float) -> 
         P = scipy.linalg.solve_continuous_are(A + spec.alpha1 * np.eye(size), B, constant,
                                               np.eye(spec.n_joints) / gamma)
     except (np.linalg.LinAlgError, ValueError) as exc:
-        raise ValueError(f"(4.16) has no stabilising solution for epsilon1 = {epsilon1:g}, "
+        raise InfeasibleSpec(f"(4.16) has no stabilising solution for epsilon1 = {epsilon1:g}, "
                          f"epsilon2 = {epsilon2:g}: {exc}") from exc
     P = 0.5 * (P + P.T)
     if not np.all(np.isfinite(P)) or np.min(np.linalg.eigvalsh(P)) <= 0:
-        raise ValueError(f"(4.16) has no positive definite solution for epsilon1 = {epsilon1:g}, "
+        raise InfeasibleSpec(f"(4.16) has no positive definite solution for epsilon1 = {epsilon1:g}, "
                          f"epsilon2 = {epsilon2:g}")
     return P
 
@@ -316,7 +317,7 @@ def _choose_epsilons(spec: PoleClusteringSpec, r: float) -> tuple[float, float]:
         e1, e2 = unpack(theta)
         try:
             return alpha2_min_4_19(spec, riccati_4_16(spec, e1, e2), r, e1)
-        except ValueError:
+        except InfeasibleSpec:
             return float("inf")
 
     grid = np.linspace(-3.0, 3.0, 9)
@@ -372,7 +373,7 @@ def design_pole_clustering(spec: PoleClusteringSpec) -> PoleClusteringDesign:
     chosen = tuple(name for name in ("epsilon1", "epsilon2", "r") if getattr(spec, name) is None)
     r = R_MIN if spec.r is None else float(spec.r)
     if r < R_MIN:
-        raise ValueError(f"r = {r:g} violates (4.19): need r >= {R_MIN}")
+        raise InfeasibleSpec(f"r = {r:g} violates (4.19): need r >= {R_MIN}")
     if spec.epsilon1 is not None:
         _check_epsilons(spec, spec.epsilon1, spec.epsilon2 if spec.epsilon2 is not None
                         else 0.5 * spec.epsilon2_bound(spec.epsilon1))
@@ -383,7 +384,7 @@ def design_pole_clustering(spec: PoleClusteringSpec) -> PoleClusteringDesign:
     P = riccati_4_16(spec, epsilon1, epsilon2)
     a2_min = alpha2_min_4_19(spec, P, r, epsilon1)
     if spec.alpha2 <= a2_min:
-        raise ValueError(
+        raise InfeasibleSpec(
             f"alpha2 = {spec.alpha2:g} violates (4.19) with r = {r:g}, epsilon1 = {epsilon1:g}, "
             f"epsilon2 = {epsilon2:g}: need alpha2 > {a2_min:.6g}"
             + ("" if "r" in chosen or r == R_MIN else f" (or a smaller r >= {R_MIN})")

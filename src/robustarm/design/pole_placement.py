@@ -46,6 +46,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
+from ..errors import InputError, InputTypeError
 
 METHODS = ("canonical", "ackermann")
 RANK_RTOL = 1e-10
@@ -66,17 +67,17 @@ _EQUILIBRATION_SWEEPS = 64
 def _matrix(name: str, value: object) -> np.ndarray:
     """A non-empty real 2-D float array with finite entries (1-D is not accepted here)."""
     if np.iscomplexobj(value):
-        raise TypeError(f"{name}: expected a real matrix, got complex entries")
+        raise InputTypeError(f"{name}: expected a real matrix, got complex entries")
     try:
         arr = np.array(value, dtype=float)
     except (TypeError, ValueError) as exc:
-        raise TypeError(f"{name}: expected a real matrix, got {value!r}") from exc
+        raise InputTypeError(f"{name}: expected a real matrix, got {value!r}") from exc
     if arr.ndim != 2 or 0 in arr.shape:
-        raise ValueError(f"{name}: expected a non-empty 2-D array, got shape {arr.shape}")
+        raise InputError(f"{name}: expected a non-empty 2-D array, got shape {arr.shape}")
     bad = np.argwhere(~np.isfinite(arr))
     if bad.size:
         i, j = bad[0]
-        raise ValueError(f"{name}: expected finite entries, got {float(arr[i, j])!r} at [{i}, {j}]")
+        raise InputError(f"{name}: expected finite entries, got {float(arr[i, j])!r} at [{i}, {j}]")
     return arr
 
 
@@ -84,9 +85,9 @@ def _column(name: str, value: object, n: int) -> np.ndarray:
     """A single input or noise column ``(n, 1)``; a 1-D array of length n is accepted."""
     arr = _matrix(name, np.reshape(value, (-1, 1)) if np.ndim(value) == 1 else value)
     if arr.shape[0] != n:
-        raise ValueError(f"{name}: expected {n} rows (the order of A), got shape {arr.shape}")
+        raise InputError(f"{name}: expected {n} rows (the order of A), got shape {arr.shape}")
     if arr.shape[1] != 1:
-        raise ValueError(f"{name}: expected a single column, shape ({n}, 1), got shape {arr.shape}")
+        raise InputError(f"{name}: expected a single column, shape ({n}, 1), got shape {arr.shape}")
     return arr
 
 
@@ -94,16 +95,16 @@ def _row(name: str, value: object, n: int) -> np.ndarray:
     """A single output or gain row ``(1, n)``; a 1-D array of length n is accepted."""
     arr = _matrix(name, np.reshape(value, (1, -1)) if np.ndim(value) == 1 else value)
     if arr.shape[1] != n:
-        raise ValueError(f"{name}: expected {n} columns (the order of A), got shape {arr.shape}")
+        raise InputError(f"{name}: expected {n} columns (the order of A), got shape {arr.shape}")
     if arr.shape[0] != 1:
-        raise ValueError(f"{name}: expected a single row, shape (1, {n}), got shape {arr.shape}")
+        raise InputError(f"{name}: expected a single row, shape (1, {n}), got shape {arr.shape}")
     return arr
 
 
 def _square(name: str, value: object) -> np.ndarray:
     arr = _matrix(name, value)
     if arr.shape[0] != arr.shape[1]:
-        raise ValueError(f"{name}: expected a square matrix, got shape {arr.shape}")
+        raise InputError(f"{name}: expected a square matrix, got shape {arr.shape}")
     return arr
 
 
@@ -112,30 +113,30 @@ def _pair(A: object, B: object) -> tuple[np.ndarray, np.ndarray]:
     A = _square("A", A)
     n = A.shape[0]
     if np.ndim(B) == 2 and np.shape(B)[0] == n and np.shape(B)[1] != 1:
-        raise ValueError(f"B: expected a single input, shape ({n}, 1), got shape {np.shape(B)}")
+        raise InputError(f"B: expected a single input, shape ({n}, 1), got shape {np.shape(B)}")
     return A, _column("B", B, n)
 
 
 def _poles(value: object, count: int, what: str) -> np.ndarray:
     """Finite poles, ``count`` of them, complex ones in conjugate pairs (made exact)."""
     if isinstance(value, (str, bytes)):
-        raise TypeError(f"poles: expected a list of numbers, got {value!r}")
+        raise InputTypeError(f"poles: expected a list of numbers, got {value!r}")
     try:
         arr = np.array(value, dtype=complex)
     except (TypeError, ValueError) as exc:
-        raise TypeError(f"poles: expected a list of numbers, got {value!r}") from exc
+        raise InputTypeError(f"poles: expected a list of numbers, got {value!r}") from exc
     if arr.ndim != 1:
-        raise ValueError(f"poles: expected a 1-D list, got shape {arr.shape}")
+        raise InputError(f"poles: expected a 1-D list, got shape {arr.shape}")
     bad = np.flatnonzero(~np.isfinite(arr))
     if bad.size:
-        raise ValueError(f"poles: expected finite entries, got {complex(arr[bad[0]])!r} at [{bad[0]}]")
+        raise InputError(f"poles: expected finite entries, got {complex(arr[bad[0]])!r} at [{bad[0]}]")
     if arr.size != count:
-        raise ValueError(f"poles: expected {count} poles ({what}), got {arr.size}")
+        raise InputError(f"poles: expected {count} poles ({what}), got {arr.size}")
     return _conjugate_closed(arr)
 
 
 def _unpaired(p: complex) -> ValueError:
-    return ValueError(f"poles: expected complex poles in conjugate pairs, got {complex(p)!r} "
+    return InputError(f"poles: expected complex poles in conjugate pairs, got {complex(p)!r} "
                       f"without its conjugate {complex(np.conj(p))!r}")
 
 
@@ -155,7 +156,7 @@ def _conjugate_closed(p: np.ndarray) -> np.ndarray:
 
 def _flag(name: str, value: object) -> bool:
     if not isinstance(value, (bool, np.bool_)):
-        raise TypeError(f"{name}: expected True or False, got {value!r}")
+        raise InputTypeError(f"{name}: expected True or False, got {value!r}")
     return bool(value)
 
 
@@ -265,7 +266,7 @@ def controllability(A: object, B: object) -> Controllability:
 def _require_controllable(info: Controllability, n: int, what: str = "(A, B)") -> None:
     if info.rank < n:
         sv = ", ".join(f"{v:.3g}" for v in info.relative_singular_values)
-        raise ValueError(
+        raise InputError(
             f"{what}: expected a controllable pair, got rank {info.rank} < n = {n} for the controllability "
             f"matrix [B, AB, ..., A^{n - 1}B] (relative singular values of its equilibrated form: [{sv}]; "
             f"rank tolerance {RANK_RTOL:g})")
@@ -568,7 +569,7 @@ def place_state_feedback(A: object, B: object, C: object, poles: object, *, meth
     A, B = _pair(A, B)
     C = _row("C", C, A.shape[0])
     if method not in METHODS:
-        raise ValueError(f"method: expected one of {list(METHODS)}, got {method!r}")
+        raise InputError(f"method: expected one of {list(METHODS)}, got {method!r}")
     integral, scale = _flag("integral", integral), _flag("scale", scale)
     Aa, Ba = augment_integral(A, B, C) if integral else (A, B)
     what = f"the order {A.shape[0]} of A plus the integrator" if integral else "the order of A"

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import InputError, InputTypeError
 from .. import _validate
 
 REVOLUTE, PRISMATIC = "revolute", "prismatic"
@@ -52,7 +53,7 @@ def rotation_log(rotation: np.ndarray) -> np.ndarray:
     """
     r = np.asarray(rotation, dtype=float)
     if r.shape != (3, 3):
-        raise ValueError(f"rotation: expected shape (3, 3), got {r.shape}")
+        raise InputError(f"rotation: expected shape (3, 3), got {r.shape}")
     w = 0.5 * np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]])  # sin(theta) axis
     cos = float(np.clip(0.5 * (np.trace(r) - 1.0), -1.0, 1.0))
     sin = float(np.linalg.norm(w))
@@ -86,21 +87,21 @@ def _inertia(name: str, value: object) -> np.ndarray:
     """A symmetric positive semi-definite 3x3 tensor from 3 (diagonal), 6 (xx, yy, zz, xy, xz, yz) or 3x3 entries."""
     arr = _float_array(value)
     if arr is None:
-        raise TypeError(f"{name}: expected 3, 6 or 3x3 numbers, got {value!r}")
+        raise InputTypeError(f"{name}: expected 3, 6 or 3x3 numbers, got {value!r}")
     if arr.shape == (3,):
         arr = np.diag(arr)
     elif arr.shape == (6,):
         xx, yy, zz, xy, xz, yz = arr
         arr = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
     elif arr.shape != (3, 3):
-        raise ValueError(f"{name}: expected 3 (diagonal), 6 (xx, yy, zz, xy, xz, yz) or 3x3 entries, "
+        raise InputError(f"{name}: expected 3 (diagonal), 6 (xx, yy, zz, xy, xz, yz) or 3x3 entries, "
                          f"got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name}: expected finite entries, got {arr.tolist()}")
+        raise InputError(f"{name}: expected finite entries, got {arr.tolist()}")
     if not np.allclose(arr, arr.T, rtol=0, atol=1e-12 * max(1.0, np.max(np.abs(arr)))):
-        raise ValueError(f"{name}: expected a symmetric tensor, got {arr.tolist()}")
+        raise InputError(f"{name}: expected a symmetric tensor, got {arr.tolist()}")
     if np.min(np.linalg.eigvalsh(arr)) < -1e-12 * max(1.0, np.max(np.abs(arr))):
-        raise ValueError(f"{name}: expected a positive semi-definite tensor, got eigenvalues "
+        raise InputError(f"{name}: expected a positive semi-definite tensor, got eigenvalues "
                          f"{np.linalg.eigvalsh(arr).tolist()}")
     arr.setflags(write=False)
     return arr
@@ -145,7 +146,7 @@ class DhLink:
         for key in ("a", "alpha", "d", "theta"):
             object.__setattr__(self, key, _validate.finite_number(key, getattr(self, key)))
         if self.joint not in (REVOLUTE, PRISMATIC):
-            raise ValueError(f"joint: expected 'revolute' or 'prismatic', got {self.joint!r}")
+            raise InputError(f"joint: expected 'revolute' or 'prismatic', got {self.joint!r}")
         object.__setattr__(self, "mass", _validate.positive_number("mass", self.mass, allow_zero=True))
         object.__setattr__(self, "armature", _validate.positive_number("armature", self.armature, allow_zero=True))
         object.__setattr__(self, "com", tuple(_validate.finite_vector("com", self.com, 3).tolist()))
@@ -153,7 +154,7 @@ class DhLink:
         if self.limits is not None:
             low, high = _validate.finite_vector("limits", self.limits, 2).tolist()
             if not low < high:
-                raise ValueError(f"limits: expected lower < upper, got {[low, high]}")
+                raise InputError(f"limits: expected lower < upper, got {[low, high]}")
             object.__setattr__(self, "limits", (low, high))
 
     @property
@@ -203,16 +204,16 @@ class DhChain:
 
     def __post_init__(self) -> None:
         if isinstance(self.links, (str, bytes, DhLink)) or not hasattr(self.links, "__iter__"):
-            raise TypeError(f"links: expected a sequence of DhLink, got {type(self.links).__name__}")
+            raise InputTypeError(f"links: expected a sequence of DhLink, got {type(self.links).__name__}")
         links = tuple(self.links)
         if not links:
-            raise ValueError("links: expected at least one DH row, got none")
+            raise InputError("links: expected at least one DH row, got none")
         for i, link in enumerate(links):
             if not isinstance(link, DhLink):
-                raise TypeError(f"links[{i}]: expected a DhLink, got {type(link).__name__}")
+                raise InputTypeError(f"links[{i}]: expected a DhLink, got {type(link).__name__}")
         object.__setattr__(self, "links", links)
         if self.convention not in CONVENTIONS:
-            raise ValueError(f"convention: expected one of {list(CONVENTIONS)}, got {self.convention!r}")
+            raise InputError(f"convention: expected one of {list(CONVENTIONS)}, got {self.convention!r}")
         for key in ("base", "tool"):
             object.__setattr__(self, key, _homogeneous(key, getattr(self, key)))
 
@@ -294,14 +295,14 @@ def _homogeneous(name: str, value) -> np.ndarray:
     else:
         out = _float_array(value)
         if out is None:
-            raise TypeError(f"{name}: expected a 4x4 array of numbers, got {value!r}")
+            raise InputTypeError(f"{name}: expected a 4x4 array of numbers, got {value!r}")
         if out.shape != (4, 4) or not np.all(np.isfinite(out)):
-            raise ValueError(f"{name}: expected a finite 4x4 homogeneous transform, got shape {out.shape}"
+            raise InputError(f"{name}: expected a finite 4x4 homogeneous transform, got shape {out.shape}"
                              + ("" if out.shape != (4, 4) else " with non-finite entries"))
         rotation = out[:3, :3]
         if not (np.allclose(rotation.T @ rotation, np.eye(3), atol=1e-9) and np.allclose(out[3], (0, 0, 0, 1))
                 and np.linalg.det(rotation) > 0):
-            raise ValueError(f"{name}: expected a rigid transform (orthonormal rotation, last row 0 0 0 1), "
+            raise InputError(f"{name}: expected a rigid transform (orthonormal rotation, last row 0 0 0 1), "
                              f"got {out.tolist()}")
     out.setflags(write=False)
     return out

@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ..errors import InputError, InputTypeError
 from .. import _validate
 from .dh import DhChain, _float_array, _homogeneous, rotation_log
 from .protocol import validate_kinematic
@@ -93,13 +94,13 @@ def planar_two_link_ik(l1: float, l2: float, x: float, y: float, elbow: str = "u
     l1, l2 = _validate.positive_number("l1", l1), _validate.positive_number("l2", l2)
     x, y = _validate.finite_number("x", x), _validate.finite_number("y", y)
     if elbow not in ("up", "down"):
-        raise ValueError(f"elbow: expected 'up' or 'down', got {elbow!r}")
+        raise InputError(f"elbow: expected 'up' or 'down', got {elbow!r}")
     r = float(np.hypot(x, y))
     # 1 - c2 and 1 + c2 as products of differences, which stay accurate near the annulus' edges
     one_minus = (l1 + l2 - r) * (l1 + l2 + r) / (2.0 * l1 * l2)
     one_plus = (r - abs(l1 - l2)) * (r + abs(l1 - l2)) / (2.0 * l1 * l2)
     if min(one_minus, one_plus) < -1e-12:  # beyond the round-off of r for a target computed on an edge
-        raise ValueError(f"(x, y) = ({x:g}, {y:g}): out of reach, its distance {r:g} m from the base "
+        raise InputError(f"(x, y) = ({x:g}, {y:g}): out of reach, its distance {r:g} m from the base "
                          f"is outside the reachable annulus [{abs(l1 - l2):g}, {l1 + l2:g}] m")
     one_minus, one_plus = max(one_minus, 0.0), max(one_plus, 0.0)
     s2 = np.sqrt(one_minus * one_plus) * (1.0 if elbow == "down" else -1.0)
@@ -228,25 +229,25 @@ def _parse_target(target: object, position_only: bool | None) -> tuple[np.ndarra
     """(position (3,), rotation or None, rows in use)."""
     arr = _float_array(target)
     if arr is None:
-        raise TypeError(f"target: expected a 4x4 pose or 2 or 3 coordinates, got {target!r}")
+        raise InputTypeError(f"target: expected a 4x4 pose or 2 or 3 coordinates, got {target!r}")
     if position_only is not None and not isinstance(position_only, (bool, np.bool_)):
-        raise TypeError(f"position_only: expected True, False or None, got {position_only!r}")
+        raise InputTypeError(f"position_only: expected True, False or None, got {position_only!r}")
     if arr.shape == (4, 4):
         pose = _homogeneous("target", arr)
         if position_only:
             return pose[:3, 3].copy(), None, [0, 1, 2]
         return pose[:3, 3].copy(), pose[:3, :3].copy(), [0, 1, 2, 3, 4, 5]
     if arr.shape not in ((2,), (3,)):
-        raise ValueError(f"target: expected a 4x4 pose or 2 or 3 coordinates, got shape {arr.shape}")
+        raise InputError(f"target: expected a 4x4 pose or 2 or 3 coordinates, got shape {arr.shape}")
     _validate.state_vector("target", arr, arr.size)  # finite
     if position_only is False:
-        raise ValueError(f"position_only: False needs a 4x4 pose target, got a position of {arr.size} entries")
+        raise InputError(f"position_only: False needs a 4x4 pose target, got a position of {arr.size} entries")
     return np.concatenate([arr, np.zeros(3 - arr.size)]), None, list(range(arr.size))
 
 
 def _count(name: str, value: object, minimum: int) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise ValueError(f"{name}: expected an integer >= {minimum}, got {value!r}")
+        raise InputError(f"{name}: expected an integer >= {minimum}, got {value!r}")
     return int(value)
 
 
@@ -281,7 +282,7 @@ def _closed_form(problem: _Problem, lengths: tuple[float, float], q0: np.ndarray
                        f"target z = {z:g} m: out of reach, the planar arm moves in the plane z = 0", 0)
     try:
         branches = [planar_two_link_ik(l1, l2, x, y, elbow) for elbow in ("up", "down")]
-    except ValueError as exc:
+    except InputError:
         toward = np.arctan2(y, x)  # stretched, or folded with the longer link toward the target
         q = [toward, 0.0] if np.hypot(x, y) > l1 + l2 else [toward + (0.0 if l1 >= l2 else np.pi), np.pi]
         q = _wrap_near(np.array(q), q0)
@@ -353,7 +354,7 @@ def inverse_kinematics(model: KinematicModel, target: ArrayLike, q0: ArrayLike |
     max_iterations, restarts = _count("max_iterations", max_iterations, 1), _count("restarts", restarts, 0)
     damping = _validate.positive_number("damping", damping)
     if not isinstance(respect_limits, (bool, np.bool_)):
-        raise TypeError(f"respect_limits: expected True or False, got {respect_limits!r}")
+        raise InputTypeError(f"respect_limits: expected True or False, got {respect_limits!r}")
     limits = np.asarray(model.joint_limits, dtype=float) if respect_limits else np.tile([-np.inf, np.inf], (n, 1))
     q_start = _default_start(limits) if q0 is None else _validate.state_vector("q0", q0, n)
     q_start = np.clip(q_start, limits[:, 0], limits[:, 1])

@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Protocol, runtime_checkable
 
 import numpy as np
+from ..errors import InputTypeError
 
 
 @runtime_checkable
@@ -25,7 +26,7 @@ class KinematicModel(Protocol):
 def validate_kinematic(name: str, model: object) -> KinematicModel:
     """Raise ``TypeError`` unless ``model`` meets :class:`KinematicModel`."""
     if not isinstance(model, KinematicModel):
-        raise TypeError(f"{name}: expected a model with n_joints, joint_limits, link_frames and jacobian "
+        raise InputTypeError(f"{name}: expected a model with n_joints, joint_limits, link_frames and jacobian "
                         f"(a DhChain, PlanarArm, PinocchioArm ...), got {type(model).__name__}")
     return model
 

@@ -10,6 +10,7 @@ import re
 
 import control
 import numpy as np
+from ..errors import InputError, InputTypeError
 
 _DEFAULT_STATE = re.compile(r"^x\[\d+\]$")
 
@@ -60,18 +61,18 @@ def siso_plant(name: str, plant: object, *, strictly_proper: bool = False) -> co
     """
     tf = _as_tf(name, plant)
     if tf.ninputs != 1 or tf.noutputs != 1:
-        raise ValueError(f"{name}: expected a SISO system, got {tf.noutputs} outputs and {tf.ninputs} inputs")
+        raise InputError(f"{name}: expected a SISO system, got {tf.noutputs} outputs and {tf.ninputs} inputs")
     if not tf.isctime():
-        raise ValueError(f"{name}: expected a continuous-time system, got sampling time dt = {tf.dt!r}")
+        raise InputError(f"{name}: expected a continuous-time system, got sampling time dt = {tf.dt!r}")
     num, den = _num_den(tf)
     if den.size == 0 or not np.all(np.isfinite(den)) or not np.all(np.isfinite(num)):
-        raise ValueError(f"{name}: expected finite coefficients and a non-zero denominator, got {tf!r}")
+        raise InputError(f"{name}: expected finite coefficients and a non-zero denominator, got {tf!r}")
     text = describe_plant(tf)
     if num.size > den.size:
-        raise ValueError(f"{name}: expected a proper transfer function (numerator degree <= denominator degree), "
+        raise InputError(f"{name}: expected a proper transfer function (numerator degree <= denominator degree), "
                          f"got the non-proper {text} (degree {num.size - 1} over {den.size - 1})")
     if strictly_proper and num.size == den.size and np.any(num != 0):
-        raise ValueError(f"{name}: expected a strictly proper plant (no direct feedthrough), got {text}")
+        raise InputError(f"{name}: expected a strictly proper plant (no direct feedthrough), got {text}")
     return control.tf(num, den)
 
 
@@ -86,8 +87,8 @@ def _as_tf(name: str, plant: object) -> control.TransferFunction:
         if isinstance(plant, (control.StateSpace, str)):
             return control.tf(plant)
     except Exception as exc:  # python-control raises several types for bad input
-        raise TypeError(f"{name}: could not make a transfer function of {plant!r}: {exc}") from exc
-    raise TypeError(f"{name}: expected a control.TransferFunction, control.StateSpace or (num, den), "
+        raise InputTypeError(f"{name}: could not make a transfer function of {plant!r}: {exc}") from exc
+    raise InputTypeError(f"{name}: expected a control.TransferFunction, control.StateSpace or (num, den), "
                     f"got {plant!r} ({type(plant).__name__})")
 
 
@@ -125,5 +126,5 @@ def plant_state_space(plant: object) -> tuple[np.ndarray, np.ndarray, np.ndarray
         names = tuple(f"x{i + 1}" for i in range(sys.nstates))
     A, B, C = (np.asarray(m, dtype=float) for m in (sys.A, sys.B, sys.C))
     if np.any(np.asarray(sys.D, dtype=float) != 0):
-        raise ValueError(f"plant: expected a strictly proper plant (D = 0), got D = {np.asarray(sys.D).tolist()}")
+        raise InputError(f"plant: expected a strictly proper plant (D = 0), got D = {np.asarray(sys.D).tolist()}")
     return A, B[:, 0], C[0], names

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import control
 import numpy as np
 
+from ..errors import InputError
 from .. import _validate
 
 LINK_INERTIA = {"rod": 1.0 / 3.0, "point_mass": 1.0, "none": 0.0}
@@ -82,9 +83,9 @@ class DcMotorJoint:
         for name in ("motor_damping", "link_mass", "link_length", "link_damping"):
             object.__setattr__(self, name, _validate.positive_number(name, getattr(self, name), allow_zero=True))
         if self.link_inertia not in LINK_INERTIA:
-            raise ValueError(f"link_inertia: expected one of {sorted(LINK_INERTIA)}, got {self.link_inertia!r}")
+            raise InputError(f"link_inertia: expected one of {sorted(LINK_INERTIA)}, got {self.link_inertia!r}")
         if self.output not in ("link", "motor"):
-            raise ValueError(f"output: expected 'link' or 'motor', got {self.output!r}")
+            raise InputError(f"output: expected 'link' or 'motor', got {self.output!r}")
 
     @property
     def reduction(self) -> float:
@@ -140,11 +141,11 @@ def transfer_function_plant(num, den) -> control.TransferFunction:
     num = np.trim_zeros(_validate.finite_vector("num", num), "f")
     den = np.trim_zeros(_validate.finite_vector("den", den), "f")
     if len(den) == 0:
-        raise ValueError("den: expected a non-zero polynomial, got all zeros")
+        raise InputError("den: expected a non-zero polynomial, got all zeros")
     if len(num) == 0:
-        raise ValueError("num: expected a non-zero polynomial, got all zeros")
+        raise InputError("num: expected a non-zero polynomial, got all zeros")
     if len(num) > len(den):
-        raise ValueError(f"num: the transfer function is not proper: numerator degree {len(num) - 1} "
+        raise InputError(f"num: the transfer function is not proper: numerator degree {len(num) - 1} "
                          f"exceeds denominator degree {len(den) - 1}")
     return control.tf(num, den, inputs=["V"], outputs=["theta"])
 

@@ -11,6 +11,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from ..errors import InputError, InputTypeError
 from .. import _validate
 
 
@@ -36,7 +37,7 @@ class ArmModel(Protocol):
 def validate_arm(name: str, model: object) -> ArmModel:
     """Raise ``TypeError`` unless ``model`` meets :class:`ArmModel`."""
     if not isinstance(model, ArmModel):
-        raise TypeError(
+        raise InputTypeError(
             f"{name}: expected an arm model with n_joints, mass_matrix, coriolis and gravity, "
             f"got {type(model).__name__}"
         )
@@ -106,14 +107,14 @@ class ScaledArm:
         for field in ("mass_error", "coriolis_error", "gravity_error"):
             value = _validate.finite_number(field, getattr(self, field))
             if value <= -1.0:
-                raise ValueError(f"{field}: expected a relative error > -1, got {value!r}")
+                raise InputError(f"{field}: expected a relative error > -1, got {value!r}")
             object.__setattr__(self, field, value)
         payload = _validate.positive_number("payload", self.payload, allow_zero=True)
         object.__setattr__(self, "payload", payload)
         loaded = self.base
         if payload:
             if not hasattr(self.base, "with_payload"):
-                raise ValueError(f"payload: a payload at the last tip needs a planar arm, not a "
+                raise InputError(f"payload: a payload at the last tip needs a planar arm, not a "
                                  f"{type(self.base).__name__}")
             loaded = self.base.with_payload(payload)
         object.__setattr__(self, "_loaded", loaded)
@@ -123,7 +124,7 @@ class ScaledArm:
             if isinstance(value, (tuple, list, np.ndarray)):
                 arr = _validate.finite_vector(field, value, n)
                 if np.any(arr < 0):
-                    raise ValueError(f"{field}: expected numbers >= 0, got {arr.tolist()}")
+                    raise InputError(f"{field}: expected numbers >= 0, got {arr.tolist()}")
                 object.__setattr__(self, field, tuple(arr.tolist()))
             else:
                 object.__setattr__(self, field, _validate.positive_number(field, value, allow_zero=True))

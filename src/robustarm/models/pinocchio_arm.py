@@ -27,6 +27,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ..errors import InputError, InputTypeError
 from .. import _validate
 from . import robots
 
@@ -82,7 +83,7 @@ class PinocchioArm:
     def __post_init__(self) -> None:
         pin = robots.pinocchio_module()
         if not isinstance(self.model, pin.Model):
-            raise TypeError(f"model: expected a pinocchio.Model, got {type(self.model).__name__}")
+            raise InputTypeError(f"model: expected a pinocchio.Model, got {type(self.model).__name__}")
         model = pin.Model(self.model)
         robots.check_joints(model, "model")
         object.__setattr__(self, "model", model)
@@ -94,16 +95,16 @@ class PinocchioArm:
             for joint in model.names[1:]:
                 frame = model.getFrameId(joint, pin.FrameType.JOINT)
                 if frame >= len(model.frames):
-                    raise ValueError(f"model: joint {joint!r} has no JOINT frame (model.addJointFrame); "
+                    raise InputError(f"model: joint {joint!r} has no JOINT frame (model.addJointFrame); "
                                      "add one or pass link_frame_names")
                 joint_ids.append(frame)
             frame_ids = (0, *joint_ids, ee_id)
         else:
             if isinstance(self.link_frame_names, str):
-                raise TypeError(f"link_frame_names: expected a sequence of frame names, got {self.link_frame_names!r}")
+                raise InputTypeError(f"link_frame_names: expected a sequence of frame names, got {self.link_frame_names!r}")
             names = tuple(self.link_frame_names)
             if len(names) != model.nv + 2:
-                raise ValueError(f"link_frame_names: expected {model.nv + 2} names (base, one per joint, "
+                raise InputError(f"link_frame_names: expected {model.nv + 2} names (base, one per joint, "
                                  f"end effector), got {len(names)}")
             frame_ids = tuple(_frame_id(f"link_frame_names[{k}]", model, name) for k, name in enumerate(names))
         object.__setattr__(self, "end_effector", ee)
@@ -154,11 +155,11 @@ class PinocchioArm:
         except FileNotFoundError:
             raise FileNotFoundError(2, "URDF file not found", path) from None
         except IsADirectoryError:
-            raise ValueError(f"{path}: a directory, not a URDF file") from None
+            raise InputError(f"{path}: a directory, not a URDF file") from None
         except OSError as exc:
-            raise ValueError(f"{path}: cannot read the URDF file ({exc.strerror})") from None
+            raise InputError(f"{path}: cannot read the URDF file ({exc.strerror})") from None
         except UnicodeDecodeError as exc:
-            raise ValueError(f"{path}: not a text (UTF-8) URDF file ({exc})") from None
+            raise InputError(f"{path}: not a text (UTF-8) URDF file ({exc})") from None
         import hashlib
 
         return cls._from_urdf_text(text, path, end_effector, gravity, locked_joints,
@@ -168,7 +169,7 @@ class PinocchioArm:
     def _from_urdf_text(cls, text: str, label: str, end_effector, gravity, locked_joints,
                         sha256: str | None = None) -> PinocchioArm:
         if isinstance(locked_joints, str):
-            raise TypeError(f"locked_joints: expected a sequence of joint names, got the string {locked_joints!r}")
+            raise InputTypeError(f"locked_joints: expected a sequence of joint names, got the string {locked_joints!r}")
         locked = tuple(locked_joints)
         model = robots.build_urdf_model(text, label, gravity, locked)
         arm = cls(model, end_effector)
@@ -201,7 +202,7 @@ class PinocchioArm:
         values = _validate.finite_vector("armature", armature, self.n_joints)
         for i, value in enumerate(values.tolist()):
             if value < 0:
-                raise ValueError(f"armature[{i}]: expected a rotor inertia >= 0, got {value!r}")
+                raise InputError(f"armature[{i}]: expected a rotor inertia >= 0, got {value!r}")
         model = self.model.copy()
         model.armature = values
         arm = PinocchioArm(model, self.end_effector, self.link_frame_names)
@@ -388,7 +389,7 @@ def _rebuild(kind: str, options: dict) -> PinocchioArm:
                                        options["locked_joints"])
     if kind == "armature":
         return _rebuild(*options["base"]).with_armature(options["values"])
-    raise ValueError(f"source: expected 'dh', 'urdf', 'robot' or 'armature', got {kind!r}")
+    raise InputError(f"source: expected 'dh', 'urdf', 'robot' or 'armature', got {kind!r}")
 
 
 def _default_end_effector(pin, model) -> str:
@@ -403,5 +404,5 @@ def _frame_id(name: str, model, frame: object) -> int:
     if not isinstance(frame, str) or not model.existFrame(frame):
         names = [f.name for f in model.frames]
         shown = names if len(names) <= 40 else names[:20] + ["..."] + names[-20:]
-        raise ValueError(f"{name}: expected the name of a frame of the model (one of {shown}), got {frame!r}")
+        raise InputError(f"{name}: expected the name of a frame of the model (one of {shown}), got {frame!r}")
     return model.getFrameId(frame)

@@ -32,6 +32,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from ..errors import InputError, InputTypeError
 from .. import _validate
 from .manipulator import ScaledArm
 from .planar import STANDARD_GRAVITY, PlanarArm
@@ -99,7 +100,7 @@ class PlanarRegressor:
     def parameters(self) -> np.ndarray:
         """The true tip masses, kg."""
         if self.masses is None:
-            raise ValueError("masses: this PlanarRegressor was built without true masses, got None")
+            raise InputError("masses: this PlanarRegressor was built without true masses, got None")
         return np.asarray(self.masses, dtype=float)
 
     def tip_jacobians(self, q: np.ndarray, qdot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -145,7 +146,7 @@ class RegressorView:
 
     def __post_init__(self) -> None:
         if not _has_regressor(self.model):
-            raise TypeError(f"model: expected a model with parameters() and regressor(q, qdot, v, a), "
+            raise InputTypeError(f"model: expected a model with parameters() and regressor(q, qdot, v, a), "
                             f"got {type(self.model).__name__}")
         _validate.positive_number("scale", self.scale)
 
@@ -214,5 +215,5 @@ def regressor_model(model: object) -> RegressorModel:
         if math.isclose(em, eg, rel_tol=1e-12, abs_tol=1e-15):
             return RegressorView(base, factor)
         return base
-    raise TypeError(f"model: expected a PlanarArm, SeedTwoLinkArm, ScaledArm of one, or a model with "
+    raise InputTypeError(f"model: expected a PlanarArm, SeedTwoLinkArm, ScaledArm of one, or a model with "
                     f"parameters() and regressor(q, qdot, v, a), got {type(model).__name__}")

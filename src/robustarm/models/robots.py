@@ -27,6 +27,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..errors import InputError, InputTypeError
 from .. import _validate
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -149,13 +150,13 @@ def build_dh_model(chain: DhChain, gravity=DEFAULT_GRAVITY, end_effector: str = 
     from ..kinematics.dh import DhChain, rot_x, rot_z, translation
 
     if not isinstance(chain, DhChain):
-        raise TypeError(f"chain: expected a DhChain, got {type(chain).__name__}")
+        raise InputTypeError(f"chain: expected a DhChain, got {type(chain).__name__}")
     if not isinstance(end_effector, str) or not end_effector:
-        raise TypeError(f"end_effector: expected a non-empty frame name, got {end_effector!r}")
+        raise InputTypeError(f"end_effector: expected a non-empty frame name, got {end_effector!r}")
     n = chain.n_joints
     reserved = {f"joint_{i}" for i in range(1, n + 1)} | {f"dh_frame_{i}" for i in range(n + 1)} | {"universe"}
     if end_effector in reserved:
-        raise ValueError(f"end_effector: expected a name other than the joints' and DH frames' "
+        raise InputError(f"end_effector: expected a name other than the joints' and DH frames' "
                          f"(joint_i, dh_frame_i, universe), got {end_effector!r}")
     pin = pinocchio_module()
     model = pin.Model()
@@ -211,11 +212,11 @@ def build_urdf_model(text: str, label: str, gravity=None, locked_joints=()):
     make them revolute with limits.
     """
     if not isinstance(text, str):
-        raise TypeError(f"urdf: expected the URDF text as str, got {type(text).__name__}")
+        raise InputTypeError(f"urdf: expected the URDF text as str, got {type(text).__name__}")
     try:
         ElementTree.fromstring(text)
     except ElementTree.ParseError as exc:
-        raise ValueError(f"{label}: not a well-formed XML file ({exc})") from None
+        raise InputError(f"{label}: not a well-formed XML file ({exc})") from None
     pin = pinocchio_module()
     said: list[str] = []
     try:
@@ -223,7 +224,7 @@ def build_urdf_model(text: str, label: str, gravity=None, locked_joints=()):
             model = pin.buildModelFromXML(text)
     except (ValueError, RuntimeError) as exc:
         detail = _parser_errors(said) or str(exc)
-        raise ValueError(f"{label}: Pinocchio could not read it as a URDF model ({detail})") from None
+        raise InputError(f"{label}: Pinocchio could not read it as a URDF model ({detail})") from None
     if said:  # warnings of a file that did parse: pass them on, once, as Python warnings
         warnings.warn(f"{label}: the URDF parser said: {_parser_errors(said)}", UserWarning, stacklevel=3)
     model = lock_joints(model, locked_joints, label)
@@ -236,7 +237,7 @@ def build_urdf_model(text: str, label: str, gravity=None, locked_joints=()):
 def lock_joints(model, names, label: str):
     """``model`` with the joints ``names`` (a sequence of joint names) locked at Pinocchio's neutral configuration."""
     if isinstance(names, str):
-        raise TypeError(f"locked_joints: expected a sequence of joint names, got the string {names!r}")
+        raise InputTypeError(f"locked_joints: expected a sequence of joint names, got the string {names!r}")
     names = tuple(names)
     if not names:
         return model
@@ -244,7 +245,7 @@ def lock_joints(model, names, label: str):
     ids = []
     for name in names:
         if not isinstance(name, str) or not model.existJointName(name):
-            raise ValueError(f"locked_joints: expected joint names of {label} (one of "
+            raise InputError(f"locked_joints: expected joint names of {label} (one of "
                              f"{list(model.names)[1:]}), got {name!r}")
         ids.append(model.getJointId(name))
     return pin.buildReducedModel(model, ids, pin.neutral(model))
@@ -253,11 +254,11 @@ def lock_joints(model, names, label: str):
 def check_joints(model, label: str) -> None:
     """Raise ValueError unless every joint of ``model`` has as many coordinates as velocities."""
     if model.nv == 0:
-        raise ValueError(f"{label}: expected at least one moving joint, got none")
+        raise InputError(f"{label}: expected at least one moving joint, got none")
     for joint_id in range(1, model.njoints):
         joint = model.joints[joint_id]
         if joint.nq != joint.nv:
-            raise ValueError(
+            raise InputError(
                 f"{label}: joint {model.names[joint_id]!r} ({joint.shortname()}) has {joint.nq} configuration "
                 f"coordinates but {joint.nv} velocities; continuous, spherical and floating joints are not "
                 "supported: lock it (locked_joints=) or make it a revolute joint with limits"
@@ -284,7 +285,7 @@ def load_robot(name: str, gravity=None, locked_joints=None):
     reads the meshes); later calls, and unpickling, take milliseconds.
     """
     if not isinstance(name, str) or name not in ROBOTS:
-        raise ValueError(f"name: expected one of {sorted(ROBOTS)}, got {name!r}")
+        raise InputError(f"name: expected one of {sorted(ROBOTS)}, got {name!r}")
     spec = ROBOTS[name]
     pin = pinocchio_module()
     loaded, urdf_path = _loaded_robot(name)

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.optimize
 
+from ..errors import InputError, InputTypeError
 from .. import _validate
 from ..analysis.step_metrics import StepMetrics, step_metrics
 from ..control.pid import PidController
@@ -96,13 +97,13 @@ def _with_gains(controller: PidController, values: dict[str, float]) -> PidContr
 def _check_arguments(plant: object, controller: object, reference: object, t_final: object,
                      max_evaluations: object) -> tuple[float, float]:
     if not isinstance(controller, PidController):
-        raise TypeError(f"controller: expected a PidController, got {controller!r} ({type(controller).__name__})")
+        raise InputTypeError(f"controller: expected a PidController, got {controller!r} ({type(controller).__name__})")
     r = _validate.finite_number("reference", reference)
     if r == 0:
-        raise ValueError("reference: expected a non-zero step height, got 0.0")
+        raise InputError("reference: expected a non-zero step height, got 0.0")
     t_final = _validate.positive_number("t_final", t_final)
     if isinstance(max_evaluations, bool) or not isinstance(max_evaluations, int) or max_evaluations < 4:
-        raise ValueError(f"max_evaluations: expected an integer >= 4, got {max_evaluations!r}")
+        raise InputError(f"max_evaluations: expected an integer >= 4, got {max_evaluations!r}")
     plant_state_space(plant)  # validate once, with the plant's own message
     return r, t_final
 

@@ -17,6 +17,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 from scipy.interpolate import make_interp_spline
 
+from ..errors import InputError, InputTypeError
 from .. import _validate
 from ..kinematics.ik import rotation_log
 from .joint import QuinticReference, _shape, _times, quintic_time_law
@@ -41,7 +42,7 @@ class TaskPath(Protocol):
 def _point(name: str, value: object, length: int | None = None) -> np.ndarray:
     arr = _validate.finite_vector(name, value, length)
     if arr.size not in (2, 3):
-        raise ValueError(f"{name}: expected 2 (planar x, y) or 3 (x, y, z) coordinates, got {arr.size}")
+        raise InputError(f"{name}: expected 2 (planar x, y) or 3 (x, y, z) coordinates, got {arr.size}")
     return arr
 
 
@@ -143,14 +144,14 @@ class CirclePath:
         object.__setattr__(self, "start_angle", _validate.finite_number("start_angle", self.start_angle))
         turns = _validate.finite_number("turns", self.turns)
         if turns == 0.0:
-            raise ValueError("turns: expected a non-zero number of turns, got 0.0")
+            raise InputError("turns: expected a non-zero number of turns, got 0.0")
         object.__setattr__(self, "turns", turns)
         object.__setattr__(self, "t_start", _validate.finite_number("t_start", self.t_start))
         if self.profile not in PROFILES:
-            raise ValueError(f"profile: expected one of {list(PROFILES)}, got {self.profile!r}")
+            raise InputError(f"profile: expected one of {list(PROFILES)}, got {self.profile!r}")
         if center.size == 2:
             if self.normal is not None and tuple(self.normal) != (0.0, 0.0, 1.0):
-                raise ValueError(f"normal: a 2-D circle lies in the x-y plane, expected None or (0, 0, 1), "
+                raise InputError(f"normal: a 2-D circle lies in the x-y plane, expected None or (0, 0, 1), "
                                  f"got {self.normal!r}")
             object.__setattr__(self, "normal", None)
             basis = np.eye(2)
@@ -158,7 +159,7 @@ class CirclePath:
             normal = _validate.finite_vector("normal", (0.0, 0.0, 1.0) if self.normal is None else self.normal, 3)
             size = float(np.linalg.norm(normal))
             if size == 0.0:
-                raise ValueError(f"normal: expected a non-zero vector, got {normal.tolist()}")
+                raise InputError(f"normal: expected a non-zero vector, got {normal.tolist()}")
             normal = normal / size
             along = np.array([1.0, 0.0, 0.0]) if abs(normal[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
             e1 = along - (along @ normal) * normal
@@ -181,7 +182,7 @@ class CirclePath:
         unit = cls(tuple(center.tolist()), 1.0, **options)
         e1, e2 = unit.plane_basis
         if radius == 0.0 or abs(np.linalg.norm([offset @ e1, offset @ e2]) - radius) > 1e-9 * radius:
-            raise ValueError(f"start: expected a point off the center in the circle's plane, got "
+            raise InputError(f"start: expected a point off the center in the circle's plane, got "
                              f"{(center + offset).tolist()} for center {center.tolist()} and normal {unit.normal}")
         options["start_angle"] = float(np.arctan2(offset @ e2, offset @ e1))
         return cls(tuple(center.tolist()), radius, **options)
@@ -252,19 +253,19 @@ class ViaPointPath:
 
     def __post_init__(self) -> None:
         if isinstance(self.points, (str, bytes)):
-            raise TypeError(f"points: expected a list of 2-D or 3-D points, got {self.points!r}")
+            raise InputTypeError(f"points: expected a list of 2-D or 3-D points, got {self.points!r}")
         rows = [_point(f"points[{i}]", p) for i, p in enumerate(self.points)]
         if len(rows) < 2:
-            raise ValueError(f"points: expected at least 2 via points, got {len(rows)}")
+            raise InputError(f"points: expected at least 2 via points, got {len(rows)}")
         d = rows[0].size
         for i, row in enumerate(rows):
             if row.size != d:
-                raise ValueError(f"points[{i}]: expected {d} coordinates like points[0], got {row.size}")
+                raise InputError(f"points[{i}]: expected {d} coordinates like points[0], got {row.size}")
         times = _validate.finite_vector("times", self.times, len(rows))
         if np.any(np.diff(times) <= 0):
-            raise ValueError(f"times: expected strictly increasing times, got {times.tolist()}")
+            raise InputError(f"times: expected strictly increasing times, got {times.tolist()}")
         if self.profile not in VIA_PROFILES:
-            raise ValueError(f"profile: expected one of {list(VIA_PROFILES)}, got {self.profile!r}")
+            raise InputError(f"profile: expected one of {list(VIA_PROFILES)}, got {self.profile!r}")
         object.__setattr__(self, "points", tuple(tuple(r.tolist()) for r in rows))
         object.__setattr__(self, "times", tuple(times.tolist()))
         spline = None

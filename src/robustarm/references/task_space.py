@@ -50,6 +50,7 @@ from numpy.polynomial.polynomial import polyval
 from scipy.interpolate import PPoly
 from scipy.optimize import brentq
 
+from ..errors import InputError, InputTypeError
 from .. import _validate
 from ..kinematics import validate_kinematic
 from ..kinematics.ik import inverse_kinematics
@@ -164,13 +165,13 @@ class TaskSpaceReference:
     def __post_init__(self) -> None:
         model = validate_kinematic("model", self.model)
         if not isinstance(self.path, TaskPath):
-            raise TypeError(f"path: expected a task-space path with dimension, t_start, t_end and evaluate "
+            raise InputTypeError(f"path: expected a task-space path with dimension, t_start, t_end and evaluate "
                             f"(LinePath, CirclePath, ViaPointPath), got {type(self.path).__name__}")
         n = int(model.n_joints)
         q0 = _validate.state_vector("q0", self.q0, n)
         object.__setattr__(self, "q0", tuple(q0.tolist()))
         if self.orientation not in ORIENTATIONS:
-            raise ValueError(f"orientation: expected None or 'hold', got {self.orientation!r}")
+            raise InputError(f"orientation: expected None or 'hold', got {self.orientation!r}")
         for key in ("samples_per_second", "tolerance"):
             object.__setattr__(self, key, _validate.positive_number(key, getattr(self, key)))
         object.__setattr__(self, "singularity_threshold",
@@ -179,12 +180,12 @@ class TaskSpaceReference:
         dimension = int(self.path.dimension)
         task = _Task(model, dimension, q0, self.orientation == "hold")
         if len(task.rows) > n:
-            raise ValueError(f"model: the task has {len(task.rows)} coordinates (a {dimension}-D path"
+            raise InputError(f"model: the task has {len(task.rows)} coordinates (a {dimension}-D path"
                              f"{' with the orientation held' if task.hold else ''}), more than the model's "
                              f"{n} joints{'; use a 2-D path for a planar arm' if dimension == 3 else ''}")
         t0, t1 = float(self.path.t_start), float(self.path.t_end)
         if not t1 > t0:
-            raise ValueError(f"path: expected t_end > t_start, got [{t0:g}, {t1:g}]")
+            raise InputError(f"path: expected t_end > t_start, got [{t0:g}, {t1:g}]")
         builder = _Builder(model, self.path, task, self)
         self._store(builder.run(q0, t0, t1))
         object.__setattr__(self, "max_midpoint_error", builder.max_error)

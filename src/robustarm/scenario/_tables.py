@@ -8,8 +8,7 @@ from typing import Any
 import numpy as np
 
 
-class ScenarioError(ValueError):
-    """A scenario file that cannot be used; the message names the key."""
+from ..errors import InputError, ScenarioError  # noqa: F401 (ScenarioError re-exported)
 
 
 class Table:
@@ -48,7 +47,7 @@ class Table:
         """
         try:
             return factory(**kwargs)
-        except (ValueError, TypeError) as exc:
+        except InputError as exc:  # bad values only: an internal error stays one
             text = str(exc)
             for argument, key in (rename or {}).items():
                 if text.startswith(argument):

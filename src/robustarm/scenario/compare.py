@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import InputError
 from ..control.tuning import CONTROLLER_NAMES
 from ._tables import NUMBER, Table
 
@@ -42,29 +43,29 @@ class CompareSettings:
     def __post_init__(self) -> None:
         names = tuple(self.controllers)
         if not names:
-            raise ValueError("controllers: expected at least one controller name, got none")
+            raise InputError("controllers: expected at least one controller name, got none")
         for name in names:
             if name not in CONTROLLERS:
-                raise ValueError(f"controllers: unknown controller {name!r}; expected some of {list(CONTROLLERS)}")
+                raise InputError(f"controllers: unknown controller {name!r}; expected some of {list(CONTROLLERS)}")
         if len(set(names)) != len(names):
-            raise ValueError(f"controllers: expected each name once, got {list(names)}")
+            raise InputError(f"controllers: expected each name once, got {list(names)}")
         object.__setattr__(self, "controllers", names)
         sweep = []
         for i, row in enumerate(self.sweep):
             values = np.asarray(row, dtype=float) if not isinstance(row, (str, bytes)) else np.zeros(0)
             if values.shape != (3,) or not np.all(np.isfinite(values)) or np.any(values <= -1):
-                raise ValueError(f"sweep[{i}]: expected [mass, coriolis, gravity] relative errors, each > -1, "
+                raise InputError(f"sweep[{i}]: expected [mass, coriolis, gravity] relative errors, each > -1, "
                                  f"got {row!r}")
             sweep.append(tuple(values.tolist()))
         if not sweep:
-            raise ValueError("sweep: expected at least one [mass, coriolis, gravity] row, got none")
+            raise InputError("sweep: expected at least one [mass, coriolis, gravity] row, got none")
         object.__setattr__(self, "sweep", tuple(sweep))
         for key in ("boundary_layer", "adaptation_gain"):
             value = getattr(self, key)
             if value is None:
                 continue
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value) or value <= 0:
-                raise ValueError(f"{key}: expected a number > 0, got {value!r}")
+                raise InputError(f"{key}: expected a number > 0, got {value!r}")
             object.__setattr__(self, key, float(value))
 
 

@@ -10,6 +10,7 @@ import control
 import numpy as np
 
 from .. import _validate
+from ..errors import InputError
 from ..models.dc_motor import DcMotorJoint, LINK_INERTIA, transfer_function_plant
 from ._tables import NUMBER, ScenarioError, Table, vector
 
@@ -123,7 +124,7 @@ def _pid(table: Table) -> PidSettings:
     try:
         n_filter = _validate.positive_number("derivative_filter", table.get("derivative_filter", 100.0))
         limit = None if limit is None else _validate.positive_number("output_limit", limit)
-    except (TypeError, ValueError) as exc:
+    except InputError as exc:
         raise ScenarioError(f"{table.source}: [{table.name}] {exc}") from None
     return PidSettings(tuning=tuning, derivative_filter=n_filter, output_limit=limit, anti_windup=anti_windup,
                        derivative_on=derivative_on, adjust=table.get("adjust", False, kind=bool), gains=gains)
@@ -166,7 +167,7 @@ def _noise(table: Table, order: int) -> NoiseSettings:
     try:
         amplitude = _validate.positive_number("amplitude", table.get("amplitude"))
         omega = _validate.positive_number("omega", table.get("omega"))
-    except (TypeError, ValueError) as exc:
+    except InputError as exc:
         raise ScenarioError(f"{table.source}: [{table.name}] {exc}") from None
     table.finish()
     return NoiseSettings(F=tuple(F.tolist()), amplitude=amplitude, omega=omega, model=model, gain=gain)
@@ -203,7 +204,7 @@ def parse_joint_scenario(data: Mapping[str, Any], *, source: str = "<scenario>")
         output_dt = _validate.positive_number("output_dt", sim.get("output_dt", 0.01 if t_final >= 0.5 else t_final / 200))
         rtol = _validate.number_in("rtol", sim.get("rtol", 1e-8), 0.0, 1.0)
         atol = _validate.positive_number("atol", sim.get("atol", 1e-10))
-    except (TypeError, ValueError) as exc:
+    except InputError as exc:
         raise ScenarioError(f"{source}: [simulation] {exc}") from None
     if output_dt > t_final:
         raise sim.error(f"expected a number <= t_final = {t_final:g}, got {output_dt!r}", "output_dt")

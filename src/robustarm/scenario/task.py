@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import InputError
 from ._tables import NUMBER, ScenarioError, Table, vector
 
 TASK_TYPES = ("line", "circle", "via_points")
@@ -102,5 +103,5 @@ def task_reference(table: Table, model, q0: np.ndarray):
         return TaskSpaceReference(model, path, q0, orientation=orientation, samples_per_second=rate)
     except PathError as exc:
         raise ScenarioError(f"{table.source}: [reference] {exc}") from None
-    except (ValueError, TypeError) as exc:
+    except InputError as exc:
         raise table.error(str(exc)) from None

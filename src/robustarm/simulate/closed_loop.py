@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.integrate
 
+from ..errors import InputError
 from .. import _validate
 from ..errors import Status
 from ..control.computed_torque import ControlLaw, StatefulControlLaw
@@ -110,21 +111,21 @@ class SimulationOptions:
         t_final = _validate.positive_number("t_final", self.t_final)
         dt = _validate.positive_number("output_dt", self.output_dt)
         if dt > t_final:
-            raise ValueError(f"output_dt: expected a number <= t_final = {t_final:g}, got {dt!r}")
+            raise InputError(f"output_dt: expected a number <= t_final = {t_final:g}, got {dt!r}")
         _validate.number_in("rtol", self.rtol, 0.0, 1.0)
         _validate.positive_number("atol", self.atol)
         if self.method not in METHODS:
-            raise ValueError(f"method: expected one of {sorted(METHODS)}, got {self.method!r}")
+            raise InputError(f"method: expected one of {sorted(METHODS)}, got {self.method!r}")
         if self.torque_limit is not None:
             object.__setattr__(self, "torque_limit",
                                tuple(_validate.positive_vector("torque_limit", self.torque_limit).tolist()))
         _validate.positive_number("divergence_bound", self.divergence_bound)
         if isinstance(self.max_rhs_evaluations, bool) or not isinstance(self.max_rhs_evaluations, int) \
                 or self.max_rhs_evaluations < 1:
-            raise ValueError(f"max_rhs_evaluations: expected an integer >= 1, got {self.max_rhs_evaluations!r}")
+            raise InputError(f"max_rhs_evaluations: expected an integer >= 1, got {self.max_rhs_evaluations!r}")
         period = _validate.positive_number("control_period", self.control_period, allow_zero=True)
         if period > t_final:
-            raise ValueError(f"control_period: expected a number <= t_final = {t_final:g} (0 for a continuous law), "
+            raise InputError(f"control_period: expected a number <= t_final = {t_final:g} (0 for a continuous law), "
                              f"got {period!r}")
         object.__setattr__(self, "control_period", period)
         for name in ("noise_q", "noise_qdot"):
@@ -132,17 +133,17 @@ class SimulationOptions:
             if isinstance(value, (tuple, list, np.ndarray)):
                 arr = _validate.finite_vector(name, value)
                 if np.any(arr < 0):
-                    raise ValueError(f"{name}: expected standard deviations >= 0, got {arr.tolist()}")
+                    raise InputError(f"{name}: expected standard deviations >= 0, got {arr.tolist()}")
                 object.__setattr__(self, name, tuple(arr.tolist()))
             else:
                 object.__setattr__(self, name, _validate.positive_number(name, value, allow_zero=True))
         if period == 0 and (np.any(np.asarray(self.noise_q) > 0) or np.any(np.asarray(self.noise_qdot) > 0)):
-            raise ValueError("noise_q/noise_qdot: measurement noise is sampled at the controller instants; "
+            raise InputError("noise_q/noise_qdot: measurement noise is sampled at the controller instants; "
                              "set control_period > 0")
         for name in ("noise_seed", "noise_stream"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
-                raise ValueError(f"{name}: expected an integer >= 0, got {value!r}")
+                raise InputError(f"{name}: expected an integer >= 0, got {value!r}")
 
     @property
     def sampled(self) -> bool:
@@ -217,7 +218,7 @@ class _Stop(Exception):
 
 def _check_n(name: str, obj, n: int) -> None:
     if obj.n_joints != n:
-        raise ValueError(f"{name}: expected {n} joints (the plant's), got {obj.n_joints}")
+        raise InputError(f"{name}: expected {n} joints (the plant's), got {obj.n_joints}")
 
 
 class _ClosedLoop:
@@ -333,15 +334,15 @@ def simulate(plant: ArmModel, law: ControlLaw, reference: Reference, q0, qdot0,
     q0 = _validate.state_vector("q0", q0, n)
     qdot0 = _validate.state_vector("qdot0", qdot0, n)
     if options.torque_limit is not None and len(options.torque_limit) != n:
-        raise ValueError(f"torque_limit: expected {n} entries, got {len(options.torque_limit)}")
+        raise InputError(f"torque_limit: expected {n} entries, got {len(options.torque_limit)}")
     for name in ("noise_q", "noise_qdot"):
         value = getattr(options, name)
         if isinstance(value, tuple) and len(value) != n:
-            raise ValueError(f"{name}: expected one number or {n} entries (one per joint), got {len(value)}")
+            raise InputError(f"{name}: expected one number or {n} entries (one per joint), got {len(value)}")
     stateful = isinstance(law, StatefulControlLaw)
     z0 = np.asarray(law.initial_state(), dtype=float).reshape(-1) if stateful else np.zeros(0)
     if stateful and z0.shape != (law.n_states,):
-        raise ValueError(f"law: initial_state() has {z0.size} entries, expected n_states = {law.n_states}")
+        raise InputError(f"law: initial_state() has {z0.size} entries, expected n_states = {law.n_states}")
 
     loop = _ClosedLoop(plant, law, reference, options, n, z0)
     t_out = options.output_times()

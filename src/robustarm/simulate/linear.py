@@ -10,6 +10,7 @@ from __future__ import annotations
 import control
 import numpy as np
 
+from ..errors import InputError
 from .. import _validate
 from .siso import SisoResult
 
@@ -53,7 +54,7 @@ def closed_loop_matrices(A, B, C, K, *, integral: bool, feedforward: float, F=No
         u_n = -Kx @ F
         x_n = np.zeros((size, 1))
     else:
-        raise ValueError(f"noise_model: expected one of {list(NOISE_MODELS)}, got {noise_model!r}")
+        raise InputError(f"noise_model: expected one of {list(NOISE_MODELS)}, got {noise_model!r}")
     Acl = Aa - Ba @ Ka
     Bcl = np.hstack([(Er if integral else np.zeros((size, 1))) + Ba @ u_r, x_n + Ba @ u_n])
     Ccl = np.vstack([Cy, -Ka, np.eye(size)])

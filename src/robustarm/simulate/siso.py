@@ -15,6 +15,7 @@ import control
 import numpy as np
 import scipy.integrate
 
+from ..errors import InputError, InputTypeError
 from .. import _validate
 from ..control.pid import PidController
 from ..lti.siso import plant_state_space
@@ -102,7 +103,7 @@ def simulate_pid_loop(plant: object, controller: PidController, reference: float
         samples computed before it stopped.
     """
     if not isinstance(controller, PidController):
-        raise TypeError(f"controller: expected a PidController, got {controller!r} ({type(controller).__name__})")
+        raise InputTypeError(f"controller: expected a PidController, got {controller!r} ({type(controller).__name__})")
     r = _validate.finite_number("reference", reference)
     t_out = _output_times(t_final, output_dt)
     _check_solver(rtol, atol, method, max_rhs_evaluations)
@@ -139,16 +140,16 @@ def _check_solver(rtol: float, atol: float, method: str, max_rhs_evaluations: in
     _validate.number_in("rtol", rtol, 0.0, 1.0)
     _validate.positive_number("atol", atol)
     if method not in STIFF_METHODS:
-        raise ValueError(f"method: expected one of {list(STIFF_METHODS)}, got {method!r}")
+        raise InputError(f"method: expected one of {list(STIFF_METHODS)}, got {method!r}")
     if isinstance(max_rhs_evaluations, bool) or not isinstance(max_rhs_evaluations, int) or max_rhs_evaluations < 1:
-        raise ValueError(f"max_rhs_evaluations: expected an integer >= 1, got {max_rhs_evaluations!r}")
+        raise InputError(f"max_rhs_evaluations: expected an integer >= 1, got {max_rhs_evaluations!r}")
 
 
 def _output_times(t_final: float, output_dt: float) -> np.ndarray:
     t_final = _validate.positive_number("t_final", t_final)
     dt = _validate.positive_number("output_dt", output_dt)
     if dt > t_final:
-        raise ValueError(f"output_dt: expected a number <= t_final = {t_final:g}, got {dt!r}")
+        raise InputError(f"output_dt: expected a number <= t_final = {t_final:g}, got {dt!r}")
     return np.arange(int(np.floor(t_final / dt + 1e-9)) + 1) * dt
 
 

@@ -35,6 +35,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import threadpoolctl
 
+from ..errors import InputError
 from ..scenario import Scenario, ScenarioError, parse_scenario, read_toml
 from ..errors import InputError
 from ..scenario.campaign import PARAMETERS, CampaignSpec, parse_campaign
@@ -86,7 +87,7 @@ def sample_parameters(spec: CampaignSpec, samples: int, seed: int) -> dict[str, 
 
 def _check_int(name: str, value: object, minimum: int) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise ValueError(f"{name}: expected an integer >= {minimum}, got {value!r}")
+        raise InputError(f"{name}: expected an integer >= {minimum}, got {value!r}")
     return int(value)
 
 
@@ -212,21 +213,21 @@ def _prepare(out_dir: Path, manifest: dict, resume: bool) -> None:
     """Create DIR and its manifest, or check the manifest of the campaign resumed."""
     manifest_path = out_dir / "campaign.json"
     if out_dir.exists() and not out_dir.is_dir():
-        raise ValueError(f"{out_dir}: --out: not a directory")
+        raise InputError(f"{out_dir}: --out: not a directory")
     if out_dir.exists() and any(out_dir.iterdir()):
         if not resume:
-            raise ValueError(f"{out_dir}: --out: directory is not empty (an earlier campaign?); "
+            raise InputError(f"{out_dir}: --out: directory is not empty (an earlier campaign?); "
                              f"pass --resume to continue it or choose another DIR")
         if not manifest_path.exists():
-            raise ValueError(f"{out_dir}: --resume: no campaign.json here, so not a campaign directory; "
+            raise InputError(f"{out_dir}: --resume: no campaign.json here, so not a campaign directory; "
                              f"choose another DIR")
         try:
             old = json.loads(manifest_path.read_text(encoding="utf-8"))
         except (OSError, ValueError) as exc:
-            raise ValueError(f"{manifest_path}: --resume: cannot read the manifest: {exc}") from None
+            raise InputError(f"{manifest_path}: --resume: cannot read the manifest: {exc}") from None
         for key in ("version", "seed", "samples", "chunk_size", "scenario_digest", "simulator", "model"):
             if old.get(key) != manifest[key]:  # "model": a URDF file edited in between has another digest
-                raise ValueError(f"{out_dir}: --resume: a different campaign is stored here ({key} "
+                raise InputError(f"{out_dir}: --resume: a different campaign is stored here ({key} "
                                  f"{old.get(key)!r} there, {manifest[key]!r} now); choose another DIR")
         return
     (out_dir / "chunks").mkdir(parents=True, exist_ok=True)
@@ -276,11 +277,11 @@ def _dask(tasks, address: str):
     try:
         from distributed import Client, as_completed as dask_completed
     except ImportError:
-        raise ValueError("--executor dask://: the 'distributed' package is not installed") from None
+        raise InputError("--executor dask://: the 'distributed' package is not installed") from None
     try:
         client = Client(address, timeout="10s")
     except (OSError, TimeoutError) as exc:
-        raise ValueError(f"--executor dask://: cannot connect to the scheduler at {address}: {exc}") from None
+        raise InputError(f"--executor dask://: cannot connect to the scheduler at {address}: {exc}") from None
     futures: dict = {}
     try:
         for index, args in tasks:
@@ -300,9 +301,9 @@ def _parse_executor(executor: str) -> tuple[str, str | None]:
         hostport = executor[len("dask://"):]
         host, _, port = hostport.rpartition(":")
         if not host or not port.isdigit():
-            raise ValueError(f"--executor: expected dask://HOST:PORT, got {executor!r}")
+            raise InputError(f"--executor: expected dask://HOST:PORT, got {executor!r}")
         return "dask", f"tcp://{hostport}"
-    raise ValueError(f"--executor: expected {EXECUTORS}, got {executor!r}")
+    raise InputError(f"--executor: expected {EXECUTORS}, got {executor!r}")
 
 
 # --- the campaign ---------------------------------------------------------------------
@@ -418,7 +419,7 @@ def run_campaign(scenario_path_or_data: str | os.PathLike | Mapping[str, Any], *
     samples, seed = _check_int("--samples", samples, 1), _check_int("--seed", seed, 0)
     kind, address = _parse_executor(executor)
     if simulator not in (*SIMULATORS, "auto"):
-        raise ValueError(f"simulator: expected one of {sorted(SIMULATORS) + ['auto']}, got {simulator!r}")
+        raise InputError(f"simulator: expected one of {sorted(SIMULATORS) + ['auto']}, got {simulator!r}")
     if isinstance(scenario_path_or_data, Mapping):
         data, source = copy.deepcopy(dict(scenario_path_or_data)), "<scenario>"
     else:

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import InputTypeError
 from ..analysis.metrics import joint_metrics
 from ..analysis.metrics import run_figures as analysis_run_figures
 from ..control import tuning
@@ -186,7 +187,7 @@ def compare_controllers(scenario: Scenario, controllers=None, *, design: PoleClu
         keeps its status and NaN figures.
     """
     if not isinstance(scenario, Scenario):
-        raise TypeError(f"scenario: expected an arm Scenario, got {type(scenario).__name__}")
+        raise InputTypeError(f"scenario: expected an arm Scenario, got {type(scenario).__name__}")
     settings = scenario.compare
     if controllers is not None:  # the same checks as a [compare] table's (empty, repeated, unknown names)
         settings = dataclasses.replace(settings, controllers=tuple(controllers))

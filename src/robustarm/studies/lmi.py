@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import InfeasibleSpec, InputError, NoCertifiedDesign
 from ..analysis.metrics import TrackingMetrics, tracking_metrics
 from ..design.lmi_strip import LmiDesign, LmiStripSpec, design_lmi_strip
 from ..scenario import Scenario
@@ -61,17 +62,21 @@ def optimize_lmi(scenario: Scenario, *, objective: str = "min_peak_torque", torq
 
     Raises
     ------
-    ValueError
-        An infeasible requirement (from the LMI solver), a missing torque
-        limit for ``"max_decay"``, or a limit no LMI design meets.
+    InputError
+        A missing torque limit for ``"max_decay"``.
+    NoCertifiedDesign
+        An infeasible requirement (the LMIs have no solution), or a limit no LMI design meets.
     """
     limit = torque_limit if torque_limit is not None else scenario.options.torque_limit
     limit = None if limit is None else np.broadcast_to(np.asarray(limit, dtype=float), (scenario.n_joints,))
     if objective == "max_decay":
         if limit is None:
-            raise ValueError("torque_limit: the objective 'max_decay' needs a per-joint torque limit")
+            raise InputError("torque_limit: the objective 'max_decay' needs a per-joint torque limit")
         return _max_decay(scenario, limit)
-    design = design_lmi_strip(_spec(scenario, objective, scenario.spec.alpha1))
+    try:
+        design = design_lmi_strip(_spec(scenario, objective, scenario.spec.alpha1))
+    except InfeasibleSpec as exc:
+        raise NoCertifiedDesign(f"no LMI design meets the scenario's requirements: {exc}") from None
     result, metrics = _run(scenario, design)
     return LmiRun(objective, design, result, metrics, None if limit is None else tuple(limit.tolist()))
 
@@ -85,12 +90,12 @@ def _max_decay(scenario: Scenario, limit: np.ndarray) -> LmiRun:
             design = design_lmi_strip(_spec(scenario, "max_decay", alpha1))
             result, metrics = _run(scenario, design)
             ok = result.ok and np.all(np.asarray(metrics.peak_torque) <= limit)
-        except ValueError:
+        except InfeasibleSpec:
             ok = False
         if ok:
             best, low = LmiRun("max_decay", design, result, metrics, tuple(limit.tolist())), alpha1
         elif best is None:
-            raise ValueError(f"no LMI design with alpha1 >= {low:g} keeps the peak torque under "
+            raise NoCertifiedDesign(f"no LMI design with alpha1 >= {low:g} keeps the peak torque under "
                              f"{limit.tolist()} N m")
         else:
             high = alpha1

@@ -31,6 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.optimize
 
+from ..errors import InfeasibleSpec, InputError, NoCertifiedDesign
 from ..design.pole_clustering import PoleClusteringDesign, PoleClusteringSpec, design_pole_clustering
 from ..pipeline.arm import ScenarioRun, run_scenario
 from ..scenario import Scenario
@@ -103,7 +104,7 @@ class _Search:
     def evaluate(self, z: np.ndarray) -> tuple[float, PoleClusteringDesign | None, ScenarioRun | None]:
         try:
             design = design_pole_clustering(self.spec(z))
-        except ValueError:
+        except InfeasibleSpec:  # the candidate breaks (4.15)-(4.19): rejected; anything else is a real error
             return np.inf, None, None
         if not design.certificate.holds:
             return np.inf, design, None
@@ -141,25 +142,26 @@ def optimize_strip(scenario: Scenario, *, objective: str = "min_peak_torque", to
 
     Raises
     ------
-    ValueError
-        Unknown objective, a missing torque limit, or no certified design
-        meeting the requirement.
+    InputError
+        Unknown objective or a missing or bad torque limit.
+    NoCertifiedDesign
+        When no certified design meets the requirement (not bad input: a search that found nothing).
     """
     if objective not in OBJECTIVES:
-        raise ValueError(f"objective: expected one of {list(OBJECTIVES)}, got {objective!r}")
+        raise InputError(f"objective: expected one of {list(OBJECTIVES)}, got {objective!r}")
     limit = torque_limit if torque_limit is not None else scenario.options.torque_limit
     if limit is not None:
         limit = np.broadcast_to(np.asarray(limit, dtype=float), (scenario.n_joints,)).copy()
         if np.any(~np.isfinite(limit)) or np.any(limit <= 0):
-            raise ValueError(f"torque_limit: expected positive numbers, got {limit.tolist()}")
+            raise InputError(f"torque_limit: expected positive numbers, got {limit.tolist()}")
     if objective == "max_decay" and limit is None:
-        raise ValueError("torque_limit: the objective 'max_decay' needs a per-joint torque limit "
+        raise InputError("torque_limit: the objective 'max_decay' needs a per-joint torque limit "
                          "([simulation] torque_limit or --torque-limit)")
     search = _Search(scenario, objective, limit)
     try:
         z0 = search.start()
-    except ValueError as exc:
-        raise ValueError(f"no certified design meets the scenario's requirements: {exc}") from None
+    except InfeasibleSpec as exc:
+        raise NoCertifiedDesign(f"no certified design meets the scenario's requirements: {exc}") from None
     best = {"cost": np.inf, "z": z0}
     count = 0
 
@@ -179,13 +181,13 @@ def optimize_strip(scenario: Scenario, *, objective: str = "min_peak_torque", to
                                      z0 + np.vstack([np.zeros(6), 0.7 * np.eye(6)])})
     value, design, _ = search.evaluate(best["z"])
     if design is None or not np.isfinite(value):
-        raise ValueError(f"no certified design found for {objective}"
+        raise NoCertifiedDesign(f"no certified design found for {objective}"
                          + ("" if limit is None else f" under the torque limit {limit.tolist()} N m"))
     run = run_scenario(dataclasses.replace(scenario, options=dataclasses.replace(scenario.options, torque_limit=None)),
                        design)
     peak = tuple(float(p) for p in run.metrics.peak_torque)
     if limit is not None and objective != "min_peak_torque" and np.any(np.asarray(peak) > limit * (1 + 1e-6)):
-        raise ValueError(f"no certified design found for {objective} under the torque limit {limit.tolist()} N m "
+        raise NoCertifiedDesign(f"no certified design found for {objective} under the torque limit {limit.tolist()} N m "
                          f"(best found peaks at {[round(p, 1) for p in peak]} N m)")
     s = design.spec
     parameters = {"alpha1": s.alpha1, "alpha2": s.alpha2, "delta": s.delta, "epsilon1": design.epsilon1,
