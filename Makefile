@@ -21,6 +21,7 @@ demo: $(STAMP)
 	$(BIN)/robustarm reproduce --out out/
 
 test: $(STAMP)
+	$(BIN)/lint-imports
 	$(BIN)/python -m pytest -q
 
 bench: $(STAMP)

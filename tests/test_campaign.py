@@ -43,7 +43,9 @@ def _data(**campaign) -> dict:
 def reference(tmp_path_factory):
     """The uninterrupted in-process run every other executor and chunking must reproduce."""
     out = tmp_path_factory.mktemp("reference")
-    return run_campaign(_data(), samples=SAMPLES, seed=SEED, executor="serial", out_dir=out)
+    from robustarm.report.campaign_figures import histogram_png
+
+    return run_campaign(_data(), samples=SAMPLES, seed=SEED, executor="serial", out_dir=out, histograms=histogram_png)
 
 
 # --- the scenario file and the [campaign] table -------------------------------------------

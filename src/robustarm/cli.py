@@ -18,7 +18,7 @@ from .pipeline import arm as jobs
 
 from .pipeline import joint as joint_jobs
 from .pipeline.arm import design_summary, run_scenario, trajectory_columns
-from .analysis import verification
+from .studies.verify import verify_scenario
 from .errors import InputError, NoCertifiedDesign, Status
 from .report import figures, io, joint_figures, pictures, verification_figures
 from .report.reproduce import reproduce
@@ -240,11 +240,13 @@ def _cmd_verify(args) -> int:
     if args.delta_w is not None and not (np.isfinite(args.delta_w) and args.delta_w > 0):
         raise InputError(f"--delta-w: expected a number > 0, got {args.delta_w}")
     design = _design(scenario, args.scenario)
-    check = verification.verify_design(design, samples=args.samples, seed=args.seed, progress=_progress)
-    run = _run(scenario, args.scenario, design)
-    use = verification.plant_bound_use(scenario.plant, scenario.nominal, run.result, scenario.reference,
-                                       scenario.spec, delta_w=args.delta_w)
-    summary = check.as_dict() | {"plant_bound_use": use.as_dict()}
+    try:
+        verified = verify_scenario(scenario, samples=args.samples, seed=args.seed, delta_w=args.delta_w,
+                                   design=design, progress=_progress)
+    except InputError as exc:
+        raise InputError(f"{args.scenario}: {exc}") from None
+    check, use = verified.check, verified.bound_use
+    summary = verified.as_dict()
     if args.out is not None:
         with io.atomic_output(args.out) as out:
             out.write_text("verification.json", io.dumps(summary | {"provenance": io.provenance(
@@ -260,7 +262,7 @@ def _cmd_verify(args) -> int:
               f"{check.min_real_part:.6g} .. {check.max_real_part:.6g} (strip {-check.alpha2:g} .. {-check.alpha1:g})")
         print(f"  worst ||T_xw||inf {check.worst_hinf_norm:.6g} (delta = {check.delta:g})")
         print("  real plant: " + use.verdict)
-    return 0 if check.guarantee_confirmed and use.inside_bounds else 1
+    return 0 if verified.confirmed else 1
 
 
 def _cmd_optimize(args) -> int:
@@ -297,10 +299,12 @@ def _cmd_optimize(args) -> int:
 
 
 def _cmd_campaign(args) -> int:
-    from .studies.campaign import run_campaign, stderr_progress  # pyarrow and the pools only for this command
+    from .report.campaign_figures import histogram_png  # pyarrow and the pools only for this command
+    from .studies.campaign import run_campaign, stderr_progress
 
     result = run_campaign(args.scenario, samples=args.samples, seed=args.seed, executor=args.executor,
-                          out_dir=args.out, resume=args.resume, progress=stderr_progress, simulator=args.engine)
+                          out_dir=args.out, resume=args.resume, progress=stderr_progress, simulator=args.engine,
+                          histograms=histogram_png)
     print(f"{result.samples} samples, {result.passed_fraction:.1%} passed; wrote {args.out}/ "
           f"(summary.json, samples.parquet, histograms.png)")
     return 0

@@ -415,11 +415,19 @@ class PlantBoundUse:
 
 
 def _perturbation_terms(plant, nominal, q, qdot, qdot_d, qddot_d) -> tuple[float, float, float]:
-    """``||E||``, ``||F||``, ``||w||`` at one instant, eq. (4.6)."""
+    """``||E||``, ``||F||``, ``||w||`` at one instant, eq. (4.6).
+
+    A plant's joint friction (``friction_torque``, which no controller model has)
+    joins the unmodelled torque ``Delta N`` in ``w``.
+    """
     M = plant.mass_matrix(q)
     E = -np.linalg.solve(M, plant.coriolis(q, qdot) - nominal.coriolis(q, qdot))
     F = -np.linalg.solve(M, M - nominal.mass_matrix(q))
-    w = np.linalg.solve(M, plant.gravity(q) - nominal.gravity(q)) - F @ qddot_d - E @ qdot_d
+    unmodelled = plant.gravity(q) - nominal.gravity(q)
+    friction = getattr(plant, "friction_torque", None)
+    if friction is not None:
+        unmodelled = unmodelled + friction(qdot)
+    w = np.linalg.solve(M, unmodelled) - F @ qddot_d - E @ qdot_d
     return float(np.linalg.norm(E, 2)), float(np.linalg.norm(F, 2)), float(np.linalg.norm(w))
 
 

@@ -8,14 +8,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .pole_clustering import error_dynamics
 
-if TYPE_CHECKING:  # pragma: no cover
-    from .lmi_strip import LmiStripSpec
+# ``spec`` arguments are :class:`~robustarm.design.lmi_strip.LmiStripSpec`s; the annotations name it as a string
+# (postponed evaluation) so this module need not import the one that imports it.
 
 
 def velocity_selector(n_joints: int) -> np.ndarray:

@@ -5,7 +5,8 @@ from __future__ import annotations
 import tempfile
 from importlib import resources
 
-from ..studies.campaign import METRICS, histogram_figure, run_campaign
+from ..studies.campaign import METRICS, run_campaign
+from .campaign_figures import histogram_figure
 from . import figures
 from . import html
 

@@ -35,8 +35,10 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import threadpoolctl
 
+from .. import outputs
 from ..errors import InputError
 from ..scenario import Scenario, ScenarioError, parse_scenario, read_toml
+from .. import outputs
 from ..errors import InputError
 from ..scenario.campaign import PARAMETERS, CampaignSpec, parse_campaign
 from ..analysis.metrics import ROW_METRICS, ROW_UNITS, JointMetricArrays, joint_metrics, run_figures
@@ -346,25 +348,6 @@ def summarize(table: pa.Table) -> dict:
     return out
 
 
-def histogram_figure(table: pa.Table, *, title: str = "Monte Carlo campaign"):
-    """One histogram panel per metric (finite values)."""
-    from ..report.figures import plt
-
-    fig, axes = plt.subplots(2, 3, figsize=(12, 6.5), constrained_layout=True)
-    for ax, name in zip(axes.flat, METRICS):
-        values = table.column(name).to_numpy()
-        finite = values[np.isfinite(values)]
-        if len(finite):
-            ax.hist(finite, bins=min(40, max(5, int(np.sqrt(len(finite))))), color="tab:blue", alpha=0.8)
-        else:
-            ax.text(0.5, 0.5, "no finite values", ha="center", va="center", transform=ax.transAxes)
-        ax.set_xlabel(f"{name} ({METRIC_UNITS[name]})")
-        ax.set_ylabel("samples")
-        ax.grid(True, alpha=0.3)
-    fig.suptitle(f"{title}: {table.num_rows} samples")
-    return fig
-
-
 def _choose_simulator(simulator: str, scenario: Scenario, spec: CampaignSpec, source: str) -> str:
     """``auto`` resolved, and every reason the chosen simulator cannot run the campaign — before anything is written."""
     from ..pipeline.engine import compiled_refuses
@@ -386,7 +369,7 @@ def _choose_simulator(simulator: str, scenario: Scenario, spec: CampaignSpec, so
 def run_campaign(scenario_path_or_data: str | os.PathLike | Mapping[str, Any], *, samples: int, seed: int = 0,
                  executor: str = "local", out_dir: str | os.PathLike, resume: bool = False,
                  progress: Callable[[str], None] | None = None, chunk_size: int | None = None,
-                 simulator: str = "auto") -> CampaignResult:
+                 simulator: str = "auto", histograms: Callable[[pa.Table], bytes] | None = None) -> CampaignResult:
     """Run (or resume) a Monte Carlo campaign; write its chunks, samples.parquet, summary.json, histograms.png.
 
     Parameters
@@ -407,6 +390,9 @@ def run_campaign(scenario_path_or_data: str | os.PathLike | Mapping[str, Any], *
         keeping the chunks written.
     chunk_size : int, optional
         Overrides ``[campaign] chunk_size``.
+    histograms : callable(table) -> PNG bytes, optional
+        Also write ``histograms.png`` (the CLI passes
+        :func:`robustarm.report.campaign_figures.histogram_png`); the study itself draws nothing.
     simulator : str
         A key of :data:`SIMULATORS`, or ``"auto"``: the batched engine where it
         applies (planar and seed arms on joint references), the reference path otherwise.
@@ -462,20 +448,19 @@ def run_campaign(scenario_path_or_data: str | os.PathLike | Mapping[str, Any], *
     table = pa.concat_tables([pq.read_table(_chunk_path(out_dir, k), schema=SCHEMA) for k, _, _ in bounds])
     table = table.sort_by("sample")
     return _finish(out_dir, table, manifest, executor, chunks_run=len(pending),
-                   chunks_skipped=len(bounds) - len(pending))
+                   chunks_skipped=len(bounds) - len(pending), histograms=histograms)
 
 
 def _finish(out_dir: Path, table: pa.Table, manifest: dict, executor: str, *, chunks_run: int,
-            chunks_skipped: int) -> CampaignResult:
-    from ..report import figures, io
-
+            chunks_skipped: int, histograms: Callable[[pa.Table], bytes] | None) -> CampaignResult:
     settings = {k: manifest[k] for k in ("source", "seed", "samples", "chunk_size", "scenario_digest",
                                          "simulator", "campaign", "model")} | {"executor": executor}
-    summary = {"provenance": io.provenance(settings)} | summarize(table)
-    with io.atomic_output(out_dir) as out:
+    summary = {"provenance": outputs.provenance(settings)} | summarize(table)
+    with outputs.atomic_output(out_dir) as out:
         pq.write_table(table, out.path("samples.parquet"))
-        out.write_text("summary.json", io.dumps(summary))
-        out.path("histograms.png").write_bytes(figures.png_bytes(histogram_figure(table)))
+        out.write_text("summary.json", outputs.dumps(summary))
+        if histograms is not None:
+            out.path("histograms.png").write_bytes(histograms(table))
     return CampaignResult(out_dir=out_dir, table=table, summary=summary, chunks_run=chunks_run,
                           chunks_skipped=chunks_skipped)
 

@@ -1,0 +1,60 @@
+"""Verifying a scenario's robust guarantee: the sampled and adversarial check, and the real plant's bound use.
+
+The check of the design (:func:`robustarm.analysis.verify_design`) needs only
+the design; the real plant's use of the bounds needs the scenario's motion,
+which is simulated through the pipeline like every other run -- with the
+scenario's effects and engine.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from ..analysis.verification import PlantBoundUse, VerificationResult, plant_bound_use, verify_design
+from ..design.pole_clustering import PoleClusteringDesign
+from ..pipeline.arm import ScenarioRun, design_scenario, run_scenario
+from ..scenario import Scenario
+
+
+@dataclass(frozen=True)
+class ScenarioVerification:
+    """The design's check, the run it was judged on, and the real plant's bound use along it."""
+
+    design: PoleClusteringDesign
+    check: VerificationResult
+    run: ScenarioRun
+    bound_use: PlantBoundUse
+
+    @property
+    def confirmed(self) -> bool:
+        """The guarantee held on every sample and worst case, and the plant stayed inside the bounds."""
+        return bool(self.check.guarantee_confirmed and self.bound_use.inside_bounds)
+
+    def as_dict(self) -> dict:
+        return self.check.as_dict() | {"plant_bound_use": self.bound_use.as_dict()}
+
+
+def verify_scenario(scenario: Scenario, *, samples: int = 1000, seed: int = 0, delta_w: float | None = None,
+                    design: PoleClusteringDesign | None = None,
+                    progress: Callable[[str], None] | None = None) -> ScenarioVerification:
+    """Check ``scenario``'s design by sampling and adversarial search, and its real plant along its motion.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        An arm scenario (its ``[controller]`` gives the design and its bounds).
+    samples, seed : int
+        Random admissible perturbations and their seed.
+    delta_w : float, optional
+        A bound on ``||w||`` (rad/s^2) to check the real plant against.
+    design : PoleClusteringDesign, optional
+        The design (computed from the scenario when absent).
+    progress : callable(str), optional
+    """
+    design = design_scenario(scenario) if design is None else design
+    check = verify_design(design, samples=samples, seed=seed, progress=progress)
+    run = run_scenario(scenario, design)
+    use = plant_bound_use(scenario.plant, scenario.nominal, run.result, scenario.reference, scenario.spec,
+                          delta_w=delta_w)
+    return ScenarioVerification(design=design, check=check, run=run, bound_use=use)

@@ -1,0 +1,67 @@
+"""The package's shape: no import cycle between any two files, lazy imports inside functions included.
+
+The layers themselves (a folder imports only from folders below it in the data flow) are import-linter's
+contract in pyproject.toml, which ``make test`` runs; this test adds what a layers contract cannot see:
+cycles inside a folder.
+"""
+
+from __future__ import annotations
+
+import grimp
+
+
+def _cycles(graph) -> list[list[str]]:
+    """Strongly connected components of more than one module (Tarjan, iterative)."""
+    index, low, on_stack, stack, out, counter = {}, {}, set(), [], [], [0]
+    edges = {m: sorted(graph.find_modules_directly_imported_by(m)) for m in graph.modules}
+    for root in sorted(edges):
+        if root in index:
+            continue
+        work = [(root, iter(edges[root]))]
+        index[root] = low[root] = counter[0]
+        counter[0] += 1
+        stack.append(root)
+        on_stack.add(root)
+        while work:
+            node, children = work[-1]
+            child = next(children, None)
+            if child is None:
+                work.pop()
+                if work:
+                    low[work[-1][0]] = min(low[work[-1][0]], low[node])
+                if low[node] == index[node]:
+                    component = []
+                    while True:
+                        item = stack.pop()
+                        on_stack.discard(item)
+                        component.append(item)
+                        if item == node:
+                            break
+                    if len(component) > 1:
+                        out.append(sorted(component))
+            elif child not in index:
+                index[child] = low[child] = counter[0]
+                counter[0] += 1
+                stack.append(child)
+                on_stack.add(child)
+                work.append((child, iter(edges.get(child, ()))))
+            elif child in on_stack:
+                low[node] = min(low[node], index[child])
+    return out
+
+
+def test_no_import_cycle_between_files():
+    graph = grimp.build_graph("robustarm", include_external_packages=False)
+    cycles = _cycles_without_init(graph)
+    assert not cycles, f"import cycles between files: {cycles}"
+
+
+def _cycles_without_init(graph) -> list[list[str]]:
+    """Cycles once the edges *into* a package (``import pkg`` meaning its ``__init__``) from its own modules go:
+    ``from . import x`` inside ``pkg`` reads a sibling, not the package's re-exports."""
+    sub = graph
+    for module in list(sub.modules):
+        for imported in list(sub.find_modules_directly_imported_by(module)):
+            if module.startswith(imported + "."):   # a module importing its own package
+                sub.remove_import(importer=module, imported=imported)
+    return _cycles(sub)
