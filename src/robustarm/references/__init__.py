@@ -1,1 +1,13 @@
-"""robustarm.references."""
+"""References an arm tracks: joint-space trajectories, Cartesian paths, and paths turned into joint references.
+
+* :mod:`.joint` -- the :class:`Reference` protocol and cosine, constant and quintic joint references;
+* :mod:`.paths` -- Cartesian paths with analytic derivatives (line, circle, via-points);
+* :mod:`.task_space` -- :class:`TaskSpaceReference`, a path through the inverse kinematics.
+"""
+
+from .joint import ConstantReference, CosineReference, QuinticReference, Reference
+from .paths import CirclePath, LinePath, TaskPath, ViaPointPath
+from .task_space import PathError, TaskSpaceReference
+
+__all__ = ["CirclePath", "ConstantReference", "CosineReference", "LinePath", "PathError", "QuinticReference",
+           "Reference", "TaskPath", "TaskSpaceReference", "ViaPointPath"]

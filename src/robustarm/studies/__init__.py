@@ -1,1 +1,18 @@
-"""robustarm.studies."""
+"""Studies: many designs and runs of one scenario, each through the pipeline.
+
+* :mod:`.campaign` -- Monte Carlo campaigns (seeded samples, chunks, local and Dask executors, resume);
+* :mod:`.compare` -- the controllers the dissertation weighs, on the same plant and sweep;
+* :mod:`.strip` -- the optimal strip of the Riccati design (the dissertation's future work);
+* :mod:`.lmi` -- the same objectives with the LMI design;
+* :mod:`.verify` -- a scenario's guarantee checked, and its real plant's use of the bounds.
+
+:mod:`.campaign` needs pyarrow and is imported on its own.
+"""
+
+from .compare import ControllerComparison, compare_controllers
+from .lmi import LmiRun, optimize_lmi
+from .strip import OptimizedDesign, optimize_strip
+from .verify import ScenarioVerification, verify_scenario
+
+__all__ = ["ControllerComparison", "LmiRun", "OptimizedDesign", "ScenarioVerification", "compare_controllers",
+           "optimize_lmi", "optimize_strip", "verify_scenario"]
