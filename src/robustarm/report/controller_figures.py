@@ -24,12 +24,12 @@ def _ran(comparison):
 
 
 def _worst_joint_figure(comparison, signal, *, title, ylabel, floor, marks):
-    """``max_i |signal_i(t)|`` of each controller on a log scale, with horizontal/vertical ``marks``."""
+    """``max_i |signal_i(t)|`` of each controller (``signal`` maps an outcome to an array) on a log scale, with horizontal/vertical ``marks``."""
     fig, ax = plt.subplots(figsize=(8.0, 3.8))
     fig.suptitle(title, fontsize=11)
     top = floor
     for index, outcome in _ran(comparison):
-        values = np.abs(signal(outcome.result))
+        values = np.abs(signal(outcome))
         if not np.any(np.isfinite(values)) or not np.nanmax(values) > 0:
             continue  # e.g. the robust law against itself
         worst = np.nanmax(values, axis=1)
@@ -50,20 +50,8 @@ def _worst_joint_figure(comparison, signal, *, title, ylabel, floor, marks):
 
 def errors_figure(comparison, *, title="Tracking error on the scenario's plant, worst joint"):
     """max_i |e_i(t)| of each controller on a log scale, the settle time dotted."""
-    return _worst_joint_figure(comparison, lambda r: r.error, title=title, ylabel="max |e_i| (rad, log)",
+    return _worst_joint_figure(comparison, lambda o: o.result.error, title=title, ylabel="max |e_i| (rad, log)",
                                floor=1e-12, marks=[("t", comparison.scenario.settle_time, "settle time")])
-
-
-def feedback_torque(comparison, result) -> np.ndarray:
-    """``tau - tau_ff``: the torque beyond the nominal inverse dynamics of the reference, N m, per sample."""
-    from ..models.manipulator import inverse_dynamics
-
-    nominal = comparison.scenario.nominal
-    q_d, qdot_d, qddot_d = comparison.scenario.reference.evaluate(result.t)
-    n = nominal.n_joints
-    feedforward = np.array([inverse_dynamics(nominal, a, b, c) for a, b, c in
-                            zip(q_d.reshape(-1, n), qdot_d.reshape(-1, n), qddot_d.reshape(-1, n))])
-    return result.tau - feedforward.reshape(result.tau.shape)
 
 
 def torques_figure(comparison, *, title=None):
@@ -72,7 +60,8 @@ def torques_figure(comparison, *, title=None):
     the reference."""
     robust = next((o.result for o in comparison.outcomes if o.name == "robust" and o.result is not None), None)
     if robust is not None and len(robust.t) > 1:
-        def signal(result):
+        def signal(outcome):
+            result = outcome.result
             k = min(len(result.t), len(robust.t))
             out = np.full(result.tau.shape, np.nan)
             out[:k] = result.tau[:k] - robust.tau[:k]
@@ -80,8 +69,8 @@ def torques_figure(comparison, *, title=None):
         label, floor = "max |τ_i − τ_i,robust| (N m, log)", 1e-3
         title = title or "Torque beyond the robust law's on the scenario's plant, largest joint"
     else:
-        def signal(result):
-            return feedback_torque(comparison, result)
+        def signal(outcome):  # the baseline comes with the comparison: nothing is computed here
+            return outcome.result.tau - outcome.feedforward_torque.reshape(outcome.result.tau.shape)
         label, floor = "max |τ_i − τ_ff,i| (N m, log)", 1e-6
         title = title or "Torque beyond the nominal inverse dynamics of the reference, largest joint"
     fig = _worst_joint_figure(comparison, signal, title=title, ylabel=label, floor=floor, marks=[])

@@ -19,7 +19,7 @@ from ..analysis.metrics import joint_metrics
 from ..analysis.metrics import run_figures as analysis_run_figures
 from ..control import tuning
 from ..design.pole_clustering import PoleClusteringDesign, design_pole_clustering
-from ..models.manipulator import ScaledArm
+from ..models.manipulator import ScaledArm, inverse_dynamics
 from ..scenario import Scenario
 from ..pipeline.engine import simulate_law
 from ..simulate.closed_loop import SimulationResult
@@ -80,9 +80,12 @@ class ControllerOutcome:
     sweep: tuple[RunFigures, ...]
     skipped: str = ""
     gains: dict = dataclasses.field(default_factory=dict)
+    """The tuned law's gains (its numeric fields), for the results file."""
     note: str = ""
     """What the rule did here that a reader should know (e.g. adaptation held nearly still)."""
-    """The tuned law's gains (its numeric fields), for the results file."""
+    feedforward_torque: np.ndarray | None = None
+    """The nominal inverse dynamics of the reference at ``result.t``, N m, per sample: the baseline a torque
+    figure subtracts when the robust law did not run (None when it did, or this controller did not run)."""
 
     @property
     def stopped_early(self) -> bool:
@@ -149,6 +152,24 @@ def _note(name: str, scenario: Scenario, design, settings) -> str:
     return (f"from this start the drift bound sets gamma = {drift:.2g}, {rate / drift:.2g} times below the "
             "time-scale bound: the estimates are held nearly still, so this row is close to a fixed-parameter law "
             "(start on the reference, or set [compare] adaptation_gain, to see adaptation)")
+
+
+def reference_torque(scenario: Scenario, t: np.ndarray) -> np.ndarray:
+    """The nominal inverse dynamics of the scenario's reference at the instants ``t``, N m, shape (len(t), n)."""
+    nominal = scenario.nominal
+    q_d, qdot_d, qddot_d = scenario.reference.evaluate(t)
+    n = nominal.n_joints
+    torque = [inverse_dynamics(nominal, a, b, c) for a, b, c in
+              zip(q_d.reshape(-1, n), qdot_d.reshape(-1, n), qddot_d.reshape(-1, n))]
+    return np.array(torque).reshape(len(t), n)
+
+
+def _with_feedforward(scenario: Scenario, outcomes: list[ControllerOutcome]) -> list[ControllerOutcome]:
+    """``outcomes`` with their feedforward torque when no robust run gives a baseline for the torque figure."""
+    if any(o.name == "robust" and o.result is not None and len(o.result.t) > 1 for o in outcomes):
+        return outcomes
+    return [dataclasses.replace(o, feedforward_torque=reference_torque(scenario, o.result.t))
+            if o.result is not None and len(o.result.t) > 1 else o for o in outcomes]
 
 
 def law_gains(law) -> dict:
@@ -220,4 +241,5 @@ def compare_controllers(scenario: Scenario, controllers=None, *, design: PoleClu
             sweep.append(run_figures(run, scenario.settle_time, plant=row))
         outcomes.append(ControllerOutcome(name, rule, result, figures, tuple(sweep), gains=law_gains(law),
                                           note=_note(name, scenario, design, settings)))
-    return ControllerComparison(scenario=scenario, design=design, outcomes=tuple(outcomes))
+    return ControllerComparison(scenario=scenario, design=design,
+                                outcomes=tuple(_with_feedforward(scenario, outcomes)))
