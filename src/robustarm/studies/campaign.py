@@ -346,22 +346,11 @@ def summarize(table: pa.Table) -> dict:
 
 
 def histogram_figure(table: pa.Table, *, title: str = "Monte Carlo campaign"):
-    """One histogram panel per metric (finite values)."""
-    from ..report.figures import plt
+    """One histogram panel per metric (finite values), drawn by :mod:`robustarm.report.campaign_figures`."""
+    from ..report.campaign_figures import histogram_figure as draw  # the one drawing, shared with the report
 
-    fig, axes = plt.subplots(2, 3, figsize=(12, 6.5), constrained_layout=True)
-    for ax, name in zip(axes.flat, METRICS):
-        values = table.column(name).to_numpy()
-        finite = values[np.isfinite(values)]
-        if len(finite):
-            ax.hist(finite, bins=min(40, max(5, int(np.sqrt(len(finite))))), color="tab:blue", alpha=0.8)
-        else:
-            ax.text(0.5, 0.5, "no finite values", ha="center", va="center", transform=ax.transAxes)
-        ax.set_xlabel(f"{name} ({METRIC_UNITS[name]})")
-        ax.set_ylabel("samples")
-        ax.grid(True, alpha=0.3)
-    fig.suptitle(f"{title}: {table.num_rows} samples")
-    return fig
+    return draw({name: table.column(name).to_numpy() for name in METRICS}, METRIC_UNITS, samples=table.num_rows,
+                title=title)
 
 
 def _choose_simulator(simulator: str, scenario: Scenario, spec: CampaignSpec, source: str) -> str:
