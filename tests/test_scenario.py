@@ -9,7 +9,7 @@ import pytest
 
 from conftest import SCENARIOS
 from robustarm import PlanarArm, ScaledArm, SeedTwoLinkArm, load_scenario
-from robustarm.report.reproduce import seed_scenario
+from robustarm.studies.reproduction import seed_scenario
 
 
 @pytest.mark.parametrize("name", ["seed_two_link_campaign.toml", "seed_two_link_compare.toml", "puma560_dh.toml",

@@ -19,9 +19,10 @@ from .pipeline import joint as joint_jobs
 from .pipeline.arm import design_summary, run_scenario, trajectory_columns
 from .analysis import verification
 from .report import figures, io, joint_figures, pictures, verification_figures
-from .report.reproduce import reproduce
+from .report.reproduce import write_reproduction
 from .scenario import JointScenario, Scenario, load_scenario
 from .studies.lmi import lmi_summary, optimize_lmi
+from .studies.reproduction import reproduce_all
 from .studies.strip import OBJECTIVES, optimize_strip
 
 
@@ -333,7 +334,7 @@ def _cmd_compare(args) -> int:
 
 
 def _cmd_reproduce(args) -> int:
-    path = reproduce(args.out, progress=_progress)
+    path = write_reproduction(reproduce_all(_progress), args.out, progress=_progress)
     print(f"wrote {path}")
     return 0
 

@@ -1,26 +1,18 @@
-"""Chapter 2 reproduced: the one-link arm's G(s) and its Ziegler-Nichols PID."""
+"""Chapter 2 presented: the one-link arm's G(s) and its Ziegler-Nichols PID.
+
+The numbers come from :func:`robustarm.studies.reproduction.chapter2.chapter2`.
+"""
 
 from __future__ import annotations
 
 import dataclasses
-import math
 
-import numpy as np
-
-from ..analysis.step_metrics import StepMetrics, step_metrics
-from ..control.pid import PidController
-from ..design.pid import tune_ultimate, ultimate_gain
-from ..pipeline.pid_adjust import adjust_pid
-from ..models.dc_motor import chapter2_joint, chapter2_printed_plant
-from ..simulate.siso import SisoResult, simulate_pid_loop
+from ..analysis.step_metrics import StepMetrics
+from ..studies.reproduction.chapter2 import SUPPLY, Chapter2Results
 from . import figures
 from . import html
 from . import joint_figures
-from .comparison import Comparison, comparison_table, fmt
-
-STEP = math.pi  # the 180 degree step of sec. 2.4
-SUPPLY = 12.0  # V, sec. 2.4
-T_FINAL = 30.0
+from .comparison import comparison_table
 
 ERRATA_CHAPTER2 = (
     "The printed G(s) = 0.023/(0.02913 s^3 + 0.153 s^2 + 0.1205 s) cannot be derived from the listed parameters: "
@@ -45,40 +37,21 @@ METRIC_HEADER = ("run", "rise time 10-90 % (s)", "overshoot (%)", "2 % settling 
                  "peak |u| (V)")
 
 
-def _g_comparisons(printed, derived) -> list[Comparison]:
-    p_den, d_den = printed.den[0][0], derived.den[0][0]
-    note = "derived from the listed parameters (rod link, N = 1/4): not consistent with the printed G(s)"
-    return [
-        Comparison("G(s) numerator", "sec. 2.4", "0.023", float(derived.num[0][0][0]),
-                   "K_T: the motor angle; the load angle would give 0.00575"),
-        Comparison("s^3 coefficient L J_eq", "sec. 2.4", "0.02913", float(d_den[0]), note),
-        Comparison("s^2 coefficient R J_eq + B_eq L", "sec. 2.4", "0.153", float(d_den[1]), note),
-        Comparison("s coefficient R B_eq + K_T K_m", "sec. 2.4", "0.1205", float(d_den[2]), note),
-    ]
+def chapter2(results: Chapter2Results) -> tuple[list[html.Section], list[html.Figure], dict]:
+    """Sections, figures and ``results.json`` entry of the chapter-2 reproduction.
 
+    Parameters
+    ----------
+    results : Chapter2Results
+        The computed chapter.
 
-def chapter2(*, progress=print) -> tuple[list[html.Section], list[html.Figure], dict]:
-    """Sections, figures and results of the chapter-2 reproduction."""
-    progress("chapter 2: Ziegler-Nichols PID on the one-link arm")
-    printed, derived = chapter2_printed_plant(), chapter2_joint().transfer_function()
-    ultimate, derived_ultimate = ultimate_gain(printed), ultimate_gain(derived)
-    gains = tune_ultimate(printed, "ziegler_nichols")
-    base = PidController(gains=gains, derivative_filter=100.0)
-    saturated = dataclasses.replace(base, output_limit=SUPPLY)
-    controllers = {
-        "Z-N, no supply limit": base,
-        "Z-N, 12 V, no anti-windup": saturated,
-        "Z-N, 12 V, clamping": dataclasses.replace(saturated, anti_windup="clamping"),
-        "Z-N, 12 V, back-calculation": dataclasses.replace(saturated, anti_windup="back_calculation"),
-    }
-    runs: dict[str, SisoResult] = {label: simulate_pid_loop(printed, c, STEP, t_final=T_FINAL)
-                                   for label, c in controllers.items()}
-    progress("chapter 2: the \"further adjustment\" (ITAE search)")
-    adjustment = adjust_pid(printed, controllers["Z-N, 12 V, back-calculation"], STEP, t_final=T_FINAL)
-    runs["ITAE-adjusted, 12 V, back-calculation"] = simulate_pid_loop(printed, adjustment.controller, STEP,
-                                                                      t_final=T_FINAL)
-    metrics = {label: step_metrics(r.t, r.y, r.u, STEP) for label, r in runs.items()}
-
+    Returns
+    -------
+    tuple
+        ``(sections, figures, results_json)``.
+    """
+    ultimate, derived_ultimate, gains = results.ultimate, results.derived_ultimate, results.gains
+    adjustment, runs, metrics = results.adjustment, results.runs, results.metrics
     figs = [
         html.Figure(figures.png_bytes(joint_figures.step_figure(
             runs, title="180 degree step of the one-link arm (counterpart of fig. 2.5)",
@@ -87,7 +60,7 @@ def chapter2(*, progress=print) -> tuple[list[html.Section], list[html.Figure], 
             "and after the ITAE adjustment. Voltage on a symmetric-log scale.", "fig_2_5_pid_step.png"),
     ]
     g = adjustment.gains
-    comparisons = _g_comparisons(printed, derived)
+    comparisons = list(results.comparisons)
     sections = [
         html.Section(
             "Chapter 2 — one-link arm, DC motor, Ziegler-Nichols PID",
@@ -114,7 +87,7 @@ def chapter2(*, progress=print) -> tuple[list[html.Section], list[html.Figure], 
         "adjusted_gains": {"Kp": g.Kp, "Ki": g.Ki, "Kd": g.Kd, "method": adjustment.method,
                            "initial_cost": adjustment.initial_cost, "final_cost": adjustment.final_cost},
         "step_metrics": {label: m.as_dict() for label, m in metrics.items()},
-        "derived_plant": {"num": derived.num[0][0], "den": derived.den[0][0]},
+        "derived_plant": {"num": results.derived_num, "den": results.derived_den},
         "errata": list(ERRATA_CHAPTER2),
     }
     return sections, figs, results

@@ -1,24 +1,17 @@
-"""Chapter 3 reproduced: state feedback on the CTMS DC-motor position model."""
+"""Chapter 3 presented: state feedback on the CTMS DC-motor position model.
+
+The numbers come from :func:`robustarm.studies.reproduction.chapter3.chapter3`.
+"""
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 
-from ..design import noise
-from ..design.pole_placement import place_state_feedback
-from ..models.dc_motor import ctms_motor
-from ..simulate.linear import simulate_state_feedback
+from ..studies.reproduction.chapter3 import Chapter3Results
 from . import figures
 from . import html
 from . import joint_figures
-from .comparison import Comparison, comparison_table
-
-F_NOISE = np.array([[0.02], [-0.035], [0.0]])  # eq. (3.21)
-F_ANGLE = np.array([[1.0], [0.0], [0.0]])  # noise on the measured angle only
-NOISE_AMPLITUDE, NOISE_OMEGA = 1e-5, 100.0  # x_n = 1e-5 sin(100 t), sec. 3.5
-SLOW, FAST = (-1.0, -2.0, -3.0), (-10.0, -20.0, -30.0)
+from .comparison import comparison_table
 
 ERRATA_CHAPTER3 = (
     "In (3.19) the entry printed 8447 is K/J = 8487, and the entry printed +1.455e6 is -R/L = -1.4545e6: the printed "
@@ -43,78 +36,55 @@ ERRATA_CHAPTER3 = (
 )
 
 
-def _matrix_comparisons(A: np.ndarray, B: np.ndarray) -> list[Comparison]:
+def _figures(r: Chapter3Results) -> list[html.Figure]:
+    """The chapter's five figures: steps without feedback, with state feedback, with integral action, noise."""
     return [
-        Comparison("A[2,2] = -b/J", "(3.19)", "-1.087", A[1, 1]),
-        Comparison("A[2,3] = K/J", "(3.19)", "8447", A[1, 2], "K/J = 8487: misprint"),
-        Comparison("A[3,2] = -K/L", "(3.19)", "-9964", A[2, 1]),
-        Comparison("A[3,3] = -R/L", "(3.19)", "1.455e6", A[2, 2], "-R/L: the printed sign makes the plant unstable"),
-        Comparison("B[3] = 1/L", "(3.19)", "3.636e5", B[2, 0]),
-    ]
-
-
-def chapter3(*, progress=print) -> tuple[list[html.Section], list[html.Figure], dict]:
-    """Sections, figures and results of the chapter-3 reproduction."""
-    progress("chapter 3: state feedback on the CTMS motor")
-    plant = ctms_motor().state_space()
-    A, B, C = plant.A, plant.B, plant.C
-    design = place_state_feedback(A, B, C, [-10.0, -10.0, -10.0])
-    integral = place_state_feedback(A, B, C, [-10.0, -10.0, -10.0, -10.0], integral=True)
-    open_loop = simulate_state_feedback(plant, np.zeros((1, 3)), reference=1.0, t_final=3.0)
-    unfiltered = simulate_state_feedback(plant, design.K, reference=1.0, t_final=3.0)
-    prefiltered = simulate_state_feedback(plant, design.K, reference=1.0, t_final=3.0, feedforward=design.prefilter)
-    with_integral = simulate_state_feedback(plant, integral.K, reference=1.0, t_final=3.0, integral=True)
-
-    progress("chapter 3: noise (sec. 3.5)")
-    noisy = {}
-    amplitudes = {}
-    for label, poles in (("poles -1, -2, -3", SLOW), ("poles -10, -20, -30", FAST)):
-        d = place_state_feedback(A, B, C, list(poles))
-        for model, direction, F in (("process", "(3.21) F", F_NOISE), ("measurement", "(3.21) F", F_NOISE),
-                                    ("measurement", "angle sensor", F_ANGLE)):
-            amplitudes[(label, f"{model}, {direction}")] = noise.output_noise_amplitude(
-                A, B, C, d.K, F, omega=NOISE_OMEGA, amplitude=NOISE_AMPLITUDE, model=model)
-        noisy[label] = simulate_state_feedback(plant, d.K, reference=0.0, t_final=1.0, output_dt=1e-3, F=F_NOISE,
-                                               noise_amplitude=NOISE_AMPLITUDE, noise_omega=NOISE_OMEGA)
-    k_n = float(np.ravel(noise.noise_gain_least_squares(B, F_NOISE))[0])
-    scales = np.logspace(-0.5, 2.0, 40)
-    curve = noise.noise_amplification_curve(A, B, C, F_NOISE, np.array(SLOW), scales, omega=NOISE_OMEGA,
-                                            amplitude=NOISE_AMPLITUDE)
-    angle_curve = noise.noise_amplification_curve(A, B, C, F_ANGLE, np.array(SLOW), scales, omega=NOISE_OMEGA,
-                                                  amplitude=NOISE_AMPLITUDE)
-
-    figs = [
         html.Figure(figures.png_bytes(joint_figures.step_figure(
-            {"open loop, 1 V step": open_loop}, title="Response without feedback (counterpart of fig. 3.2)")),
+            {"open loop, 1 V step": r.open_loop}, title="Response without feedback (counterpart of fig. 3.2)")),
             "The motor angle ramps: the plant has a pole at 0.", "fig_3_2_open_loop.png"),
         html.Figure(figures.png_bytes(joint_figures.step_figure(
-            {"u = -Kx + N r (prefilter)": prefiltered, "u = -Kx + r, divided by 3e6": _scaled(unfiltered, 1 / 3e6)},
+            {"u = -Kx + N r (prefilter)": r.prefiltered, "u = -Kx + r, divided by 3e6": r.unfiltered_scaled},
             title="Poles at -10, -10, -10 (counterpart of fig. 3.3)", log_control=True)),
-            f"With the prefilter N = {design.prefilter:.4g} the angle reaches the reference; without it (as in the "
-            f"dissertation) the DC gain is {design.dc_gain_without_prefilter:.4g}, shown divided by 3e6.",
+            f"With the prefilter N = {r.design.prefilter:.4g} the angle reaches the reference; without it (as in the "
+            f"dissertation) the DC gain is {r.design.dc_gain_without_prefilter:.4g}, shown divided by 3e6.",
             "fig_3_3_state_feedback.png"),
         html.Figure(figures.png_bytes(joint_figures.step_figure(
-            {"integral action, four poles at -10": with_integral}, title="Integral control (counterpart of fig. 3.4)")),
+            {"integral action, four poles at -10": r.with_integral}, title="Integral control (counterpart of fig. 3.4)")),
             "Zero steady-state error to the step; convention of (3.20).", "fig_3_4_integral.png"),
         html.Figure(figures.png_bytes(joint_figures.step_figure(
-            noisy, title="Process noise x_n = 1e-5 sin(100 t) (counterparts of figs. 3.5-3.6)")),
+            r.noisy, title="Process noise x_n = 1e-5 sin(100 t) (counterparts of figs. 3.5-3.6)")),
             "Regulation at r = 0 under process noise: both pole sets give almost the same output noise.",
             "fig_3_5_6_noise.png"),
         html.Figure(figures.png_bytes(joint_figures.noise_curve_figure(
-            curve.scales, {"process noise through F (3.12), (3.21)": curve.process_amplitude,
-                           "measurement noise u = -K(x + F x_n), F of (3.21)": curve.measurement_amplitude,
-                           "measurement noise on the angle sensor": angle_curve.measurement_amplitude},
+            r.curve.scales, {"process noise through F (3.12), (3.21)": r.curve.process_amplitude,
+                           "measurement noise u = -K(x + F x_n), F of (3.21)": r.curve.measurement_amplitude,
+                           "measurement noise on the angle sensor": r.angle_curve.measurement_amplitude},
             title="Output noise amplitude against pole distance (base poles -1, -2, -3)",
             marks={"{-1,-2,-3}": 1.0, "{-10,-20,-30}": 10.0})),
             "Faster poles amplify noise on the measured angle (the gain K1 grows as the cube of the pole scale); "
             "they do not amplify process noise, nor the velocity part of (3.21)'s F, whose gain K2 ~ -K is set by "
             "cancelling the back-EMF.", "fig_3_noise_vs_poles.png"),
     ]
+
+
+def chapter3(results: Chapter3Results) -> tuple[list[html.Section], list[html.Figure], dict]:
+    """Sections, figures and ``results.json`` entry of the chapter-3 reproduction.
+
+    Parameters
+    ----------
+    results : Chapter3Results
+        The computed chapter.
+
+    Returns
+    -------
+    tuple
+        ``(sections, figures, results_json)``.
+    """
+    r = results
+    design, integral, amplitudes, with_integral = r.design, r.integral, r.amplitudes, r.with_integral
+    figs = _figures(r)
     rs = design.rounding_sensitivity
-    comparisons = _matrix_comparisons(A, B) + [
-        Comparison("K_n cancelling the noise", "sec. 3.5", "0.02", k_n,
-                   "least-squares K_n = 0: F - B K_n cannot vanish for B = [0, 0, 1/L]^T"),
-    ]
+    comparisons = list(r.comparisons)
     facts = (
         ("K for poles -10, -10, -10 (u = -Kx)", np.array2string(design.K.ravel(), precision=4)),
         ("closed-loop poles", ", ".join(f"{p.real:.6g}" for p in design.closed_loop_poles)),
@@ -148,11 +118,8 @@ def chapter3(*, progress=print) -> tuple[list[html.Section], list[html.Figure], 
         "integral_K": integral.K,
         "integral_final_error": float(1.0 - with_integral.y[-1]),
         "noise_amplitudes": {f"{label}, {model}": v for (label, model), v in amplitudes.items()},
-        "least_squares_noise_gain": k_n,
+        "least_squares_noise_gain": r.least_squares_noise_gain,
         "errata": list(ERRATA_CHAPTER3),
     }
     return sections, figs, results
 
-
-def _scaled(result, factor: float):
-    return dataclasses.replace(result, y=result.y * factor, r=result.r)

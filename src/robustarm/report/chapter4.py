@@ -1,54 +1,15 @@
-"""Chapter 4 reproduced: the robust pole-clustering design on the 2-link arm."""
+"""Chapter 4 presented: the robust pole-clustering design on the 2-link arm.
+
+The numbers come from :func:`robustarm.studies.reproduction.chapter4.chapter4`.
+"""
 
 from __future__ import annotations
 
-import dataclasses
-import tomllib
-from dataclasses import dataclass
-from importlib import resources
-
-import numpy as np
-
-from ..design.pole_clustering import R_MIN
-from ..pipeline.arm import ScenarioRun, design_summary, run_scenario
-from ..models.manipulator import ScaledArm
-from ..models.planar import PlanarArm
-from ..scenario import Scenario, parse_scenario
+from ..pipeline.arm import ScenarioRun
+from ..studies.reproduction.chapter4 import Chapter4Results
 from . import figures
 from . import html
-from .comparison import Comparison, comparison_table, fmt
-
-SEED_SCENARIO = "seed_two_link.toml"
-
-
-def seed_scenario() -> Scenario:
-    """The dissertation's chapter-4 scenario, as shipped in ``scenarios/seed_two_link.toml``."""
-    text = resources.files("robustarm.data").joinpath(SEED_SCENARIO).read_text(encoding="utf-8")
-    return parse_scenario(tomllib.loads(text), source=f"robustarm/data/{SEED_SCENARIO}")
-
-
-def chapter4_comparisons(run: ScenarioRun) -> list[Comparison]:
-    d = run.design
-    P, K = d.P, d.K
-    slow, fast = d.closed_loop_poles.real.max(), d.closed_loop_poles.real.min()
-    implied_r = 950.1823 / P[2, 0]
-    return [
-        Comparison("P11 = P22 (block of I2)", "(4.16), sec. 4.2", "12693", P[0, 0]),
-        Comparison("P13 = P24 (off-diagonal block)", "(4.16), sec. 4.2", "1584", P[0, 2]),
-        Comparison("P33 = P44", "(4.16), sec. 4.2", "1643", P[2, 2]),
-        Comparison("K11 = K22 (position gain)", "(4.18), sec. 4.2", "950.1823", K[0, 0],
-                   "follows with r = 0.6, not the printed r = 0.2"),
-        Comparison("K13 = K24 (velocity gain)", "(4.18), sec. 4.2", "985.7863", K[0, 2],
-                   "follows with r = 0.6, not the printed r = 0.2"),
-        Comparison("slow pole of A - BK (double)", "sec. 4.2", "-0.9648", slow),
-        Comparison("fast pole of A - BK (double)", "sec. 4.2", "-984.8215", fast),
-        Comparison("alpha2'", "formula after (4.19), sec. 4.2", "1873", d.alpha2_prime),
-        Comparison("r", "sec. 4.2", "0.2", implied_r,
-                   f"computed: the r for which r B'P gives the printed K; 0.2 also violates r >= {R_MIN} in (4.19)"),
-        Comparison("epsilon1 upper bound (1 - delta_f)/delta_e", "(4.15)", "0.0125", d.certificate.epsilon1_bound,
-                   "printed epsilon1 = 0.012 is admissible"),
-    ]
-
+from .comparison import comparison_table, fmt
 
 ERRATA_CHAPTER4 = (
     "r: the printed r = 0.2 does not give the printed K = [950.1823 I, 985.7863 I]; r = 0.6 does "
@@ -81,24 +42,9 @@ def _metrics_table(runs: dict[str, ScenarioRun]) -> html.Table:
                        "peak |tau| (N m)"), tuple(rows))
 
 
-def chapter4(*, progress=print) -> tuple[list[html.Section], list[html.Figure], dict]:
-    """Sections, figures and results of the chapter-4 reproduction."""
-    scenario = seed_scenario()
-    progress("chapter 4: design and simulation of the seed scenario")
-    seed = run_scenario(scenario)
-    comparisons = chapter4_comparisons(seed)
-
-    progress("chapter 4: the physically derived arm and the gentlest certified design")
-    physical = PlanarArm(masses=(2.0, 10.0), lengths=(1.0, 1.0))
-    perturbation = scenario.plant
-    physical_scenario = dataclasses.replace(
-        scenario, nominal=physical,
-        plant=ScaledArm(physical, perturbation.mass_error, perturbation.coriolis_error, perturbation.gravity_error))
-    physical_run = run_scenario(physical_scenario, seed.design)
-    gentle_spec = dataclasses.replace(scenario.spec, epsilon1=None, epsilon2=None, r=None)
-    gentle = run_scenario(dataclasses.replace(scenario, spec=gentle_spec))
-
-    figs = [
+def _figures(seed: ScenarioRun) -> list[html.Figure]:
+    """The seed run's joint angles, errors, torques and poles."""
+    return [
         html.Figure(figures.png_bytes(figures.tracking_figure(seed.result, title="q1, q2 and their references (figs. 4.3-4.4)")),
                     "Joint angles of the perturbed arm (1.4 M0, 1.2 V0, 1.2 N0) against the cosine references.",
                     "fig_4_3_4_joint_angles.png"),
@@ -109,6 +55,24 @@ def chapter4(*, progress=print) -> tuple[list[html.Section], list[html.Figure], 
         html.Figure(figures.png_bytes(figures.poles_figure(seed.design)),
                     "Nominal closed-loop poles inside the strip -2000 < Re s < -0.1.", "fig_4_poles.png"),
     ]
+
+
+def chapter4(results: Chapter4Results) -> tuple[list[html.Section], list[html.Figure], dict]:
+    """Sections, figures and ``results.json`` entry of the chapter-4 reproduction.
+
+    Parameters
+    ----------
+    results : Chapter4Results
+        The computed chapter.
+
+    Returns
+    -------
+    tuple
+        ``(sections, figures, results_json)``.
+    """
+    scenario, seed, physical_run, gentle = results.scenario, results.seed, results.physical, results.gentle
+    comparisons = list(results.comparisons)
+    figs = _figures(seed)
     ok = sum(c.agrees for c in comparisons)
     table = comparison_table(comparisons)
     cert = seed.design.certificate
@@ -159,10 +123,10 @@ def chapter4(*, progress=print) -> tuple[list[html.Section], list[html.Figure], 
     ]
     results = {
         "comparisons": [c.as_dict() for c in comparisons],
-        "design": design_summary(seed.design),
+        "design": results.seed_summary,
         "metrics": seed.metrics.as_dict(),
         "physical_coriolis_metrics": physical_run.metrics.as_dict(),
-        "gentlest_design": design_summary(gentle.design),
+        "gentlest_design": results.gentle_summary,
         "gentlest_metrics": gentle.metrics.as_dict(),
         "errata": list(ERRATA_CHAPTER4),
         "scenario": scenario.data,

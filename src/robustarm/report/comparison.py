@@ -2,38 +2,10 @@
 
 from __future__ import annotations
 
-import dataclasses
-from dataclasses import dataclass
-from decimal import Decimal
-
+from ..studies.reproduction.comparison import Comparison
 from . import html
 
-
-@dataclass(frozen=True)
-class Comparison:
-    """A printed number against the computed one.
-
-    ``agrees`` when they match to half a unit in the printed number's last
-    digit — correct to the last printed digit.
-    """
-
-    quantity: str
-    where: str
-    printed: str
-    computed: float
-    note: str = ""
-
-    @property
-    def tolerance(self) -> float:
-        exponent = Decimal(self.printed).as_tuple().exponent
-        return 0.5 * 10.0 ** int(exponent)
-
-    @property
-    def agrees(self) -> bool:
-        return abs(self.computed - float(self.printed)) <= self.tolerance
-
-    def as_dict(self) -> dict:
-        return dataclasses.asdict(self) | {"tolerance": self.tolerance, "agrees": self.agrees}
+__all__ = ["Comparison", "comparison_table", "fmt"]
 
 
 def fmt(value: float) -> str:

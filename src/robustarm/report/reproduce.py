@@ -1,40 +1,59 @@
 """The dissertation reproduced: every printed number against the computed one.
 
-``reproduce(out_dir)`` writes ``report.html`` (figures embedded),
-``results.json`` and the figures as PNG files beside them.
+:func:`write_reproduction` renders the computed chapters
+(:func:`robustarm.studies.reproduction.reproduce_all`) into ``report.html``
+(figures embedded), ``results.json`` and the figures as PNG files beside them;
+:func:`reproduce` composes the two.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
+from ..studies.reproduction import ReproductionResults, reproduce_all, seed_scenario
 from . import html
-
 from . import io
+from .campaign_section import campaign_section
 from .chapter2 import chapter2
 from .chapter3 import chapter3
-from .chapter4 import chapter4, seed_scenario
-from .campaign_section import campaign_section
+from .chapter4 import chapter4
 from .general_arms import alternatives, general_arms
 from .robustness import robustness
 
-__all__ = ["reproduce", "seed_scenario"]
+__all__ = ["CHAPTERS", "reproduce", "seed_scenario", "write_reproduction"]
 
 CHAPTERS = (("2", chapter2), ("3", chapter3), ("4", chapter4), ("5", robustness), ("campaign", campaign_section),
             ("alternatives", alternatives), ("general_arms", general_arms))
+"""Each chapter's number or name and its renderer, in report order; results live under ``chapterN`` or the name."""
 
 
-def reproduce(out_dir: str | Path, *, progress=print) -> Path:
-    """Write the reproduction report, results and figures into ``out_dir``.
+def _key(number: str) -> str:
+    return number if not number.isdigit() else f"chapter{number}"
 
-    Returns the path of ``report.html``.
+
+def write_reproduction(results: ReproductionResults, out_dir: str | Path, *, progress=print) -> Path:
+    """Render ``results`` and write the report, ``results.json`` and the figures into ``out_dir``.
+
+    Parameters
+    ----------
+    results : ReproductionResults
+        Every chapter, computed.
+    out_dir : str or Path
+        Written atomically: nothing appears unless everything was rendered.
+    progress : callable
+        Receives one line per stage.
+
+    Returns
+    -------
+    Path
+        The path of ``report.html``.
     """
-    sections, figs, results = [], [], {}
-    for number, chapter in CHAPTERS:
-        chapter_sections, chapter_figs, chapter_results = chapter(progress=progress)
+    sections, figs, chapters = [], [], {}
+    for number, render in CHAPTERS:
+        chapter_sections, chapter_figs, chapter_results = render(getattr(results, _key(number)))
         sections += chapter_sections
         figs += chapter_figs
-        results[number if not number.isdigit() else f"chapter{number}"] = chapter_results
+        chapters[_key(number)] = chapter_results
     report = html.Report(
         title="robustarm — the dissertation reproduced",
         subtitle="“Design of Robust controller for Robotic arm” (Nikhil K P, IIT Roorkee, 2016): every printed "
@@ -46,6 +65,14 @@ def reproduce(out_dir: str | Path, *, progress=print) -> Path:
     with io.atomic_output(out_dir) as out:
         for fig in figs:
             out.path(fig.filename).write_bytes(fig.png)
-        out.write_text("results.json", io.dumps(io.provenance({"chapters": [n for n, _ in CHAPTERS]}) | results))
+        out.write_text("results.json", io.dumps(io.provenance({"chapters": [n for n, _ in CHAPTERS]}) | chapters))
         out.write_text("report.html", html.render(report))
     return Path(out_dir) / "report.html"
+
+
+def reproduce(out_dir: str | Path, *, progress=print) -> Path:
+    """Compute every chapter and write the reproduction report, results and figures into ``out_dir``.
+
+    Returns the path of ``report.html``.
+    """
+    return write_reproduction(reproduce_all(progress), out_dir, progress=progress)

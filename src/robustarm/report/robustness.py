@@ -1,8 +1,9 @@
-"""Beyond the dissertation: its guarantee verified, and the strip chosen optimally (ch. 5's future work)."""
+"""Beyond the dissertation, presented: its guarantee verified, and the strip chosen optimally (ch. 5's future work).
+
+The numbers come from :func:`robustarm.studies.reproduction.robustness.robustness`.
+"""
 
 from __future__ import annotations
-
-import dataclasses
 
 import matplotlib
 
@@ -10,19 +11,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from ..analysis import verification  # noqa: E402
-from ..design.pole_clustering import design_pole_clustering  # noqa: E402
-from ..pipeline.arm import design_summary, run_scenario  # noqa: E402
-from ..studies.lmi import lmi_summary, optimize_lmi  # noqa: E402
-from ..studies.strip import optimize_strip  # noqa: E402
+from ..studies.reproduction.robustness import DELTA_W, SAMPLES, TORQUE_LIMIT, RobustnessResults  # noqa: E402
 from . import figures, html, verification_figures  # noqa: E402
-from .chapter4 import seed_scenario  # noqa: E402
-
-SAMPLES, SEED = 400, 2016
-DELTA_W = 10.0  # the dissertation's delta_N = 10 (sec. 4.2), read as the bound on ||w||
-TORQUE_LIMIT = 20000.0  # N m per joint, for the max-decay design
-SWEEP_ALPHA1 = (0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0)
-OPTIMIZE_EVALUATIONS = 150
 
 
 def _pareto_figure(points, headline):
@@ -53,41 +43,12 @@ def _row(label, K, poles, alpha1, alpha2, run_metrics, check):
             f"H∞ {check.worst_hinf_norm:.3g}")
 
 
-def robustness(*, progress=print):
-    """Sections, figures and results of the verification and optimisation study."""
-    scenario = seed_scenario()
-    progress("robustness: verifying the dissertation's design")
-    seed = run_scenario(scenario)
-    check = verification.verify_design(seed.design, samples=SAMPLES, seed=SEED, progress=progress)
-    use = verification.plant_bound_use(scenario.plant, scenario.nominal, seed.result, scenario.reference,
-                                       scenario.spec, delta_w=DELTA_W)
-
-    progress("robustness: optimising the strip (Riccati) and the LMI design")
-    gentle = optimize_strip(scenario, objective="min_peak_torque", max_evaluations=OPTIMIZE_EVALUATIONS)
-    fast = optimize_strip(scenario, objective="max_decay", torque_limit=TORQUE_LIMIT,
-                          max_evaluations=OPTIMIZE_EVALUATIONS)
-    lmi = optimize_lmi(scenario, objective="min_peak_torque")
-    checks = {
-        "gentle": verification.verify_design(gentle.design, samples=SAMPLES, seed=SEED),
-        "fast": verification.verify_design(fast.design, samples=SAMPLES, seed=SEED),
-        # Checked against the scenario's delta, or the LMI's own certified bound when that is larger.
-        "lmi": verification.verify_gain(lmi.design.K, dataclasses.replace(
-            scenario.spec, delta=max(scenario.spec.delta, lmi.design.gamma if np.isfinite(lmi.design.gamma) else 0.0)),
-            samples=SAMPLES, seed=SEED),
-    }
-
-    progress("robustness: Pareto sweep")
-    points = []
-    for alpha1 in SWEEP_ALPHA1:
-        spec = dataclasses.replace(scenario.spec, alpha1=alpha1, epsilon1=None, epsilon2=None, r=None)
-        try:
-            run = run_scenario(scenario, design_pole_clustering(spec))
-        except ValueError:
-            continue
-        points.append((max(run.metrics.peak_torque), max(run.metrics.max_error_after_settle), alpha1))
-    headline = {
+def _headline(r: RobustnessResults) -> dict[str, tuple[float, float, float]]:
+    """(peak torque, max error after settling, alpha1) of the four designs the Pareto figure marks."""
+    seed, gentle, fast, lmi = r.seed, r.gentle, r.fast, r.lmi
+    return {
         "dissertation (r = 0.6)": (max(seed.metrics.peak_torque), max(seed.metrics.max_error_after_settle),
-                                   scenario.spec.alpha1),
+                                   r.scenario.spec.alpha1),
         "optimised: min peak torque": (max(gentle.peak_torque), max(gentle.run.metrics.max_error_after_settle),
                                        gentle.design.spec.alpha1),
         f"optimised: max decay, |τ| ≤ {TORQUE_LIMIT:g}": (max(fast.peak_torque),
@@ -95,20 +56,29 @@ def robustness(*, progress=print):
                                                           fast.design.spec.alpha1),
         "LMI, min gain": (max(lmi.peak_torque), max(lmi.metrics.max_error_after_settle), lmi.design.spec.alpha1),
     }
-    figs = [
-        html.Figure(figures.png_bytes(verification_figures.pole_cloud_figure(check)),
+
+
+def _figures(r: RobustnessResults) -> list[html.Figure]:
+    """The pole cloud, the bound use of the simulated plant, and the Pareto figure."""
+    return [
+        html.Figure(figures.png_bytes(verification_figures.pole_cloud_figure(r.check)),
                     f"Poles of A_c for {SAMPLES} sampled admissible perturbations and the adversarial worst cases, "
                     "dissertation's design.", "fig_verify_pole_cloud.png"),
-        html.Figure(figures.png_bytes(verification_figures.bound_use_figure(use)),
+        html.Figure(figures.png_bytes(verification_figures.bound_use_figure(r.use)),
                     "How much of the assumed bounds the simulated 1.4 M0 / 1.2 V0 / 1.2 N0 plant uses along the "
                     "motion.", "fig_verify_bound_use.png"),
-        html.Figure(figures.png_bytes(_pareto_figure(points, headline)),
+        html.Figure(figures.png_bytes(_pareto_figure(r.points, _headline(r))),
                     "Each certified design's peak torque and tracking error on the dissertation's manoeuvre; "
                     "colour: the decay it guarantees.", "fig_pareto.png"),
     ]
-    rows = (
+
+
+def _design_rows(r: RobustnessResults) -> tuple[tuple[str, ...], ...]:
+    """One table row per design: the dissertation's, the two optimised Riccati designs and the LMI design."""
+    seed, gentle, fast, lmi, checks = r.seed, r.gentle, r.fast, r.lmi, r.checks
+    return (
         _row("dissertation (ε1 = 0.012, ε2 = 0.0015, r = 0.6)", seed.design.K, seed.design.closed_loop_poles,
-             scenario.spec.alpha1, seed.design.certificate.alpha2_min, seed.metrics, check),
+             r.scenario.spec.alpha1, seed.design.certificate.alpha2_min, seed.metrics, r.check),
         _row("Riccati, min peak torque", gentle.design.K, gentle.design.closed_loop_poles,
              gentle.design.spec.alpha1, gentle.design.certificate.alpha2_min, gentle.run.metrics, checks["gentle"]),
         _row(f"Riccati, max decay with |τ| ≤ {TORQUE_LIMIT:g} N m", fast.design.K, fast.design.closed_loop_poles,
@@ -116,6 +86,24 @@ def robustness(*, progress=print):
         _row("LMI (Chilali-Gahinet strip, robust H∞), min gain", lmi.design.K, lmi.design.closed_loop_poles,
              lmi.design.spec.alpha1, lmi.design.spec.alpha2, lmi.metrics, checks["lmi"]),
     )
+
+
+def robustness(results: RobustnessResults) -> tuple[list[html.Section], list[html.Figure], dict]:
+    """Sections, figures and ``results.json`` entry of the verification and optimisation study.
+
+    Parameters
+    ----------
+    results : RobustnessResults
+        The computed study.
+
+    Returns
+    -------
+    tuple
+        ``(sections, figures, results_json)``.
+    """
+    r = results
+    check, use, checks, points, gentle = r.check, r.use, r.checks, r.points, r.gentle
+    figs, rows = _figures(r), _design_rows(r)
     header = ("design", "K (position, velocity)", "nominal poles", "guaranteed α1", "guaranteed α2",
               "peak |τ| (N m)", "max |e| after 8 s (rad)", "verification: inside strip; real parts; worst H∞")
     sections = [
@@ -144,9 +132,9 @@ def robustness(*, progress=print):
     results = {
         "verification": check.as_dict(),
         "plant_bound_use": use.as_dict(),
-        "optimized_min_peak_torque": design_summary(gentle.design) | gentle.as_dict(),
-        "optimized_max_decay": design_summary(fast.design) | fast.as_dict(),
-        "lmi": lmi_summary(lmi),
+        "optimized_min_peak_torque": r.gentle_summary,
+        "optimized_max_decay": r.fast_summary,
+        "lmi": r.lmi_summary,
         "verification_of_designs": {k: v.as_dict() for k, v in checks.items()},
         "pareto": [{"peak_torque": p, "max_error_after_settle": e, "alpha1": a} for p, e, a in points],
     }

@@ -1,0 +1,56 @@
+"""The dissertation reproduced, computed: one study per report chapter.
+
+Each module computes everything its chapter shows and returns a frozen
+dataclass; :mod:`robustarm.report` renders those results and computes nothing.
+:func:`reproduce_all` runs every chapter in report order.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from .campaign import CampaignResults, campaign
+from .chapter2 import Chapter2Results, chapter2
+from .chapter3 import Chapter3Results, chapter3
+from .chapter4 import Chapter4Results, chapter4
+from .comparison import Comparison
+from .general_arms import AlternativesResults, GeneralArmsResults, alternatives, general_arms
+from .robustness import RobustnessResults, robustness
+from .scenarios import packaged_scenario, seed_scenario
+
+__all__ = ["AlternativesResults", "CampaignResults", "Chapter2Results", "Chapter3Results", "Chapter4Results",
+           "Comparison", "GeneralArmsResults", "ReproductionResults", "RobustnessResults", "STUDIES",
+           "packaged_scenario", "reproduce_all", "seed_scenario"]
+
+STUDIES = (("chapter2", chapter2), ("chapter3", chapter3), ("chapter4", chapter4), ("chapter5", robustness),
+           ("campaign", campaign), ("alternatives", alternatives), ("general_arms", general_arms))
+"""Each chapter's ``results.json`` key and its study, in report order."""
+
+
+@dataclass(frozen=True)
+class ReproductionResults:
+    """Every chapter's results, one field per key of :data:`STUDIES`."""
+
+    chapter2: Chapter2Results
+    chapter3: Chapter3Results
+    chapter4: Chapter4Results
+    chapter5: RobustnessResults
+    campaign: CampaignResults
+    alternatives: AlternativesResults
+    general_arms: GeneralArmsResults
+
+
+def reproduce_all(progress: Callable[[str], None] = print) -> ReproductionResults:
+    """Compute every chapter of the reproduction.
+
+    Parameters
+    ----------
+    progress : callable
+        Receives one line per stage.
+
+    Returns
+    -------
+    ReproductionResults
+    """
+    return ReproductionResults(**{key: study(progress=progress) for key, study in STUDIES})

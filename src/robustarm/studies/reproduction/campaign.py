@@ -1,0 +1,59 @@
+"""A Monte Carlo campaign over the dissertation's uncertainty, computed for the report."""
+
+from __future__ import annotations
+
+import tempfile
+from dataclasses import dataclass
+from importlib import resources
+
+import numpy as np
+
+from ..campaign import METRIC_UNITS, METRICS, run_campaign
+
+SAMPLES, SEED = 400, 2016
+CAMPAIGN_SCENARIO = "seed_two_link_campaign.toml"
+
+
+@dataclass(frozen=True)
+class CampaignResults:
+    """What the campaign section shows.
+
+    Attributes
+    ----------
+    samples, seed : int
+        The campaign's size and seed.
+    summary : dict
+        The campaign's ``summary.json``: per metric its unit and quantiles, and the share that passed.
+    columns : dict of str to numpy.ndarray
+        Each metric's value per sample, in :data:`robustarm.studies.campaign.METRICS` order.
+    units : dict of str to str
+        Each metric's unit.
+    """
+
+    samples: int
+    seed: int
+    summary: dict
+    columns: dict[str, np.ndarray]
+    units: dict[str, str]
+
+
+def campaign(*, progress=print) -> CampaignResults:
+    """Run the seed campaign (mass in [0, 0.4], Coriolis and gravity in [-0.2, 0.2]) in a scratch directory.
+
+    Parameters
+    ----------
+    progress : callable
+        Receives one line per stage.
+
+    Returns
+    -------
+    CampaignResults
+    """
+    progress(f"campaign: {SAMPLES} perturbed plants on the batched engine")
+    path = resources.files("robustarm.data").joinpath(CAMPAIGN_SCENARIO)
+    # The campaign writes its chunks and parquet file; the report needs only the rows, so they go to a scratch dir.
+    with tempfile.TemporaryDirectory() as tmp, resources.as_file(path) as scenario:
+        result = run_campaign(scenario, samples=SAMPLES, seed=SEED, executor="local", out_dir=f"{tmp}/campaign")
+        columns = {name: result.table.column(name).to_numpy() for name in METRICS}
+    return CampaignResults(samples=SAMPLES, seed=SEED, summary=result.summary, columns=columns,
+                           units=dict(METRIC_UNITS))

@@ -1,0 +1,117 @@
+"""Beyond the dissertation, computed: its guarantee verified, and the strip chosen optimally (ch. 5's future work)."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...analysis import verification
+from ...analysis.verification import PlantBoundUse, VerificationResult
+from ...design.pole_clustering import design_pole_clustering
+from ...pipeline.arm import ScenarioRun, design_summary, run_scenario
+from ...scenario import Scenario
+from ..lmi import LmiRun, lmi_summary, optimize_lmi
+from ..strip import OptimizedDesign, optimize_strip
+from .scenarios import seed_scenario
+
+SAMPLES, SEED = 400, 2016
+DELTA_W = 10.0  # the dissertation's delta_N = 10 (sec. 4.2), read as the bound on ||w||
+TORQUE_LIMIT = 20000.0  # N m per joint, for the max-decay design
+SWEEP_ALPHA1 = (0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0)
+OPTIMIZE_EVALUATIONS = 150
+
+
+@dataclass(frozen=True)
+class RobustnessResults:
+    """Everything the verification and optimisation sections show.
+
+    Attributes
+    ----------
+    scenario : Scenario
+        The dissertation's scenario.
+    seed : ScenarioRun
+        Its design and run.
+    check : VerificationResult
+        The seed design verified over :data:`SAMPLES` sampled and adversarial perturbations.
+    use : PlantBoundUse
+        How much of the assumed bounds the simulated plant uses.
+    gentle, fast : OptimizedDesign
+        The Riccati strip optimised for least peak torque, and for most decay under :data:`TORQUE_LIMIT`.
+    lmi : LmiRun
+        The LMI (Chilali-Gahinet) design of least gain.
+    checks : dict of str to VerificationResult
+        Verification of ``gentle``, ``fast`` and ``lmi``.
+    points : tuple of (float, float, float)
+        The Pareto sweep: (peak torque, max error after settling, alpha1) of each certified design.
+    gentle_summary, fast_summary, lmi_summary : dict
+        The designs' summaries for ``results.json``.
+    """
+
+    scenario: Scenario
+    seed: ScenarioRun
+    check: VerificationResult
+    use: PlantBoundUse
+    gentle: OptimizedDesign
+    fast: OptimizedDesign
+    lmi: LmiRun
+    checks: dict[str, VerificationResult]
+    points: tuple[tuple[float, float, float], ...]
+    gentle_summary: dict
+    fast_summary: dict
+    lmi_summary: dict
+
+
+def _pareto_points(scenario: Scenario) -> tuple[tuple[float, float, float], ...]:
+    """(peak torque, max error after settling, alpha1) of the rule-chosen design for each alpha1 that exists."""
+    points = []
+    for alpha1 in SWEEP_ALPHA1:
+        spec = dataclasses.replace(scenario.spec, alpha1=alpha1, epsilon1=None, epsilon2=None, r=None)
+        try:
+            run = run_scenario(scenario, design_pole_clustering(spec))
+        except ValueError:  # no certified design for this decay: a gap in the front, not an error
+            continue
+        points.append((max(run.metrics.peak_torque), max(run.metrics.max_error_after_settle), alpha1))
+    return tuple(points)
+
+
+def robustness(*, progress=print) -> RobustnessResults:
+    """Verify the dissertation's design, optimise the strip and the LMI design, and sweep the decay.
+
+    Parameters
+    ----------
+    progress : callable
+        Receives one line per stage.
+
+    Returns
+    -------
+    RobustnessResults
+    """
+    scenario = seed_scenario()
+    progress("robustness: verifying the dissertation's design")
+    seed = run_scenario(scenario)
+    check = verification.verify_design(seed.design, samples=SAMPLES, seed=SEED, progress=progress)
+    use = verification.plant_bound_use(scenario.plant, scenario.nominal, seed.result, scenario.reference,
+                                       scenario.spec, delta_w=DELTA_W)
+
+    progress("robustness: optimising the strip (Riccati) and the LMI design")
+    gentle = optimize_strip(scenario, objective="min_peak_torque", max_evaluations=OPTIMIZE_EVALUATIONS)
+    fast = optimize_strip(scenario, objective="max_decay", torque_limit=TORQUE_LIMIT,
+                          max_evaluations=OPTIMIZE_EVALUATIONS)
+    lmi = optimize_lmi(scenario, objective="min_peak_torque")
+    checks = {
+        "gentle": verification.verify_design(gentle.design, samples=SAMPLES, seed=SEED),
+        "fast": verification.verify_design(fast.design, samples=SAMPLES, seed=SEED),
+        # Checked against the scenario's delta, or the LMI's own certified bound when that is larger.
+        "lmi": verification.verify_gain(lmi.design.K, dataclasses.replace(
+            scenario.spec, delta=max(scenario.spec.delta, lmi.design.gamma if np.isfinite(lmi.design.gamma) else 0.0)),
+            samples=SAMPLES, seed=SEED),
+    }
+
+    progress("robustness: Pareto sweep")
+    points = _pareto_points(scenario)
+    return RobustnessResults(scenario=scenario, seed=seed, check=check, use=use, gentle=gentle, fast=fast, lmi=lmi,
+                             checks=checks, points=points,
+                             gentle_summary=design_summary(gentle.design) | gentle.as_dict(),
+                             fast_summary=design_summary(fast.design) | fast.as_dict(), lmi_summary=lmi_summary(lmi))
