@@ -79,7 +79,7 @@ def chapter2(results: Chapter2Results) -> tuple[list[html.Section], list[html.Fi
         ),
         html.Section("Errata in chapter 2", (), (), ERRATA_CHAPTER2),
     ]
-    results = {
+    out = {
         "comparisons": [c.as_dict() for c in comparisons],
         "ultimate_gain": dataclasses.asdict(ultimate),
         "derived_ultimate_gain": dataclasses.asdict(derived_ultimate),
@@ -90,4 +90,4 @@ def chapter2(results: Chapter2Results) -> tuple[list[html.Section], list[html.Fi
         "derived_plant": {"num": results.derived_num, "den": results.derived_den},
         "errata": list(ERRATA_CHAPTER2),
     }
-    return sections, figs, results
+    return sections, figs, out

@@ -105,7 +105,7 @@ def chapter3(results: Chapter3Results) -> tuple[list[html.Section], list[html.Fi
                      (html.Table(("quantity", "value"), facts), *figs)),
         html.Section("Errata in chapter 3", (), (), ERRATA_CHAPTER3),
     ]
-    results = {
+    out = {
         "comparisons": [c.as_dict() for c in comparisons],
         "K_triple_minus_10": design.K,
         "closed_loop_poles": design.closed_loop_poles,
@@ -121,5 +121,5 @@ def chapter3(results: Chapter3Results) -> tuple[list[html.Section], list[html.Fi
         "least_squares_noise_gain": r.least_squares_noise_gain,
         "errata": list(ERRATA_CHAPTER3),
     }
-    return sections, figs, results
+    return sections, figs, out
 

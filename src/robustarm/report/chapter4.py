@@ -121,7 +121,7 @@ def chapter4(results: Chapter4Results) -> tuple[list[html.Section], list[html.Fi
         ),
         html.Section("Errata in chapter 4", (), (), ERRATA_CHAPTER4),
     ]
-    results = {
+    out = {
         "comparisons": [c.as_dict() for c in comparisons],
         "design": results.seed_summary,
         "metrics": seed.metrics.as_dict(),
@@ -131,4 +131,4 @@ def chapter4(results: Chapter4Results) -> tuple[list[html.Section], list[html.Fi
         "errata": list(ERRATA_CHAPTER4),
         "scenario": scenario.data,
     }
-    return sections, figs, results
+    return sections, figs, out

@@ -129,7 +129,7 @@ def robustness(results: RobustnessResults) -> tuple[list[html.Section], list[htm
             (html.Table(header, rows), figs[2]),
         ),
     ]
-    results = {
+    out = {
         "verification": check.as_dict(),
         "plant_bound_use": use.as_dict(),
         "optimized_min_peak_torque": r.gentle_summary,
@@ -138,4 +138,4 @@ def robustness(results: RobustnessResults) -> tuple[list[html.Section], list[htm
         "verification_of_designs": {k: v.as_dict() for k, v in checks.items()},
         "pareto": [{"peak_torque": p, "max_error_after_settle": e, "alpha1": a} for p, e, a in points],
     }
-    return sections, figs, results
+    return sections, figs, out
