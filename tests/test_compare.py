@@ -202,3 +202,17 @@ def test_adaptive_row_says_when_the_drift_bound_holds_it_still(tmp_path):
     near = compare_controllers(load_scenario(_short(tmp_path, t_final=0.5, sweep="[[0.0, 0.0, 0.0]]")),
                                ["adaptive"]).outcome("adaptive")
     assert near.note == ""  # on the reference's own start the drift bound does not bind
+
+
+def test_without_the_robust_law_each_run_carries_the_reference_torque(tmp_path):
+    """The torque figure's baseline comes with the comparison, so the report computes no inverse dynamics."""
+    from robustarm.models.manipulator import inverse_dynamics
+
+    scenario = load_scenario(_short(tmp_path, t_final=1.0, sweep="[[0.0, 0.0, 0.0]]"))
+    alone = compare_controllers(scenario, controllers=("pd_gravity",)).outcomes[0]
+    assert alone.feedforward_torque.shape == alone.result.tau.shape
+    q, qdot, qddot = scenario.reference.evaluate(alone.result.t[-1:])
+    expected = inverse_dynamics(scenario.nominal, q.ravel(), qdot.ravel(), qddot.ravel())
+    assert np.allclose(alone.feedforward_torque[-1], expected)
+    with_robust = compare_controllers(scenario, controllers=("pd_gravity", "robust"))
+    assert all(o.feedforward_torque is None for o in with_robust.outcomes)  # the robust run is the baseline
