@@ -21,9 +21,10 @@ from .pipeline.arm import design_summary, run_scenario, trajectory_columns
 from .studies.verify import verify_scenario
 from .errors import InputError, NoCertifiedDesign, Status
 from .report import figures, io, joint_figures, pictures, verification_figures
-from .report.reproduce import reproduce
+from .report.reproduce import write_reproduction
 from .scenario import JointScenario, Scenario, load_scenario
 from .studies.lmi import lmi_summary, optimize_lmi
+from .studies.reproduction import reproduce_all
 from .studies.strip import OBJECTIVES, optimize_strip
 
 
@@ -349,7 +350,7 @@ def _cmd_compare(args) -> int:
 
 
 def _cmd_reproduce(args) -> int:
-    path = reproduce(args.out, progress=_progress)
+    path = write_reproduction(reproduce_all(_progress), args.out, progress=_progress)
     print(f"wrote {path}")
     return 0
 

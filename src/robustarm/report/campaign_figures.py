@@ -1,30 +1,54 @@
-"""The campaign's figure: one histogram panel per metric."""
+"""The figure of a Monte Carlo campaign: one histogram per metric."""
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 import numpy as np
 
-from ..studies.campaign import METRIC_UNITS, METRICS
-from .figures import png_bytes, plt
+from ..analysis.metrics import ROW_METRICS, ROW_UNITS
+from .figures import plt, png_bytes
 
 
-def histogram_figure(table: pa.Table, *, title: str = "Monte Carlo campaign"):
-    """One histogram panel per metric (finite values) of a campaign's ``samples`` table."""
+def histogram_figure(columns: Mapping[str, np.ndarray], units: Mapping[str, str], *, samples: int,
+                     title: str = "Monte Carlo campaign"):
+    """One histogram panel per metric (finite values).
+
+    Parameters
+    ----------
+    columns : mapping of str to numpy.ndarray
+        Each metric's value per sample, in the order the panels are drawn (at most six).
+    units : mapping of str to str
+        Each metric's unit, for the axis label.
+    samples : int
+        The number of samples, for the title.
+    title : str
+        The title's first part.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     fig, axes = plt.subplots(2, 3, figsize=(12, 6.5), constrained_layout=True)
-    for ax, name in zip(axes.flat, METRICS):
-        values = table.column(name).to_numpy()
+    for ax, (name, values) in zip(axes.flat, columns.items()):
         finite = values[np.isfinite(values)]
         if len(finite):
             ax.hist(finite, bins=min(40, max(5, int(np.sqrt(len(finite))))), color="tab:blue", alpha=0.8)
         else:
             ax.text(0.5, 0.5, "no finite values", ha="center", va="center", transform=ax.transAxes)
-        ax.set_xlabel(f"{name} ({METRIC_UNITS[name]})")
+        ax.set_xlabel(f"{name} ({units[name]})")
         ax.set_ylabel("samples")
         ax.grid(True, alpha=0.3)
-    fig.suptitle(f"{title}: {table.num_rows} samples")
+    fig.suptitle(f"{title}: {samples} samples")
     return fig
 
 
 def histogram_png(table) -> bytes:
-    """:func:`histogram_figure` as PNG bytes (``run_campaign(..., histograms=histogram_png)``)."""
-    return png_bytes(histogram_figure(table))
+    """The histograms of a campaign's ``samples`` table (a pyarrow Table) as PNG bytes.
+
+    ``robustarm campaign`` passes it to :func:`robustarm.studies.campaign.run_campaign` (``histograms=``), so the
+    study writes ``histograms.png`` with its data, atomically, while drawing stays here.
+    """
+    columns = {name: table.column(name).to_numpy() for name in ROW_METRICS}
+    return png_bytes(histogram_figure(columns, ROW_UNITS, samples=table.num_rows))
+
