@@ -1,0 +1,462 @@
+"""The batch API of the compiled engine: :class:`BatchSpec`, :func:`simulate_batch`, :class:`BatchResult`.
+
+A batch is many perturbed plants under one law, reference and timing; each
+member runs :func:`.loop.member_loop`, the members in parallel (``prange``).
+The engine returns samples only (``q``, ``qdot``, ``q_ref``, the applied
+``tau`` and the law's ``tau_command``); every metric is computed from them by
+:func:`robustarm.analysis.metrics.joint_metrics`, so a figure means the same
+whichever simulator ran.
+
+Example
+-------
+>>> import robustarm as ra
+>>> from robustarm.simulate.batched import batch_from_scenario
+>>> from robustarm.simulate.compiled import simulate_batch
+>>> scenario = ra.load_scenario("scenarios/seed_two_link.toml")   # doctest: +SKIP
+>>> result = simulate_batch(batch_from_scenario(scenario), method="dopri5", rtol=1e-6, atol=1e-8)  # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+import numpy as np
+from numba import njit, prange
+
+from ...errors import Status
+from ...models.planar import PlanarArm
+from ...models.seed import SeedTwoLinkArm
+from ...trajectories import ConstantReference, CosineReference, QuinticReference
+from . import laws, loop, models, references
+from .seed import seed_member_loop
+from .tableau import TABLEAUS
+
+STATUS_OK, STATUS_DIVERGED, STATUS_MAX_STEPS, STATUS_STEP_UNDERFLOW = (loop.OK, loop.DIVERGED, loop.MAX_STEPS,
+                                                                       loop.STEP_UNDERFLOW)
+"""Member status codes: 0 ok, 1 diverged (|x| > divergence_bound or non-finite), 2 step budget
+(``max_steps``) exhausted, 3 step-size underflow (dopri5)."""
+STATUS_STEP_FAILURE = STATUS_MAX_STEPS
+"""The old name of the step-budget code (kept for callers; an underflow is now its own code)."""
+
+STATUS_NAMES = {STATUS_OK: Status.SUCCESS, STATUS_DIVERGED: Status.DIVERGED, STATUS_MAX_STEPS: Status.MAX_EVALUATIONS,
+                STATUS_STEP_UNDERFLOW: Status.SOLVER_FAILED}
+"""Status code -> the project's :class:`~robustarm.errors.Status`."""
+
+METHODS = ("rk4", "dopri5")
+STEP_CONTROLS = ("pi", "standard", "fixed")
+"""dopri5 step control: PI, standard (non-PI), or fixed steps of ``dt`` (for order checks)."""
+
+_PER_MEMBER = ("mass_error", "coriolis_error", "gravity_error", "payload")
+_PER_JOINT = ("viscous", "coulomb", "noise_q", "noise_qdot")
+
+
+def _float_array(name, value):
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name}: expected numbers, got {value!r}") from exc
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name}: expected finite entries, got {value!r}")
+    return arr
+
+
+def _multiple(name, value, step, step_name):
+    """True if ``value`` is an integer multiple of ``step`` (to 1e-9 relative)."""
+    ratio = value / step
+    if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio) or round(ratio) < 1:
+        raise ValueError(f"{name}: {step_name} = {step:g} must divide {name} = {value:g} "
+                         f"(ratio {ratio:.12g} is not an integer >= 1)")
+    return int(round(ratio))
+
+
+@dataclass(frozen=True)
+class BatchSpec:
+    """A batch of closed loops sharing the nominal model, law, reference and timing.
+
+    Per-member fields (normalised to float arrays by the constructor):
+
+    * ``mass_error``, ``coriolis_error``, ``gravity_error`` (> -1), ``payload``
+      (kg >= 0 at the last link's tip; planar arms only): scalar or (batch,);
+    * ``viscous`` (N m s/rad >= 0), ``coulomb`` (N m >= 0), ``noise_q`` (rad),
+      ``noise_qdot`` (rad/s) standard deviations (>= 0): scalar, (batch,) or (batch, n);
+    * ``q0``, ``qdot0``: (n,) shared or (batch, n).
+
+    The batch size is the common leading length of the per-member arrays (1 if
+    all are scalars or shared). The true plant of member ``b`` is
+    ``ScaledArm(base_b, mass_error[b], coriolis_error[b], gravity_error[b])``
+    with ``base_b`` the nominal model plus ``payload[b]`` on the last tip,
+    minus friction ``viscous qdot + coulomb tanh(qdot / 1e-3)``.
+
+    Shared: ``nominal`` (PlanarArm or SeedTwoLinkArm), ``K`` (n, 2n),
+    ``reference`` (Cosine/Constant/QuinticReference), ``t_final``,
+    ``output_dt``, ``torque_limit`` (None or (n,)), ``control_period`` (s; 0
+    continuous, else the law is sampled at k Ts from the noisy state and held),
+    ``seed`` (measurement noise: member b draws from
+    ``default_rng([seed, noise_stream[b]])``, ``noise_stream`` defaulting to
+    ``arange(batch)``), ``settle_time`` (None: 0.8 t_final), ``divergence_bound``.
+    """
+
+    nominal: PlanarArm | SeedTwoLinkArm
+    K: np.ndarray
+    reference: CosineReference | ConstantReference | QuinticReference
+    t_final: float
+    q0: np.ndarray
+    qdot0: np.ndarray
+    mass_error: np.ndarray = 0.0
+    coriolis_error: np.ndarray = 0.0
+    gravity_error: np.ndarray = 0.0
+    payload: np.ndarray = 0.0
+    viscous: np.ndarray = 0.0
+    coulomb: np.ndarray = 0.0
+    noise_q: np.ndarray = 0.0
+    noise_qdot: np.ndarray = 0.0
+    output_dt: float = 0.01
+    torque_limit: np.ndarray | None = None
+    control_period: float = 0.0
+    seed: int = 0
+    noise_stream: np.ndarray | None = None
+    settle_time: float | None = None
+    divergence_bound: float = 1e6
+    size: int = field(init=False, default=1)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.nominal, (PlanarArm, SeedTwoLinkArm)):
+            raise ValueError(f"nominal: expected a PlanarArm or SeedTwoLinkArm, got {type(self.nominal).__name__}")
+        n = self.nominal.n_joints
+        if not isinstance(self.reference, (CosineReference, ConstantReference, QuinticReference)):
+            raise ValueError("reference: expected a CosineReference, ConstantReference or QuinticReference, "
+                             f"got {type(self.reference).__name__}")
+        if self.reference.n_joints != n:
+            raise ValueError(f"reference: expected {n} joints (the nominal model's), got {self.reference.n_joints}")
+        K = _float_array("K", self.K)
+        if K.shape != (n, 2 * n):
+            raise ValueError(f"K: expected shape ({n}, {2 * n}) for a {n}-joint model, got {K.shape}")
+        for name in ("t_final", "output_dt"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float, np.floating, np.integer)) and np.isfinite(v) and v > 0):
+                raise ValueError(f"{name}: expected a finite number > 0, got {v!r}")
+        if self.output_dt > self.t_final:
+            raise ValueError(f"output_dt: expected a number <= t_final = {self.t_final:g}, got {self.output_dt!r}")
+        cp = self.control_period
+        if not (isinstance(cp, (int, float, np.floating, np.integer)) and np.isfinite(cp) and cp >= 0):
+            raise ValueError(f"control_period: expected a finite number >= 0 (0 = continuous), got {cp!r}")
+        if not (np.isfinite(self.divergence_bound) and self.divergence_bound > 0):
+            raise ValueError(f"divergence_bound: expected a number > 0, got {self.divergence_bound!r}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
+            raise ValueError(f"seed: expected an integer >= 0, got {self.seed!r}")
+
+        # batch size from every per-member array
+        sizes = {}
+        raw = {}
+        for name in _PER_MEMBER + _PER_JOINT + ("q0", "qdot0"):
+            arr = _float_array(name, getattr(self, name))
+            raw[name] = arr
+            if name in ("q0", "qdot0"):
+                if arr.ndim == 1 and arr.shape == (n,):
+                    continue
+                if arr.ndim != 2 or arr.shape[1] != n:
+                    raise ValueError(f"{name}: expected shape ({n},) or (batch, {n}), got {arr.shape}")
+                sizes[name] = arr.shape[0]
+            elif arr.ndim == 0:
+                continue
+            elif name in _PER_MEMBER and arr.ndim != 1:
+                raise ValueError(f"{name}: expected a number or shape (batch,), got {arr.shape}")
+            elif name in _PER_JOINT and (arr.ndim > 2 or (arr.ndim == 2 and arr.shape[1] != n)):
+                raise ValueError(f"{name}: expected a number, shape (batch,) or (batch, {n}), got {arr.shape}")
+            else:
+                sizes[name] = arr.shape[0]
+        if len(set(sizes.values())) > 1:
+            raise ValueError("batch size: per-member arrays disagree on the batch length: "
+                             + ", ".join(f"{k} has {v}" for k, v in sizes.items()))
+        size = next(iter(sizes.values()), 1)
+        if size < 1:
+            raise ValueError("batch size: expected at least one member, got 0")
+        for name, arr in raw.items():
+            if name in ("q0", "qdot0"):
+                arr = np.broadcast_to(arr, (size, n))
+            elif name in _PER_MEMBER:
+                arr = np.broadcast_to(arr, (size,))
+            else:
+                arr = np.broadcast_to(arr if arr.ndim != 1 else arr[:, None], (size, n))
+            arr = np.ascontiguousarray(arr, dtype=float)
+            arr.setflags(write=False)
+            object.__setattr__(self, name, arr)
+        for name in ("mass_error", "coriolis_error", "gravity_error"):
+            bad = getattr(self, name) <= -1.0
+            if np.any(bad):
+                raise ValueError(f"{name}: expected relative errors > -1, got {getattr(self, name)[bad][0]!r} "
+                                 f"(member {int(np.argmax(bad))})")
+        for name in ("payload", "viscous", "coulomb", "noise_q", "noise_qdot"):
+            arr = getattr(self, name)
+            if np.any(arr < 0):
+                raise ValueError(f"{name}: expected values >= 0, got {arr[arr < 0].ravel()[0]!r}")
+        if isinstance(self.nominal, SeedTwoLinkArm) and np.any(self.payload != 0):
+            raise ValueError("payload: the seed 2-link model has printed matrices; a payload needs a PlanarArm")
+        if cp == 0 and (np.any(self.noise_q > 0) or np.any(self.noise_qdot > 0)):
+            raise ValueError("noise_q/noise_qdot: measurement noise is sampled at the controller instants; "
+                             "set control_period > 0")
+        if self.torque_limit is not None:
+            lim = _float_array("torque_limit", self.torque_limit)
+            lim = np.broadcast_to(lim, (n,)).copy() if lim.ndim == 0 else lim
+            if lim.shape != (n,) or np.any(lim <= 0):
+                raise ValueError(f"torque_limit: expected None or {n} numbers > 0, got {self.torque_limit!r}")
+            lim.setflags(write=False)
+            object.__setattr__(self, "torque_limit", lim)
+        stream = np.arange(size) if self.noise_stream is None else np.asarray(self.noise_stream)
+        if stream.shape != (size,) or stream.dtype.kind not in "iu" or np.any(stream < 0):
+            raise ValueError(f"noise_stream: expected None or {size} integers >= 0, got {self.noise_stream!r}")
+        stream = stream.astype(np.int64)
+        stream.setflags(write=False)
+        object.__setattr__(self, "noise_stream", stream)
+        if self.settle_time is not None:
+            settle = float(self.settle_time)
+            if not 0 <= settle <= self.t_final:
+                raise ValueError(f"settle_time: expected None or a number in [0, t_final = {self.t_final:g}], "
+                                 f"got {settle!r}")
+            object.__setattr__(self, "settle_time", settle)
+        K.setflags(write=False)
+        object.__setattr__(self, "K", K)
+        object.__setattr__(self, "t_final", float(self.t_final))
+        object.__setattr__(self, "output_dt", float(self.output_dt))
+        object.__setattr__(self, "control_period", float(cp))
+        object.__setattr__(self, "size", int(size))
+
+    @property
+    def n_joints(self) -> int:
+        return self.nominal.n_joints
+
+    @property
+    def settle(self) -> float:
+        """The start of the settled window: ``settle_time``, or 0.8 ``t_final`` if None."""
+        return 0.8 * self.t_final if self.settle_time is None else self.settle_time
+
+    def output_times(self) -> np.ndarray:
+        count = int(np.floor(self.t_final / self.output_dt + 1e-9)) + 1
+        return np.arange(count) * self.output_dt
+
+    def member(self, index: int) -> "BatchSpec":
+        """Member ``index`` alone (a batch of 1 with the same noise stream)."""
+        if not -self.size <= index < self.size:
+            raise ValueError(f"index: expected an integer in [0, {self.size}), got {index!r}")
+        sl = slice(index, index + 1 if index != -1 else None)
+        changes = {name: getattr(self, name)[sl] for name in _PER_MEMBER + _PER_JOINT + ("q0", "qdot0")}
+        return dataclasses.replace(self, noise_stream=self.noise_stream[sl], **changes)
+
+
+PlantBatch = BatchSpec
+"""Alias."""
+
+
+
+
+@dataclass(frozen=True)
+class BatchResult:
+    """Samples of :func:`simulate_batch`.
+
+    ``t`` (T,); ``q``, ``qdot``, ``q_ref``, ``tau`` (applied, after the limit)
+    and ``tau_command`` (the law's, before it; under a zero-order hold the held
+    one), each (batch, T, n). After a member stops (status != 0) its samples
+    repeat the last valid one (``n_valid`` of them are real), so every array is
+    finite. ``status`` holds the codes ``STATUS_*`` (:func:`status_names` maps
+    them to :class:`~robustarm.errors.Status`); ``t_stop`` (s) is the last valid
+    sample's time; ``settle_time`` the batch's settled-window start.
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    qdot: np.ndarray
+    q_ref: np.ndarray
+    tau: np.ndarray
+    tau_command: np.ndarray
+    status: np.ndarray
+    n_valid: np.ndarray
+    t_stop: np.ndarray
+    steps: np.ndarray
+    rejected_steps: np.ndarray
+    rhs_evaluations: np.ndarray
+    method: str
+    settle_time: float
+
+    @property
+    def ok(self) -> np.ndarray:
+        return self.status == STATUS_OK
+
+    @property
+    def error(self) -> np.ndarray:
+        """Tracking error ``q_ref - q``, (batch, T, n), rad."""
+        return self.q_ref - self.q
+
+
+def status_names(result: BatchResult) -> list[Status]:
+    """Each member's :class:`~robustarm.errors.Status` (0 success, 1 diverged, 2 max_evaluations, 3 solver_failed)."""
+    return [STATUS_NAMES[int(code)] for code in result.status]
+
+
+# --- building the kernel's argument groups -------------------------------------------
+
+def _writable(a, dtype=np.float64) -> np.ndarray:
+    """A C-contiguous writable copy: one compiled signature for every call."""
+    return np.array(a, dtype=dtype, order="C", copy=True)
+
+
+def _plants(batch: BatchSpec):
+    """``(kind, params (batch, P), gravity, scale (batch, 3), viscous, coulomb)``: member b's plant is row b."""
+    nominal = batch.nominal
+    if isinstance(nominal, PlanarArm):
+        kind = models.PLANAR
+        params = np.concatenate([np.asarray(nominal.masses, float), np.asarray(nominal.lengths, float)])
+    else:
+        kind, params = models.SEED, np.zeros(0)
+    plant_params = np.repeat(params[None, :], batch.size, axis=0)
+    if kind == models.PLANAR:
+        plant_params[:, batch.n_joints - 1] += batch.payload   # payload at the last tip adds to the last mass
+    scale = np.stack([1.0 + batch.mass_error, 1.0 + batch.coriolis_error, 1.0 + batch.gravity_error], axis=1)
+    w = _writable
+    plants = (kind, w(plant_params), float(nominal.gravity_acceleration), w(scale), w(batch.viscous),
+              w(batch.coulomb))
+    return plants, (kind, w(params), float(nominal.gravity_acceleration))
+
+
+def _reference(ref, n):
+    z = np.zeros(n)
+    if isinstance(ref, CosineReference):
+        group = (references.COSINE, ref.amplitude, ref.omega, ref.offset, np.zeros(2))
+    elif isinstance(ref, ConstantReference):
+        group = (references.CONSTANT, ref.value, z, z, np.zeros(2))
+    else:
+        group = (references.QUINTIC, ref.start, ref.goal, z, np.array([ref.duration, ref.t_start], dtype=float))
+    return (group[0],) + tuple(_writable(a) for a in group[1:])
+
+
+def _noise(batch: BatchSpec, n_ctrl: int):
+    """Per-member noise ``(noise_q, noise_qdot, has_noise)``: member b draws ``default_rng([seed, stream_b])``."""
+    n = batch.n_joints
+    noisy = np.any(batch.noise_q > 0, axis=1) | np.any(batch.noise_qdot > 0, axis=1)
+    if not np.any(noisy):
+        return np.zeros((1, 1, n)), np.zeros((1, 1, n)), False
+    nq = np.zeros((batch.size, n_ctrl, n))
+    nqd = np.zeros((batch.size, n_ctrl, n))
+    for b in np.flatnonzero(noisy):
+        z = np.random.default_rng([int(batch.seed), int(batch.noise_stream[b])]).standard_normal((n_ctrl, 2, n))
+        nq[b] = z[:, 0, :] * batch.noise_q[b]
+        nqd[b] = z[:, 1, :] * batch.noise_qdot[b]
+    return nq, nqd, True
+
+
+@njit(cache=True)
+def _member(b, plants, x0, control, timing, outputs, stats, specialised):
+    """Member ``b``: its rows of ``plants``, ``x0`` and the noise, through :func:`.loop.member_loop`."""
+    kind, params, g, scale, visc, coul = plants
+    law, reference, limit, noise_q, noise_qd, has_noise = control
+    plant = ((kind, params[b], g), scale[b], visc[b], coul[b])
+    nb = np.int64(b) if has_noise else np.int64(0)   # row 0 (zeros) when no member is noisy
+    member_control = (law, reference, limit, noise_q[nb], noise_qd[nb], has_noise)
+    out = (outputs[0][b], outputs[1][b], outputs[2][b], outputs[3][b], outputs[4][b])
+    if specialised and kind == models.SEED:
+        status, n_valid, steps, rejected, rhs = seed_member_loop(plant, member_control, timing, out, x0[b])
+    else:
+        n = x0.shape[1] // 2
+        ws = loop.workspace(n, timing[0][0].shape[0])
+        x = ws[0][1]
+        for i in range(2 * n):
+            x[i] = x0[b, i]
+        status, n_valid, steps, rejected, rhs = loop.member_loop(plant, member_control, timing, out, ws)
+    stats[b, 0] = status
+    stats[b, 1] = n_valid
+    stats[b, 2] = steps
+    stats[b, 3] = rejected
+    stats[b, 4] = rhs
+
+
+@njit(cache=True, parallel=True)
+def _run_batch(plants, x0, control, timing, outputs, stats, specialised):
+    """Every member in parallel.
+
+    numba's parallel loop cannot capture tuples holding arrays, so the groups
+    are taken apart here and rebuilt inside the loop body (a few scalars and
+    array headers per member).
+    """
+    kind, params, g, scale, visc, coul = plants
+    (law_kind, K, (nom_kind, nom_params, nom_g)), (rk, ra, rb, rc, rs), limit, nq, nqd, noisy = control
+    (c, A, bw, e, order, fsal), adaptive, dt, rtol, atol, pi, n_out, out_dt, cp, bound, max_steps = timing
+    q, qd, qr, tau, cmd = outputs
+    for b in prange(x0.shape[0]):
+        _member(b, (kind, params, g, scale, visc, coul), x0,
+                ((law_kind, K, (nom_kind, nom_params, nom_g)), (rk, ra, rb, rc, rs), limit, nq, nqd, noisy),
+                ((c, A, bw, e, order, fsal), adaptive, dt, rtol, atol, pi, n_out, out_dt, cp, bound, max_steps),
+                (q, qd, qr, tau, cmd), stats, specialised)
+
+
+def _check_method(batch, method, dt, rtol, atol, step_control, max_steps) -> bool:
+    """Validate the integrator arguments; True if the steps are fixed (RK4, or dopri5 with "fixed")."""
+    if not isinstance(batch, BatchSpec):
+        raise ValueError(f"batch: expected a BatchSpec, got {type(batch).__name__}")
+    if method not in METHODS:
+        raise ValueError(f"method: expected one of {list(METHODS)}, got {method!r}")
+    if step_control not in STEP_CONTROLS:
+        raise ValueError(f"step_control: expected one of {list(STEP_CONTROLS)}, got {step_control!r}")
+    if isinstance(max_steps, bool) or not isinstance(max_steps, (int, np.integer)) or max_steps < 1:
+        raise ValueError(f"max_steps: expected an integer >= 1, got {max_steps!r}")
+    fixed = method == "rk4" or step_control == "fixed"
+    if fixed:
+        if not (np.isfinite(dt) and dt > 0):
+            raise ValueError(f"dt: expected a finite number > 0, got {dt!r}")
+        _multiple("output_dt", batch.output_dt, dt, "dt")
+        if batch.control_period > 0:
+            _multiple("control_period", batch.control_period, dt, "dt")
+    else:
+        if not (0 < rtol < 1):
+            raise ValueError(f"rtol: expected a number in (0, 1), got {rtol!r}")
+        if not (np.isfinite(atol) and atol > 0):
+            raise ValueError(f"atol: expected a number > 0, got {atol!r}")
+    return fixed
+
+
+def simulate_batch(batch: BatchSpec, *, method: str = "rk4", dt: float = 1e-3, rtol: float = 1e-8,
+                   atol: float = 1e-10, step_control: str = "pi", max_steps: int = 50_000_000,
+                   _specialise: bool = True) -> BatchResult:
+    """Simulate every member of ``batch`` from t = 0 to the last output sample.
+
+    Parameters
+    ----------
+    method : "rk4" | "dopri5"
+        Classic RK4 with fixed step ``dt``, or Dormand-Prince 5(4).
+    dt : float
+        Fixed step, s (RK4, or dopri5 with ``step_control="fixed"``); must divide
+        ``output_dt`` and a non-zero ``control_period``.
+    rtol, atol : float
+        Adaptive dopri5 tolerances.
+    step_control : "pi" | "standard" | "fixed"
+        dopri5's step-size controller; adaptive steps land on output and controller instants.
+    max_steps : int
+        Per-member step budget (accepted and rejected), past which the member stops with status 2.
+    _specialise : bool
+        Internal: False runs every member through the generic loop (tests and benchmarks compare).
+    """
+    fixed = _check_method(batch, method, dt, rtol, atol, step_control, max_steps)
+    t_out = batch.output_times()
+    n_out, n, nb = len(t_out), batch.n_joints, batch.size
+    plants, nominal = _plants(batch)
+    law = (laws.COMPUTED_TORQUE, _writable(batch.K), nominal)
+    limit = np.full(n, np.inf) if batch.torque_limit is None else _writable(batch.torque_limit)
+    cp = batch.control_period
+    n_ctrl = int(np.floor(t_out[-1] / cp + 1e-9)) + 1 if cp > 0 else 0
+    nq, nqd, has_noise = _noise(batch, n_ctrl)
+    control = (law, _reference(batch.reference, n), limit, _writable(nq), _writable(nqd), has_noise)
+    tableau = tuple(TABLEAUS[method])   # a plain tuple: the parallel driver rebuilds it as one
+    timing = (tableau, not fixed, float(dt), float(rtol), float(atol), step_control == "pi", int(n_out),
+              float(batch.output_dt), float(cp), float(batch.divergence_bound), int(max_steps))
+    outputs = tuple(np.zeros((nb, n_out, n)) for _ in range(5))
+    stats = np.zeros((nb, 5), dtype=np.int64)
+    x0 = _writable(np.hstack([batch.q0, batch.qdot0]))
+    # the seed closed form is exact to 1e-12 of the generic loop and >10x faster (see .seed); fixed-step
+    # dopri5 (an order check) takes the generic loop
+    specialised = not (method == "dopri5" and step_control == "fixed") and _specialise
+    _run_batch(plants, x0, control, timing, outputs, stats, specialised)
+    n_valid = stats[:, 1].copy()
+    return BatchResult(t=t_out, q=outputs[0], qdot=outputs[1], q_ref=outputs[2], tau=outputs[3],
+                       tau_command=outputs[4], status=stats[:, 0].copy(), n_valid=n_valid,
+                       t_stop=np.where(n_valid > 0, (n_valid - 1) * batch.output_dt, 0.0),
+                       steps=stats[:, 2].copy(), rejected_steps=stats[:, 3].copy(),
+                       rhs_evaluations=stats[:, 4].copy(), method=method, settle_time=batch.settle)

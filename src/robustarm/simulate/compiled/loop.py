@@ -1,0 +1,294 @@
+"""The one compiled member loop: a closed loop integrated by a tableau-driven explicit Runge-Kutta method.
+
+Argument groups (plain tuples, so numba compiles one loop for every kind):
+
+* ``plant = (model, scale, viscous, coulomb)`` -- see :mod:`.models`;
+* ``control = (law, reference, limit, noise_q, noise_qdot, has_noise)`` --
+  the law and reference (:mod:`.laws`, :mod:`.references`), the torque limit
+  the loop applies to the law's command, and the measurement noise added to
+  the state the sampled controller reads (``(n_ctrl, n)`` each);
+* ``timing = (tableau, adaptive, dt, rtol, atol, pi_control, n_out,
+  output_dt, control_period, bound, max_steps)`` -- :mod:`.tableau`, fixed
+  step ``dt`` or adaptive with ``rtol``/``atol`` and PI or standard control
+  (:mod:`.step_control`), the output grid, the controller period (0:
+  continuous), the divergence bound and the step budget;
+* ``outputs = (q, qdot, q_ref, tau, tau_command)``, each ``(n_out, n)``;
+* ``ws`` -- :func:`workspace`, allocated once per member.
+
+Events at an instant come before the step from it: first the controller
+(zero-order hold: the law at the sampled, noisy state, held until the next
+instant), then the output sample (the applied torque ``tau`` after the limit
+and the command before it; with a hold, the held ones). Adaptive steps are
+shortened to land exactly on the next event; fixed steps must divide the
+periods (checked by the caller) and have their time snapped to the grid.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .laws import apply_limit, command
+from .models import plant_accel
+from .references import evaluate
+from .step_control import (ERR_OLD_FLOOR, accepted_step, controller_exponents, error_norm, initial_step,
+                           rejected_step)
+
+OK, DIVERGED, MAX_STEPS, STEP_UNDERFLOW = 0, 1, 2, 3
+"""Member status codes: reached the end; left the bound or non-finite; step budget spent; step size underflow."""
+
+EVENT_RTOL = 1e-9
+"""An instant ``t`` is at the event ``t_e`` when ``|t - t_e| <= EVENT_RTOL max(1, t)``."""
+MIN_STEP_RTOL = 1e-14
+"""An adaptive step below ``MIN_STEP_RTOL max(1, t)`` is an underflow (a few ulps of t)."""
+
+
+@njit(cache=True)
+def workspace(n, stages):
+    """Per-member scratch, three flat tuples: ``ws``, the law's and the model's.
+
+    ``ws = (k, x, xs, xn, q, qd, acc, tau, cmd, held_tau, held_cmd)``, ``k``
+    holding the ``stages`` stage derivatives of the ``2n`` state ``x``. They
+    are kept flat and apart because numba reference-counts every array of a
+    tuple taken out of a tuple: a nested workspace read in the right-hand side
+    cost 0.3 us per evaluation (measured), more than the seed arm's dynamics.
+    """
+    m = 2 * n
+    law_ws = (np.empty(n), np.empty(n), np.empty(n), np.empty(n))
+    model_ws = (np.empty((n, n)), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n),
+                np.empty((n, n)), np.empty((n, n)), np.empty(n))
+    ws = (np.empty((stages, m)), np.empty(m), np.empty(m), np.empty(m), np.empty(n), np.empty(n), np.empty(n),
+          np.empty(n), np.empty(n), np.zeros(n), np.zeros(n))
+    return ws, law_ws, model_ws
+
+
+@njit(cache=True, inline="always")
+def _derivative(plant, law, reference, limit, cont, t, y, k, s, ws, law_ws, model_ws):
+    """Stage ``s`` of the state derivative at ``(t, y)`` into ``k[s]``: the law (``cont``) or the held torque."""
+    q, qd, acc, tau, cmd, held_tau = ws[4], ws[5], ws[6], ws[7], ws[8], ws[9]
+    n = q.shape[0]
+    for i in range(n):
+        q[i] = y[i]
+        qd[i] = y[n + i]
+        k[s, i] = y[n + i]
+    if cont:
+        command(law, reference, t, q, qd, cmd, law_ws, model_ws)
+        apply_limit(cmd, limit, tau)
+        plant_accel(plant, q, qd, tau, acc, model_ws)
+    else:
+        plant_accel(plant, q, qd, held_tau, acc, model_ws)
+    for i in range(n):
+        k[s, n + i] = acc[i]
+
+
+@njit(cache=True, inline="always")
+def _stages(plant, law, reference, limit, cont, t, h, tableau, ws, law_ws, model_ws):
+    """Stages 1.. of one step of size ``h`` from ``(t, x)`` (stage 0 in ``k[0]``), and ``xn = x + h sum b_j k_j``.
+
+    Returns the number of derivative evaluations.
+    """
+    c, A, b = tableau[0], tableau[1], tableau[2]
+    k, x, xs, xn = ws[0], ws[1], ws[2], ws[3]
+    n_stages = c.shape[0]
+    m = x.shape[0]
+    for s in range(1, n_stages):
+        for i in range(m):
+            inc = 0.0
+            for j in range(s):
+                inc += A[s, j] * k[j, i]
+            xs[i] = x[i] + h * inc
+        _derivative(plant, law, reference, limit, cont, t + c[s] * h, xs, k, s, ws, law_ws, model_ws)
+    for i in range(m):
+        inc = 0.0
+        for j in range(n_stages):
+            inc += b[j] * k[j, i]
+        xn[i] = x[i] + h * inc
+    return n_stages - 1
+
+
+@njit(cache=True, inline="always")
+def _controller_event(law, reference, limit, noise, t, k_ctrl, ws, law_ws, model_ws):
+    """Sample the state (plus noise ``k_ctrl``), and hold the law's command and its limited torque."""
+    noise_q, noise_qd, has_noise = noise
+    x, q, qd, held_tau, held_cmd = ws[1], ws[4], ws[5], ws[9], ws[10]
+    n = q.shape[0]
+    for i in range(n):
+        q[i] = x[i]
+        qd[i] = x[n + i]
+        if has_noise:
+            q[i] += noise_q[k_ctrl, i]
+            qd[i] += noise_qd[k_ctrl, i]
+    command(law, reference, t, q, qd, held_cmd, law_ws, model_ws)
+    apply_limit(held_cmd, limit, held_tau)
+
+
+@njit(cache=True, inline="always")
+def _output_sample(law, reference, limit, cont, t, i_out, outputs, ws, law_ws, model_ws):
+    """Write sample ``i_out`` at ``t``: state, reference, applied torque and command (held ones under ZOH)."""
+    out_q, out_qd, out_qr, out_tau, out_cmd = outputs
+    x, q, qd, tau, cmd, held_tau, held_cmd = ws[1], ws[4], ws[5], ws[7], ws[8], ws[9], ws[10]
+    qr, vr, ar = law_ws[0], law_ws[1], law_ws[2]
+    n = q.shape[0]
+    if cont:
+        for j in range(n):
+            q[j] = x[j]
+            qd[j] = x[n + j]
+        command(law, reference, t, q, qd, cmd, law_ws, model_ws)
+        apply_limit(cmd, limit, tau)
+    else:
+        for j in range(n):
+            cmd[j] = held_cmd[j]
+            tau[j] = held_tau[j]
+    evaluate(reference, t, qr, vr, ar)
+    for j in range(n):
+        out_q[i_out, j] = x[j]
+        out_qd[i_out, j] = x[n + j]
+        out_qr[i_out, j] = qr[j]
+        out_tau[i_out, j] = tau[j]
+        out_cmd[i_out, j] = cmd[j]
+
+
+@njit(cache=True, inline="always")
+def _fill_after_stop(outputs, n_valid):
+    """Samples after a stop repeat the last valid one, so every output stays finite."""
+    if n_valid == 0:
+        return
+    for arr in outputs:
+        for i in range(n_valid, arr.shape[0]):
+            for j in range(arr.shape[1]):
+                arr[i, j] = arr[n_valid - 1, j]
+
+
+@njit(cache=True, inline="always")
+def _diverged(x, bound):
+    for i in range(x.shape[0]):
+        if not (abs(x[i]) <= bound):   # also catches NaN
+            return True
+    return False
+
+
+@njit(cache=True, inline="always")
+def _at(t, t_event):
+    return abs(t - t_event) <= EVENT_RTOL * max(1.0, t)
+
+
+@njit(cache=True, inline="always")
+def _next_event(i_out, output_dt, cont, k_ctrl, n_ctrl, ctrl_period):
+    t_next = i_out * output_dt
+    if not cont and k_ctrl < n_ctrl:
+        t_next = min(t_next, k_ctrl * ctrl_period)
+    return t_next
+
+
+@njit(cache=True, inline="always")
+def _snapped_time(step_i, dt, out_every, cont, ctrl_every, output_dt, ctrl_period):
+    """Time after fixed step ``step_i``, snapped to the output or controller grid when it lands on one."""
+    if step_i % out_every == 0:
+        return (step_i // out_every) * output_dt
+    if not cont and step_i % ctrl_every == 0:
+        return (step_i // ctrl_every) * ctrl_period
+    return step_i * dt
+
+
+@njit(cache=True, inline="always")
+def _accept(tableau, ws):
+    """Move to the step's end: ``x = xn``; with FSAL the last stage is the next step's first (returns True)."""
+    k, x, xn = ws[0], ws[1], ws[3]
+    for i in range(x.shape[0]):
+        x[i] = xn[i]
+    if tableau[5]:   # fsal
+        last = k.shape[0] - 1
+        for i in range(k.shape[1]):
+            k[0, i] = k[last, i]
+        return True
+    return False
+
+
+@njit(cache=True, inline="always")
+def _adaptive_step(plant, law, reference, limit, cont, t, t_next, h, err_old, tableau, timing, ws, law_ws,
+                   model_ws):
+    """One attempt of an adaptive step toward ``t_next``; ``(t, h, err_old, outcome, rhs)``.
+
+    ``outcome``: 1 accepted, 0 rejected (retry with the new ``h``), -1 step-size underflow.
+    """
+    rtol, atol, pi_control = timing[3], timing[4], timing[5]   # scalars: no reference counts
+    exponent, beta = controller_exponents(pi_control)
+    if h == 0.0:
+        h = initial_step(ws[1], ws[0][0], rtol, atol)
+    remaining = t_next - t
+    clipped = h >= remaining * (1.0 - 1e-12)
+    hh = remaining if clipped else h
+    if hh < MIN_STEP_RTOL * max(1.0, t):
+        return t, h, err_old, -1, 0
+    rhs = _stages(plant, law, reference, limit, cont, t, hh, tableau, ws, law_ws, model_ws)
+    err = error_norm(ws[1], ws[3], ws[0], tableau[3], hh, rtol, atol)   # tableau[3]: e
+    if not (err <= 1e300):   # non-finite: the step went through a blow-up; retry far shorter
+        return t, 0.25 * hh, err_old, 0, rhs
+    if err > 1.0:
+        return t, rejected_step(hh, err, exponent), err_old, 0, rhs
+    h_new, err_old = accepted_step(hh, err, err_old, exponent, beta)
+    if clipped and h_new < h:
+        h_new = h   # a step shortened to land on an event says nothing against the proposal
+    return (t_next if clipped else t + hh), h_new, err_old, 1, rhs
+
+
+@njit(cache=True)
+def member_loop(plant, control, timing, outputs, ws):
+    """Integrate one member from ``t = 0`` (state in ``ws[0][1]``) to the last output sample.
+
+    ``ws`` is :func:`workspace`'s triple. Returns ``(status, n_valid, steps,
+    rejected_steps, rhs_evaluations)``.
+    """
+    # Groups taken apart once, here: the hot path below only reads arrays out of flat tuples.
+    law, reference, limit, noise = control[0], control[1], control[2], (control[3], control[4], control[5])
+    ws, law_ws, model_ws = ws
+    tableau, adaptive, dt = timing[0], timing[1], timing[2]
+    n_out, output_dt, ctrl_period, bound, max_steps = timing[6], timing[7], timing[8], timing[9], timing[10]
+    cont = ctrl_period <= 0.0
+    n_ctrl = 0 if cont else int(math.floor((n_out - 1) * output_dt / ctrl_period + 1e-9)) + 1
+    out_every = 0 if adaptive else int(round(output_dt / dt))
+    ctrl_every = 0 if (adaptive or cont) else int(round(ctrl_period / dt))
+    status, i_out, k_ctrl, steps, step_i, rejected, rhs = OK, 0, 0, 0, 0, 0, 0
+    t, h, err_old, have_k0 = 0.0, 0.0, ERR_OLD_FLOOR, False
+    while True:
+        if not cont and k_ctrl < n_ctrl and _at(t, k_ctrl * ctrl_period):
+            _controller_event(law, reference, limit, noise, t, k_ctrl, ws, law_ws, model_ws)
+            k_ctrl += 1
+            have_k0 = False   # the held torque changed: the step's first stage with it
+        if i_out < n_out and _at(t, i_out * output_dt):
+            _output_sample(law, reference, limit, cont, i_out * output_dt, i_out, outputs, ws, law_ws, model_ws)
+            i_out += 1
+        if i_out >= n_out:
+            break
+        if steps >= max_steps:
+            status = MAX_STEPS
+            break
+        if not have_k0:
+            _derivative(plant, law, reference, limit, cont, t, ws[1], ws[0], 0, ws, law_ws, model_ws)
+            rhs += 1
+            have_k0 = True
+        if adaptive:
+            t_next = _next_event(i_out, output_dt, cont, k_ctrl, n_ctrl, ctrl_period)
+            t, h, err_old, outcome, used = _adaptive_step(plant, law, reference, limit, cont, t, t_next, h, err_old,
+                                                          tableau, timing, ws, law_ws, model_ws)
+            rhs += used
+            if outcome < 0:
+                status = STEP_UNDERFLOW
+                break
+            steps += 1
+            if outcome == 0:
+                rejected += 1
+                continue
+        else:
+            rhs += _stages(plant, law, reference, limit, cont, t, dt, tableau, ws, law_ws, model_ws)
+            step_i += 1
+            steps += 1
+            t = _snapped_time(step_i, dt, out_every, cont, ctrl_every, output_dt, ctrl_period)
+        have_k0 = _accept(tableau, ws)
+        if _diverged(ws[1], bound):
+            status = DIVERGED
+            break
+    _fill_after_stop(outputs, i_out)
+    return status, i_out, steps, rejected, rhs

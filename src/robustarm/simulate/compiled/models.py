@@ -1,0 +1,151 @@
+"""Arm terms by model kind, from flat arrays, and the true plant's acceleration.
+
+A model is the group ``(kind, params, gravity)``: an integer kind, a float64
+parameter array whose layout the kind defines, and the gravity acceleration
+(m/s^2). Kinds:
+
+* :data:`PLANAR` -- the n-link planar point-mass arm, ``params = [masses (n), lengths (n)]``;
+* :data:`SEED` -- the dissertation's printed 2-link model (``params`` unused, empty).
+
+A general serial chain (RNEA for ``C qdot + N``, CRBA for ``M``) would be a
+third kind with its own ``params`` layout, dispatched in :func:`arm_terms`.
+
+The plant is ``(model, scale, viscous, coulomb)``: ``scale = [1 + mass_error,
+1 + coriolis_error, 1 + gravity_error]`` applied to the model's ``M``, ``C
+qdot`` and ``N``, and per-joint friction.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+PLANAR, SEED = 0, 1
+"""Model kinds."""
+
+FRICTION_SMOOTHING = 1e-3
+"""rad/s: the Coulomb term is ``c tanh(qdot / FRICTION_SMOOTHING)``."""
+
+
+def model_workspace(n: int):
+    """Scratch of :func:`arm_terms` and :func:`plant_accel`: ``(M, h, N, phi, mu, w, tmp, L, rhs)``."""
+    return (np.empty((n, n)), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n),
+            np.empty((n, n)), np.empty((n, n)), np.empty(n))
+
+
+@njit(cache=True, inline="always")
+def _seed_terms(g, q, qd, M, h, N):
+    """The printed model: ``M0``, ``V0 qdot`` (row 2 as printed, non-physical; see models/seed.py), ``N0``."""
+    c2 = math.cos(q[1])
+    s2 = math.sin(q[1])
+    M[0, 0] = 22.0 + 20.0 * c2
+    M[0, 1] = 10.0 * (1.0 + c2)
+    M[1, 0] = M[0, 1]
+    M[1, 1] = 10.0
+    f = -10.0 * s2 * qd[1]
+    h[0] = f * (2.0 * qd[0] + qd[1])
+    h[1] = f * qd[0]
+    c12 = math.cos(q[0] + q[1])
+    N[0] = g * (12.0 * math.cos(q[0]) + 10.0 * c12)
+    N[1] = g * 10.0 * c12
+
+
+@njit(cache=True)
+def _planar_terms(p, g, q, qd, M, h, N, phi, mu, w, tmp):
+    """Planar point-mass arm, ``p = [masses, lengths]``.
+
+    With link angles ``phi_a = q_1 + ... + q_a``, link rates ``w_a``,
+    ``s_ab = l_a l_b mu_max(a,b)`` (``mu_a`` the mass beyond joint a):
+    ``W_ab = s_ab cos(phi_a - phi_b)``, ``M = U^T W U``; in link coordinates
+    the velocity terms reduce to ``sum_b s_ab sin(phi_a - phi_b) w_b^2`` and
+    map to joints by ``U^T`` (suffix sums); ``N_j = g sum_{a >= j} l_a mu_a cos(phi_a)``.
+    """
+    n = q.shape[0]
+    acc = 0.0
+    accw = 0.0
+    for a in range(n):
+        acc += q[a]
+        accw += qd[a]
+        phi[a] = acc
+        w[a] = accw
+    acc = 0.0
+    for a in range(n - 1, -1, -1):
+        acc += p[a]
+        mu[a] = acc
+    # tmp[a, j] = sum_{b >= j} W_ab; link-space centripetal term in h (suffix-summed below)
+    for a in range(n):
+        ha = 0.0
+        run = 0.0
+        for b in range(n - 1, -1, -1):
+            s = p[n + a] * p[n + b] * mu[a if a > b else b]
+            d = phi[a] - phi[b]
+            run += s * math.cos(d)
+            tmp[a, b] = run
+            ha += s * math.sin(d) * w[b] * w[b]
+        h[a] = ha
+    for j in range(n):
+        run = 0.0
+        for i in range(n - 1, -1, -1):
+            run += tmp[i, j]
+            M[i, j] = run
+    run = 0.0
+    rung = 0.0
+    for a in range(n - 1, -1, -1):
+        run += h[a]
+        h[a] = run
+        rung += p[n + a] * mu[a] * math.cos(phi[a])
+        N[a] = g * rung
+
+
+@njit(cache=True, inline="always")
+def arm_terms(model, q, qd, ws):
+    """Fill ``ws``'s ``M(q)``, ``h = C(q, qd) qd`` and ``N(q)`` for ``model = (kind, params, gravity)``."""
+    kind, p, g = model
+    M, h, N, phi, mu, w, tmp, _, _ = ws
+    if kind == SEED:
+        _seed_terms(g, q, qd, M, h, N)
+    else:
+        _planar_terms(p, g, q, qd, M, h, N, phi, mu, w, tmp)
+
+
+@njit(cache=True, inline="always")
+def cholesky_solve(M, b, L, out):
+    """Solve ``M out = b`` for symmetric positive definite ``M`` (``L`` is scratch; NaN if not SPD)."""
+    n = b.shape[0]
+    for i in range(n):
+        for j in range(i + 1):
+            s = M[i, j]
+            for k in range(j):
+                s -= L[i, k] * L[j, k]
+            if i == j:
+                L[i, i] = math.sqrt(s) if s > 0.0 else math.nan
+            else:
+                L[i, j] = s / L[j, j]
+    for i in range(n):
+        s = b[i]
+        for k in range(i):
+            s -= L[i, k] * out[k]
+        out[i] = s / L[i, i]
+    for i in range(n - 1, -1, -1):
+        s = out[i]
+        for k in range(i + 1, n):
+            s -= L[k, i] * out[k]
+        out[i] = s / L[i, i]
+
+
+@njit(cache=True, inline="always")
+def plant_accel(plant, q, qd, tau, acc, ws):
+    """``qdd = ((1+dm) M)^-1 (tau - (1+dc) C qd - (1+dg) N - tau_f)`` of the scaled true plant into ``acc``.
+
+    ``tau_f = viscous qd + coulomb tanh(qd / FRICTION_SMOOTHING)``.
+    """
+    model, scale, visc, coul = plant
+    M, h, N, _, _, _, _, L, rhs = ws
+    arm_terms(model, q, qd, ws)
+    mf, cf, gf = scale[0], scale[1], scale[2]
+    for i in range(q.shape[0]):
+        fr = visc[i] * qd[i] + coul[i] * math.tanh(qd[i] / FRICTION_SMOOTHING)
+        rhs[i] = (tau[i] - cf * h[i] - gf * N[i] - fr) / mf
+    cholesky_solve(M, rhs, L, acc)
