@@ -8,11 +8,14 @@ import numpy as np
 import pytest
 
 import robustarm as ra
+from robustarm.analysis.metrics import joint_metrics, worst_joint
+from robustarm.errors import Status
 from robustarm.models import PlanarArm, SeedTwoLinkArm
-from robustarm.simulate import _kernels as kernels
 from robustarm.simulate.batched import (
-    STATUS_DIVERGED, STATUS_OK, BatchSpec, batch_from_scenario, simulate_batch, simulate_one,
+    STATUS_DIVERGED, STATUS_MAX_STEPS, STATUS_OK, BatchSpec, batch_from_scenario, simulate_batch, simulate_one,
+    status_names,
 )
+from robustarm.simulate.compiled import models
 from robustarm.simulate.closed_loop import replace_options
 
 from conftest import EXACT, SCENARIOS
@@ -42,6 +45,13 @@ BATCH_EQUALS_ALONE = dict(rtol=0.0, atol=1e-12)
 # by 1.9e-3 rad during the initial transient (measured) and leaving the settled error
 # within 1 % (2.01e-3 vs 2.01e-3 rad).
 ZOH_FAST_DEVIATION = 5e-3
+# Fixed-step order on a smooth loop: in the asymptotic range log2(err(h)/err(h/2)) is the
+# order; measured 4.03/4.01 (RK4) and 5.05/5.06 (DP5) at these steps, with the reference
+# (dopri5 at 1e-13/1e-15) 1e-13 rad off, far below the smallest error compared (~5e-11).
+ORDER_SLACK = 0.5
+# The seed closed form repeats the generic loop's arithmetic in another order: measured
+# 4e-16 rad on q and 2e-11 N m (2.5e-16 relative) on torques of 7.4e4 N m.
+SPECIALISED_EQUALS_GENERIC = 1e-12
 # Kinetic energy of the free (torque-free, g = 0) arm under RK4 at 0.1 ms over 2 s:
 # truncation ~dt^4 -> relative drift ~1e-12 observed; 1e-8 allows for the arm's speed.
 ENERGY_DRIFT = 1e-8
@@ -71,12 +81,16 @@ def planar():
 
 # --- models in the kernels ------------------------------------------------------------
 
-def _kernel_terms(kind, masses, lengths, g, q, qd):
-    n = len(q)
-    M, h, N = np.empty((n, n)), np.empty(n), np.empty(n)
-    kernels.arm_terms(kind, np.asarray(masses, float), np.asarray(lengths, float), g, q, qd, M, h, N,
-                      np.empty(n), np.empty(n), np.empty(n), np.empty((n, n)))
-    return M, h, N
+def _metrics(res, batch):
+    """The per-joint figures of every member, the one definition (robustarm.analysis.metrics)."""
+    return joint_metrics(res.t, res.error, res.tau, tau_command=res.tau_command, torque_limit=batch.torque_limit,
+                         n_valid=res.n_valid, settle_time=batch.settle)
+
+
+def _kernel_terms(kind, params, g, q, qd):
+    ws = models.model_workspace(len(q))
+    models.arm_terms((kind, np.asarray(params, float), g), q, qd, ws)
+    return ws[0], ws[1], ws[2]
 
 
 @pytest.mark.parametrize("n", [1, 2, 3, 5])
@@ -85,7 +99,7 @@ def test_planar_kernel_matches_model(n, rng):
     arm = PlanarArm(masses=tuple(masses), lengths=tuple(lengths), gravity_acceleration=9.81)
     for _ in range(5):
         q, qd = rng.uniform(-3, 3, n), rng.uniform(-2, 2, n)
-        M, h, N = _kernel_terms(kernels.PLANAR, masses, lengths, 9.81, q, qd)
+        M, h, N = _kernel_terms(models.PLANAR, np.concatenate([masses, lengths]), 9.81, q, qd)
         np.testing.assert_allclose(M, arm.mass_matrix(q), **EXACT)
         np.testing.assert_allclose(h, arm.coriolis(q, qd) @ qd, rtol=1e-12, atol=1e-11)
         np.testing.assert_allclose(N, arm.gravity(q), rtol=1e-12, atol=1e-11)
@@ -95,7 +109,7 @@ def test_seed_kernel_matches_printed_model(rng):
     arm = SeedTwoLinkArm()
     for _ in range(5):
         q, qd = rng.uniform(-3, 3, 2), rng.uniform(-2, 2, 2)
-        M, h, N = _kernel_terms(kernels.SEED, np.zeros(2), np.zeros(2), arm.gravity_acceleration, q, qd)
+        M, h, N = _kernel_terms(models.SEED, np.zeros(0), arm.gravity_acceleration, q, qd)
         np.testing.assert_allclose(M, arm.mass_matrix(q), **EXACT)
         np.testing.assert_allclose(h, arm.coriolis(q, qd) @ qd, **EXACT)
         np.testing.assert_allclose(N, arm.gravity(q), **EXACT)
@@ -106,17 +120,19 @@ def test_seed_kernel_matches_printed_model(rng):
 @pytest.mark.parametrize("method, kwargs", [("rk4", dict(dt=SEED_RK4_DT)), ("dopri5", SEED_DOPRI5)])
 def test_seed_manoeuvre_matches_reference(seed, method, kwargs):
     scenario, K, ref = seed
-    res = simulate_batch(batch_from_scenario(scenario, K=K), method=method, **kwargs)
+    batch = batch_from_scenario(scenario, K=K)
+    res = simulate_batch(batch, method=method, **kwargs)
+    m = _metrics(res, batch)
     assert res.status[0] == STATUS_OK
     np.testing.assert_array_equal(res.t, ref.t)
     assert np.max(np.abs(res.q[0] - ref.q)) <= BATCHED_ACCURACY
     assert np.max(np.abs(res.q_ref[0] - ref.q_ref)) <= 1e-12
     err = np.abs(ref.q_ref - ref.q)
-    assert res.max_error[0] == pytest.approx(err.max(), abs=BATCHED_ACCURACY)
-    assert res.final_error[0] == pytest.approx(err[-1].max(), abs=BATCHED_ACCURACY)
-    assert res.rms_error[0] == pytest.approx(np.sqrt(np.mean(err**2, axis=0)).max(), abs=BATCHED_ACCURACY)
+    assert worst_joint(m.max_error)[0] == pytest.approx(err.max(), abs=BATCHED_ACCURACY)
+    assert worst_joint(m.final_error)[0] == pytest.approx(err[-1].max(), abs=BATCHED_ACCURACY)
+    assert worst_joint(m.rms_error)[0] == pytest.approx(np.sqrt(np.mean(err**2, axis=0)).max(), abs=BATCHED_ACCURACY)
     settled = ref.t >= scenario.settle_time - 1e-12
-    assert res.max_error_after_settle[0] == pytest.approx(err[settled].max(), abs=BATCHED_ACCURACY)
+    assert worst_joint(m.max_error_after_settle)[0] == pytest.approx(err[settled].max(), abs=BATCHED_ACCURACY)
 
 
 @pytest.mark.parametrize("method, kwargs", [("rk4", dict(dt=PLANAR_RK4_DT)), ("dopri5", PLANAR_DOPRI5)])
@@ -125,11 +141,13 @@ def test_planar_three_link_with_saturation_matches_reference(planar, method, kwa
     batch = batch_from_scenario(scenario, K=K)
     np.testing.assert_array_equal(batch.torque_limit, [1000.0] * 3)
     res = simulate_batch(batch, method=method, **kwargs)
+    m = _metrics(res, batch)
     assert res.status[0] == STATUS_OK
     assert np.max(np.abs(res.q[0] - ref.q)) <= BATCHED_ACCURACY
     assert np.all(np.abs(res.tau[0]) <= 1000.0)
-    assert res.peak_torque[0] == pytest.approx(1000.0)
-    assert res.saturation_time[0] > 0
+    assert worst_joint(m.peak_torque)[0] == pytest.approx(1000.0)
+    assert m.saturation_time[0] > 0
+    assert np.max(np.abs(res.tau_command[0])) > 1000.0   # the command before the limit is recorded too
 
 
 def test_rk4_converges_with_order_four(seed):
@@ -141,6 +159,60 @@ def test_rk4_converges_with_order_four(seed):
     ratios = [errors[0] / errors[1], errors[1] / errors[2]]
     lo, hi = RK4_RATIO_RANGE
     assert all(lo < r < hi for r in ratios), (errors, ratios)
+
+
+def _smooth_planar_loop():
+    """A planar 2-link arm under a gentle loop (double pole at -5 rad/s), no limit: smooth everywhere."""
+    arm = PlanarArm(masses=(1.0, 1.0), lengths=(1.0, 1.0), gravity_acceleration=9.81)
+    K = np.hstack([25.0 * np.eye(2), 10.0 * np.eye(2)])
+    return BatchSpec(nominal=arm, K=K, reference=ra.CosineReference((0.5, 0.3), (2.0, 2.0), (0.2, -0.1)),
+                     t_final=1.0, q0=np.zeros(2), qdot0=np.zeros(2), output_dt=0.1, mass_error=0.2,
+                     coriolis_error=0.1, gravity_error=0.1)
+
+
+@pytest.mark.parametrize("method, step_control, steps, order", [
+    ("rk4", "pi", (0.01, 0.005), 4),           # RK4's tableau
+    ("dopri5", "fixed", (0.02, 0.01), 5),      # DP5's solution weights, run with fixed steps
+])
+def test_tableau_has_its_order(method, step_control, steps, order):
+    batch = _smooth_planar_loop()
+    exact = simulate_batch(batch, method="dopri5", rtol=1e-13, atol=1e-15).q[0]
+    errors = [np.max(np.abs(simulate_batch(batch, method=method, step_control=step_control, dt=h).q[0] - exact))
+              for h in steps]
+    observed = np.log2(errors[0] / errors[1])
+    assert abs(observed - order) <= ORDER_SLACK, (errors, observed)
+
+
+@pytest.mark.parametrize("method, kwargs", [("rk4", dict(dt=SEED_RK4_DT)), ("dopri5", SEED_DOPRI5)])
+def test_seed_closed_form_equals_the_generic_loop(seed, method, kwargs):
+    scenario, K, _ = seed
+    batch = batch_from_scenario(scenario, K=K, torque_limit=np.array([3000.0, 2000.0]), control_period=1e-3,
+                                noise_q=1e-5, noise_qdot=1e-4, seed=3)
+    special = simulate_batch(batch, method=method, **kwargs)
+    generic = simulate_batch(batch, method=method, _specialise=False, **kwargs)
+    assert special.status[0] == generic.status[0] == STATUS_OK
+    np.testing.assert_array_equal(special.steps, generic.steps)
+    scale = np.max(np.abs(generic.tau_command))
+    assert np.max(np.abs(special.tau[0])) == pytest.approx(3000.0)   # the limit acts
+    for name in ("q", "qdot"):
+        np.testing.assert_allclose(getattr(special, name), getattr(generic, name), rtol=0.0,
+                                   atol=SPECIALISED_EQUALS_GENERIC)
+    for name in ("tau", "tau_command"):
+        np.testing.assert_allclose(getattr(special, name), getattr(generic, name), rtol=0.0,
+                                   atol=SPECIALISED_EQUALS_GENERIC * scale)
+
+
+@pytest.mark.parametrize("method", ["rk4", "dopri5"])
+@pytest.mark.parametrize("specialise", [True, False])
+def test_statuses_name_why_a_member_stopped(seed, method, specialise):
+    scenario, K, _ = seed
+    # member 0 runs out of steps; member 1's plant is ten times lighter than the model under a 1 ms hold
+    batch = batch_from_scenario(scenario, K=K, t_final=2.0, control_period=1e-3, mass_error=np.array([0.4, -0.9]))
+    budget = simulate_batch(batch.member(0), method=method, dt=SEED_RK4_DT, max_steps=10, _specialise=specialise)
+    assert budget.status[0] == STATUS_MAX_STEPS and status_names(budget) == [Status.MAX_EVALUATIONS]
+    assert budget.steps[0] == 10 and budget.n_valid[0] < len(budget.t)
+    unstable = simulate_batch(batch.member(1), method=method, dt=SEED_RK4_DT, _specialise=specialise)
+    assert unstable.status[0] == STATUS_DIVERGED and status_names(unstable) == [Status.DIVERGED]
 
 
 # --- batch semantics ------------------------------------------------------------------
@@ -161,23 +233,17 @@ def _planar_batch(planar, **changes):
 def test_batch_members_equal_members_alone(planar, method):
     batch = _planar_batch(planar, control_period=2e-3, noise_q=1e-4, noise_qdot=np.array([1e-3, 0.0, 2e-3, 0.0]))
     together = simulate_batch(batch, method=method, dt=5e-4)
+    m_together = _metrics(together, batch)
     assert batch.size == 4 and np.all(together.status == STATUS_OK)
-    assert len({round(float(e), 9) for e in together.max_error_after_settle}) == 4   # members differ
+    assert len({round(float(e), 9) for e in worst_joint(m_together.max_error_after_settle)}) == 4   # members differ
     for b in range(batch.size):
-        alone = simulate_batch(batch.member(b), method=method, dt=5e-4)
-        for name in ("q", "qdot", "q_ref", "tau"):
+        member = batch.member(b)
+        alone = simulate_batch(member, method=method, dt=5e-4)
+        m_alone = _metrics(alone, member)
+        for name in ("q", "qdot", "q_ref", "tau", "tau_command"):
             np.testing.assert_allclose(getattr(alone, name)[0], getattr(together, name)[b], **BATCH_EQUALS_ALONE)
         for name in ("max_error", "rms_error", "peak_torque", "saturation_time"):
-            np.testing.assert_allclose(getattr(alone, name)[0], getattr(together, name)[b], **BATCH_EQUALS_ALONE)
-
-
-def test_metrics_without_trajectories_are_the_same(planar):
-    batch = _planar_batch(planar)
-    full = simulate_batch(batch, dt=5e-4)
-    bare = simulate_batch(batch, dt=5e-4, store_trajectories=False)
-    assert bare.q is None and bare.tau is None
-    np.testing.assert_array_equal(full.max_error, bare.max_error)
-    np.testing.assert_array_equal(full.saturation_time, bare.saturation_time)
+            np.testing.assert_allclose(getattr(m_alone, name)[0], getattr(m_together, name)[b], **BATCH_EQUALS_ALONE)
 
 
 def test_simulate_one_returns_a_simulation_result(seed):
@@ -193,12 +259,14 @@ def test_simulate_one_returns_a_simulation_result(seed):
 def test_saturation_is_respected_and_timed(seed):
     scenario, K, _ = seed
     limit = np.array([3000.0, 2000.0])
-    res = simulate_batch(batch_from_scenario(scenario, K=K, t_final=2.0, torque_limit=limit), dt=SEED_RK4_DT)
+    limited = batch_from_scenario(scenario, K=K, t_final=2.0, torque_limit=limit)
+    res = simulate_batch(limited, dt=SEED_RK4_DT)
     assert res.status[0] == STATUS_OK
     assert np.all(np.abs(res.tau[0]) <= limit)
-    assert res.saturation_time[0] > 0
-    free = simulate_batch(batch_from_scenario(scenario, K=K, t_final=2.0), dt=SEED_RK4_DT)
-    assert free.saturation_time[0] == 0 and free.peak_torque[0] > 3000.0
+    assert _metrics(res, limited).saturation_time[0] > 0
+    unlimited = batch_from_scenario(scenario, K=K, t_final=2.0)
+    free = _metrics(simulate_batch(unlimited, dt=SEED_RK4_DT), unlimited)
+    assert free.saturation_time[0] == 0 and worst_joint(free.peak_torque)[0] > 3000.0
 
 
 def test_zero_order_hold(seed):
@@ -207,15 +275,18 @@ def test_zero_order_hold(seed):
     cont = simulate_batch(batch, dt=2.5e-4)
     fast = simulate_batch(dataclasses.replace(batch, control_period=1e-3), dt=2.5e-4)
     slow = simulate_batch(dataclasses.replace(batch, control_period=50e-3), dt=1e-3)
+    after = {name: worst_joint(_metrics(res, batch).max_error_after_settle)[0]
+             for name, res in (("cont", cont), ("fast", fast), ("slow", slow))}
     assert fast.status[0] == STATUS_OK
     assert np.max(np.abs(fast.q[0] - cont.q[0])) < ZOH_FAST_DEVIATION
-    assert fast.max_error_after_settle[0] == pytest.approx(cont.max_error_after_settle[0], rel=0.05)
+    assert after["fast"] == pytest.approx(after["cont"], rel=0.05)
     # 50 ms against a 985 rad/s pole: the sampled loop is unstable
-    assert slow.status[0] == STATUS_DIVERGED or slow.max_error_after_settle[0] > 10 * cont.max_error_after_settle[0]
+    assert slow.status[0] == STATUS_DIVERGED or after["slow"] > 10 * after["cont"]
     # the held torque is constant between controller samples (20 ms hold, 10 ms outputs)
     held = simulate_batch(dataclasses.replace(batch, control_period=2e-2, t_final=0.1, settle_time=None), dt=1e-3)
     tau = held.tau[0]
     assert np.array_equal(tau[0], tau[1]) and not np.array_equal(tau[1], tau[2])
+    np.testing.assert_array_equal(held.tau_command[0], tau)   # no limit: the held command is the torque
 
 
 def test_measurement_noise_is_seeded(seed):
@@ -255,10 +326,9 @@ def test_payload_adds_mass_at_the_last_tip():
     heavy = PlanarArm(masses=(2.0, 1.5), lengths=(1.0, 0.5))
     q, qd = np.array([0.3, -0.4]), np.array([0.0, 0.0])
     tau = np.array([5.0, 1.0])
-    ws = tuple(np.empty((2, 2)) if k in (0, 6, 7) else np.empty(2) for k in range(9))
     acc = np.empty(2)
-    kernels.plant_accel(kernels.PLANAR, np.array([2.0, 1.5]), np.array([1.0, 0.5]), 9.81, 1.0, 1.0, 1.0,
-                        np.zeros(2), np.zeros(2), q, qd, tau, acc, ws)
+    plant = ((models.PLANAR, np.array([2.0, 1.5, 1.0, 0.5]), 9.81), np.ones(3), np.zeros(2), np.zeros(2))
+    models.plant_accel(plant, q, qd, tau, acc, models.model_workspace(2))
     np.testing.assert_allclose(acc, ra.forward_dynamics(heavy, q, qd, tau), **EXACT)
     spec = BatchSpec(nominal=arm, K=np.zeros((2, 4)), reference=ra.ConstantReference((0.0, 0.0)), t_final=0.1,
                      q0=q, qdot0=qd, payload=np.array([0.0, 0.5]))

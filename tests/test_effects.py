@@ -33,6 +33,8 @@ def test_effects_run_on_the_engine_and_change_the_result(tmp_path):
     np.testing.assert_array_equal(first.result.q, second.result.q)  # seeded noise: reproducible
     assert np.max(np.abs(first.result.q - base.result.q)) > 1e-4   # the effects act
     assert max(first.metrics.max_error_after_settle) < 0.05        # and the robust loop still tracks
+    # the command before the limit is recorded: at or beyond the applied torque
+    assert np.all(np.abs(first.result.tau_command) >= np.abs(first.result.tau) * (1 - 1e-12))
 
 
 def test_effects_need_the_batched_engine(tmp_path):

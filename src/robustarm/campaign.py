@@ -236,7 +236,8 @@ BATCHED_RTOL, BATCHED_ATOL = 1e-6, 1e-8
 
 def _simulate_chunk_batched(scenario: Scenario, design, params: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
     """The compiled engine: the whole chunk as one batch (:func:`robustarm.simulate.batched.simulate_batch`)."""
-    from .simulate.batched import STATUS_OK, batch_from_scenario, simulate_batch
+    from .analysis.metrics import joint_metrics, run_figures
+    from .simulate.batched import batch_from_scenario, simulate_batch, status_names
 
     q0 = scenario.q0[None, :] + np.asarray(params["q0_offset"], dtype=float)[:, None]
     effects = scenario.effects
@@ -256,10 +257,13 @@ def _simulate_chunk_batched(scenario: Scenario, design, params: Mapping[str, np.
                                 noise_qdot=effects.noise_qdot, control_period=effects.control_period,
                                 seed=effects.noise_seed, noise_stream=np.asarray(params["sample"]))
     method = "rk4" if effects.engine == "rk4" else "dopri5"  # the scenario's engine, Dormand-Prince by default
-    result = simulate_batch(batch, method=method, dt=effects.dt, rtol=BATCHED_RTOL, atol=BATCHED_ATOL,
-                            store_trajectories=False)
-    out = {name: np.asarray(getattr(result, name), dtype=float) for name in METRICS}
-    out["status"] = np.where(np.asarray(result.status) == STATUS_OK, "success", "diverged").astype(object)
+    result = simulate_batch(batch, method=method, dt=effects.dt, rtol=BATCHED_RTOL, atol=BATCHED_ATOL)
+    status = status_names(result)   # a step failure is its own status, not "diverged"
+    metrics = joint_metrics(result.t, result.error, result.tau, tau_command=result.tau_command,
+                            torque_limit=batch.torque_limit, n_valid=result.n_valid, settle_time=batch.settle)
+    figures = run_figures(metrics, status)
+    out = {name: np.asarray(figures[name], dtype=float) for name in METRICS}
+    out["status"] = np.asarray([str(s) for s in status], dtype=object)
     return out
 
 
