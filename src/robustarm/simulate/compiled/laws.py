@@ -22,7 +22,8 @@ COMPUTED_TORQUE = 0
 """Law kinds."""
 
 
-def law_workspace(n: int):
+@njit(cache=True)
+def law_workspace(n):
     """Scratch of :func:`command`: ``(q_ref, qdot_ref, qddot_ref, v)``."""
     return (np.empty(n), np.empty(n), np.empty(n), np.empty(n))
 

@@ -30,8 +30,8 @@ import math
 import numpy as np
 from numba import njit
 
-from .laws import apply_limit, command
-from .models import plant_accel
+from .laws import apply_limit, command, law_workspace
+from .models import model_workspace, plant_accel
 from .references import evaluate
 from .step_control import (ERR_OLD_FLOOR, accepted_step, controller_exponents, error_norm, initial_step,
                            rejected_step)
@@ -50,18 +50,14 @@ def workspace(n, stages):
     """Per-member scratch, three flat tuples: ``ws``, the law's and the model's.
 
     ``ws = (k, x, xs, xn, q, qd, acc, tau, cmd, held_tau, held_cmd)``, ``k``
-    holding the ``stages`` stage derivatives of the ``2n`` state ``x``. They
-    are kept flat and apart because numba reference-counts every array of a
-    tuple taken out of a tuple: a nested workspace read in the right-hand side
-    cost 0.3 us per evaluation (measured), more than the seed arm's dynamics.
+    holding the ``stages`` stage derivatives of the ``2n`` state ``x``. Flat
+    and apart, so each helper receives only the scratch it uses and never
+    takes a tuple of arrays out of another one in the right-hand side.
     """
     m = 2 * n
-    law_ws = (np.empty(n), np.empty(n), np.empty(n), np.empty(n))
-    model_ws = (np.empty((n, n)), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n),
-                np.empty((n, n)), np.empty((n, n)), np.empty(n))
     ws = (np.empty((stages, m)), np.empty(m), np.empty(m), np.empty(m), np.empty(n), np.empty(n), np.empty(n),
           np.empty(n), np.empty(n), np.zeros(n), np.zeros(n))
-    return ws, law_ws, model_ws
+    return ws, law_workspace(n), model_workspace(n)
 
 
 @njit(cache=True, inline="always")
@@ -241,7 +237,7 @@ def member_loop(plant, control, timing, outputs, ws):
     ``ws`` is :func:`workspace`'s triple. Returns ``(status, n_valid, steps,
     rejected_steps, rhs_evaluations)``.
     """
-    # Groups taken apart once, here: the hot path below only reads arrays out of flat tuples.
+    # Groups taken apart once, here: the helpers below each receive the flat groups they read.
     law, reference, limit, noise = control[0], control[1], control[2], (control[3], control[4], control[5])
     ws, law_ws, model_ws = ws
     tableau, adaptive, dt = timing[0], timing[1], timing[2]

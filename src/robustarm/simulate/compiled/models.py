@@ -29,7 +29,8 @@ FRICTION_SMOOTHING = 1e-3
 """rad/s: the Coulomb term is ``c tanh(qdot / FRICTION_SMOOTHING)``."""
 
 
-def model_workspace(n: int):
+@njit(cache=True)
+def model_workspace(n):
     """Scratch of :func:`arm_terms` and :func:`plant_accel`: ``(M, h, N, phi, mu, w, tmp, L, rhs)``."""
     return (np.empty((n, n)), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n),
             np.empty((n, n)), np.empty((n, n)), np.empty(n))

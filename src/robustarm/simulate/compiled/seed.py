@@ -4,9 +4,13 @@ Same contract as :func:`.loop.member_loop` (same groups, outputs, statuses
 and step control) for ``plant`` of kind :data:`.models.SEED`, with the state,
 stages and 2x2 algebra in scalars instead of arrays. Measured on the 10 s
 dissertation manoeuvre (``bench/run.py``, tests/test_batched.py checks the
-two loops agree to 1e-12 rad): the generic loop spends ~0.8 us per
-right-hand side on this arm, mostly loads and stores through arrays whose
-sizes and aliasing the compiler cannot see; here the same evaluation is ~50 ns.
+two loops agree to 1e-12 rad) the generic loop takes 22 ms (dopri5, rtol
+1e-6) and 37 ms (RK4, 1 ms) against 1.5 and 1.9 ms here: ~0.8 us per
+right-hand side against ~50 ns. The dynamics are the same few flops; the
+difference is the array traffic: a micro-benchmark of the same 2x2 solve ran
+in 16 ns on arrays the function allocated itself and 70 ns on workspace arrays
+handed in (sizes and aliasing the compiler cannot see), and the generic
+right-hand side makes a few dozen such passes.
 """
 
 from __future__ import annotations
@@ -15,7 +19,8 @@ import math
 
 from numba import njit
 
-from .loop import DIVERGED, EVENT_RTOL, MAX_STEPS, MIN_STEP_RTOL, OK, STEP_UNDERFLOW
+from .loop import (DIVERGED, MAX_STEPS, MIN_STEP_RTOL, OK, STEP_UNDERFLOW, _at, _fill_after_stop, _next_event,
+                   _snapped_time)
 from .models import FRICTION_SMOOTHING
 from .references import CONSTANT, COSINE, quintic_time_law
 from .step_control import ERR_OLD_FLOOR, accepted_step, controller_exponents, initial_step, rejected_step
@@ -203,6 +208,32 @@ def _groups(plant, control):
     return pp, kk, (limit[0], limit[1]), rkind, rp
 
 
+@njit(cache=True, inline="always")
+def _adaptive(cont, held, y, k1, t, t_next, h, err_old, timing, args):
+    """One attempt of a Dormand-Prince step toward ``t_next`` (as :func:`.loop._adaptive_step`).
+
+    Returns ``(y, k1, t, h, err_old, outcome)``, outcome 1 accepted (FSAL: ``k1`` is the last stage),
+    0 rejected, -1 step-size underflow.
+    """
+    rtol, atol = timing[3], timing[4]
+    exponent, beta = controller_exponents(timing[5])
+    if h == 0.0:
+        h = initial_step(y, k1, rtol, atol)
+    remaining = t_next - t
+    clipped = h >= remaining * (1.0 - 1e-12)
+    hh = remaining if clipped else h
+    if hh < MIN_STEP_RTOL * max(1.0, t):
+        return y, k1, t, h, err_old, -1
+    yn, k7, err = _dp_step(cont, held, y, k1, t, hh, rtol, atol, args)
+    if not (err <= 1e300):   # non-finite: retry far shorter
+        return y, k1, t, 0.25 * hh, err_old, 0
+    if err > 1.0:
+        return y, k1, t, rejected_step(hh, err, exponent), err_old, 0
+    h_new, err_old = accepted_step(hh, err, err_old, exponent, beta)
+    h_new = h if (clipped and h_new < h) else h_new   # a step shortened onto an event keeps the proposal
+    return yn, k7, (t_next if clipped else t + hh), h_new, err_old, 1
+
+
 @njit(cache=True)
 def seed_member_loop(plant, control, timing, outputs, x0):
     """:func:`.loop.member_loop` for the seed arm (state from ``x0``); same returns.
@@ -211,9 +242,8 @@ def seed_member_loop(plant, control, timing, outputs, x0):
     """
     args = _groups(plant, control)
     noise = (control[3], control[4], control[5])
-    adaptive, dt, rtol, atol, pi_control = timing[1], timing[2], timing[3], timing[4], timing[5]
+    adaptive, dt = timing[1], timing[2]
     n_out, output_dt, ctrl_period, bound, max_steps = timing[6], timing[7], timing[8], timing[9], timing[10]
-    exponent, beta = controller_exponents(pi_control)
     cont = ctrl_period <= 0.0
     n_ctrl = 0 if cont else int(math.floor((n_out - 1) * output_dt / ctrl_period + 1e-9)) + 1
     out_every = 0 if adaptive else int(round(output_dt / dt))
@@ -224,11 +254,11 @@ def seed_member_loop(plant, control, timing, outputs, x0):
     status, i_out, k_ctrl, steps, step_i, rejected, rhs = OK, 0, 0, 0, 0, 0, 0
     t, h, err_old, have_k1 = 0.0, 0.0, ERR_OLD_FLOOR, False
     while True:
-        if not cont and k_ctrl < n_ctrl and abs(t - k_ctrl * ctrl_period) <= EVENT_RTOL * max(1.0, t):
+        if not cont and k_ctrl < n_ctrl and _at(t, k_ctrl * ctrl_period):
             held_cmd, held = _hold(y, t, k_ctrl, noise, args)
             k_ctrl += 1
             have_k1 = False
-        if i_out < n_out and abs(t - i_out * output_dt) <= EVENT_RTOL * max(1.0, t):
+        if i_out < n_out and _at(t, i_out * output_dt):
             _sample(cont, y, i_out * output_dt, i_out, held_cmd, held, args, outputs)
             i_out += 1
         if i_out >= n_out:
@@ -241,56 +271,25 @@ def seed_member_loop(plant, control, timing, outputs, x0):
             rhs += 1
             have_k1 = True
         if adaptive:
-            t_next = i_out * output_dt
-            if not cont and k_ctrl < n_ctrl:
-                t_next = min(t_next, k_ctrl * ctrl_period)
-            if h == 0.0:
-                h = initial_step(y, k1, rtol, atol)
-            remaining = t_next - t
-            clipped = h >= remaining * (1.0 - 1e-12)
-            hh = remaining if clipped else h
-            if hh < MIN_STEP_RTOL * max(1.0, t):
+            t_next = _next_event(i_out, output_dt, cont, k_ctrl, n_ctrl, ctrl_period)
+            y, k1, t, h, err_old, outcome = _adaptive(cont, held, y, k1, t, t_next, h, err_old, timing, args)
+            if outcome < 0:
                 status = STEP_UNDERFLOW
                 break
-            yn, k7, err = _dp_step(cont, held, y, k1, t, hh, rtol, atol, args)
             rhs += 6
             steps += 1
-            if not (err <= 1e300):
-                h = 0.25 * hh
+            if outcome == 0:
                 rejected += 1
                 continue
-            if err > 1.0:
-                h = rejected_step(hh, err, exponent)
-                rejected += 1
-                continue
-            h_new, err_old = accepted_step(hh, err, err_old, exponent, beta)
-            h = h if (clipped and h_new < h) else h_new
-            t = t_next if clipped else t + hh
-            y, k1 = yn, k7   # FSAL
         else:
             y = _rk4_step(cont, held, y, k1, t, dt, args)
             rhs += 3
             step_i += 1
             steps += 1
             have_k1 = False
-            if step_i % out_every == 0:
-                t = (step_i // out_every) * output_dt
-            elif not cont and step_i % ctrl_every == 0:
-                t = (step_i // ctrl_every) * ctrl_period
-            else:
-                t = step_i * dt
+            t = _snapped_time(step_i, dt, out_every, cont, ctrl_every, output_dt, ctrl_period)
         if not (abs(y[0]) <= bound and abs(y[1]) <= bound and abs(y[2]) <= bound and abs(y[3]) <= bound):
             status = DIVERGED
             break
-    _fill(outputs, i_out)
+    _fill_after_stop(outputs, i_out)
     return status, i_out, steps, rejected, rhs
-
-
-@njit(cache=True, inline="always")
-def _fill(outputs, n_valid):
-    if n_valid == 0:
-        return
-    for arr in outputs:
-        for i in range(n_valid, arr.shape[0]):
-            for j in range(arr.shape[1]):
-                arr[i, j] = arr[n_valid - 1, j]
