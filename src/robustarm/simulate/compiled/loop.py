@@ -62,7 +62,10 @@ def workspace(n, stages):
 
 @njit(cache=True, inline="always")
 def _derivative(plant, law, reference, limit, cont, t, y, k, s, ws, law_ws, model_ws):
-    """Stage ``s`` of the state derivative at ``(t, y)`` into ``k[s]``: the law (``cont``) or the held torque."""
+    """Stage ``s`` of the state derivative at ``(t, y)`` into ``k[s]``: the law (``cont``) or the held torque.
+
+    ``plant[4]`` (set by :func:`member_loop`) says the plant's model is the law's: the law's arm terms serve both.
+    """
     q, qd, acc, tau, cmd, held_tau = ws[4], ws[5], ws[6], ws[7], ws[8], ws[9]
     n = q.shape[0]
     for i in range(n):
@@ -72,9 +75,9 @@ def _derivative(plant, law, reference, limit, cont, t, y, k, s, ws, law_ws, mode
     if cont:
         command(law, reference, t, q, qd, cmd, law_ws, model_ws)
         apply_limit(cmd, limit, tau)
-        plant_accel(plant, q, qd, tau, acc, model_ws)
+        plant_accel(plant, q, qd, tau, acc, model_ws, plant[4])
     else:
-        plant_accel(plant, q, qd, held_tau, acc, model_ws)
+        plant_accel(plant, q, qd, held_tau, acc, model_ws, False)
     for i in range(n):
         k[s, n + i] = acc[i]
 
@@ -155,6 +158,17 @@ def _fill_after_stop(outputs, n_valid):
         for i in range(n_valid, arr.shape[0]):
             for j in range(arr.shape[1]):
                 arr[i, j] = arr[n_valid - 1, j]
+
+
+@njit(cache=True)
+def _same_model(a, b):
+    """True if two ``(kind, params, gravity)`` models are the same arm (no payload on the plant)."""
+    if a[0] != b[0] or a[2] != b[2] or a[1].shape[0] != b[1].shape[0]:
+        return False
+    for i in range(a[1].shape[0]):
+        if a[1][i] != b[1][i]:
+            return False
+    return True
 
 
 @njit(cache=True, inline="always")
@@ -240,6 +254,7 @@ def member_loop(plant, control, timing, outputs, ws):
     # Groups taken apart once, here: the helpers below each receive the flat groups they read.
     law, reference, limit, noise = control[0], control[1], control[2], (control[3], control[4], control[5])
     ws, law_ws, model_ws = ws
+    plant = (plant[0], plant[1], plant[2], plant[3], _same_model(plant[0], law[2]))
     tableau, adaptive, dt = timing[0], timing[1], timing[2]
     n_out, output_dt, ctrl_period, bound, max_steps = timing[6], timing[7], timing[8], timing[9], timing[10]
     cont = ctrl_period <= 0.0

@@ -31,9 +31,9 @@ FRICTION_SMOOTHING = 1e-3
 
 @njit(cache=True)
 def model_workspace(n):
-    """Scratch of :func:`arm_terms` and :func:`plant_accel`: ``(M, h, N, phi, mu, w, tmp, L, rhs)``."""
+    """Scratch of :func:`arm_terms` and :func:`plant_accel`: ``(M, h, N, phi, mu, w, tmp, L, rhs, cos, sin)``."""
     return (np.empty((n, n)), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n),
-            np.empty((n, n)), np.empty((n, n)), np.empty(n))
+            np.empty((n, n)), np.empty((n, n)), np.empty(n), np.empty(n), np.empty(n))
 
 
 @njit(cache=True, inline="always")
@@ -54,7 +54,7 @@ def _seed_terms(g, q, qd, M, h, N):
 
 
 @njit(cache=True)
-def _planar_terms(p, g, q, qd, M, h, N, phi, mu, w, tmp):
+def _planar_terms(p, g, q, qd, M, h, N, phi, mu, w, tmp, cphi, sphi):
     """Planar point-mass arm, ``p = [masses, lengths]``.
 
     With link angles ``phi_a = q_1 + ... + q_a``, link rates ``w_a``,
@@ -62,6 +62,9 @@ def _planar_terms(p, g, q, qd, M, h, N, phi, mu, w, tmp):
     ``W_ab = s_ab cos(phi_a - phi_b)``, ``M = U^T W U``; in link coordinates
     the velocity terms reduce to ``sum_b s_ab sin(phi_a - phi_b) w_b^2`` and
     map to joints by ``U^T`` (suffix sums); ``N_j = g sum_{a >= j} l_a mu_a cos(phi_a)``.
+    The differences' cosines and sines come from the n link angles' by the
+    addition theorems: 2n transcendental calls instead of 2n^2 + n, which
+    dominated the 3-link arm's right-hand side.
     """
     n = q.shape[0]
     acc = 0.0
@@ -71,6 +74,8 @@ def _planar_terms(p, g, q, qd, M, h, N, phi, mu, w, tmp):
         accw += qd[a]
         phi[a] = acc
         w[a] = accw
+        cphi[a] = math.cos(acc)
+        sphi[a] = math.sin(acc)
     acc = 0.0
     for a in range(n - 1, -1, -1):
         acc += p[a]
@@ -81,10 +86,11 @@ def _planar_terms(p, g, q, qd, M, h, N, phi, mu, w, tmp):
         run = 0.0
         for b in range(n - 1, -1, -1):
             s = p[n + a] * p[n + b] * mu[a if a > b else b]
-            d = phi[a] - phi[b]
-            run += s * math.cos(d)
+            cos_d = cphi[a] * cphi[b] + sphi[a] * sphi[b]   # cos(phi_a - phi_b)
+            sin_d = sphi[a] * cphi[b] - cphi[a] * sphi[b]   # sin(phi_a - phi_b)
+            run += s * cos_d
             tmp[a, b] = run
-            ha += s * math.sin(d) * w[b] * w[b]
+            ha += s * sin_d * w[b] * w[b]
         h[a] = ha
     for j in range(n):
         run = 0.0
@@ -96,7 +102,7 @@ def _planar_terms(p, g, q, qd, M, h, N, phi, mu, w, tmp):
     for a in range(n - 1, -1, -1):
         run += h[a]
         h[a] = run
-        rung += p[n + a] * mu[a] * math.cos(phi[a])
+        rung += p[n + a] * mu[a] * cphi[a]
         N[a] = g * rung
 
 
@@ -104,11 +110,10 @@ def _planar_terms(p, g, q, qd, M, h, N, phi, mu, w, tmp):
 def arm_terms(model, q, qd, ws):
     """Fill ``ws``'s ``M(q)``, ``h = C(q, qd) qd`` and ``N(q)`` for ``model = (kind, params, gravity)``."""
     kind, p, g = model
-    M, h, N, phi, mu, w, tmp, _, _ = ws
     if kind == SEED:
-        _seed_terms(g, q, qd, M, h, N)
+        _seed_terms(g, q, qd, ws[0], ws[1], ws[2])
     else:
-        _planar_terms(p, g, q, qd, M, h, N, phi, mu, w, tmp)
+        _planar_terms(p, g, q, qd, ws[0], ws[1], ws[2], ws[3], ws[4], ws[5], ws[6], ws[9], ws[10])
 
 
 @njit(cache=True, inline="always")
@@ -137,14 +142,17 @@ def cholesky_solve(M, b, L, out):
 
 
 @njit(cache=True, inline="always")
-def plant_accel(plant, q, qd, tau, acc, ws):
+def plant_accel(plant, q, qd, tau, acc, ws, terms_ready):
     """``qdd = ((1+dm) M)^-1 (tau - (1+dc) C qd - (1+dg) N - tau_f)`` of the scaled true plant into ``acc``.
 
-    ``tau_f = viscous qd + coulomb tanh(qd / FRICTION_SMOOTHING)``.
+    ``tau_f = viscous qd + coulomb tanh(qd / FRICTION_SMOOTHING)``. With
+    ``terms_ready`` the model's ``M``, ``h``, ``N`` at ``(q, qd)`` are already
+    in ``ws`` (the law just computed them on the same model and state).
     """
     model, scale, visc, coul = plant
-    M, h, N, _, _, _, _, L, rhs = ws
-    arm_terms(model, q, qd, ws)
+    M, h, N, L, rhs = ws[0], ws[1], ws[2], ws[7], ws[8]
+    if not terms_ready:
+        arm_terms(model, q, qd, ws)
     mf, cf, gf = scale[0], scale[1], scale[2]
     for i in range(q.shape[0]):
         fr = visc[i] * qd[i] + coul[i] * math.tanh(qd[i] / FRICTION_SMOOTHING)

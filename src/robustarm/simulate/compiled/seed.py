@@ -5,12 +5,12 @@ and step control) for ``plant`` of kind :data:`.models.SEED`, with the state,
 stages and 2x2 algebra in scalars instead of arrays. Measured on the 10 s
 dissertation manoeuvre (``bench/run.py``, tests/test_batched.py checks the
 two loops agree to 1e-12 rad) the generic loop takes 22 ms (dopri5, rtol
-1e-6) and 37 ms (RK4, 1 ms) against 1.5 and 1.9 ms here: ~0.8 us per
-right-hand side against ~50 ns. The dynamics are the same few flops; the
-difference is the array traffic: a micro-benchmark of the same 2x2 solve ran
-in 16 ns on arrays the function allocated itself and 70 ns on workspace arrays
-handed in (sizes and aliasing the compiler cannot see), and the generic
-right-hand side makes a few dozen such passes.
+1e-6) and 37 ms (RK4, 1 ms) against 1.5 and 1.9 ms here: ~1 us per
+right-hand side against ~50-70 ns. Not the arithmetic: the generic
+reference and arm terms cost ~16 ns each when timed alone, the law made of
+them ~450 ns; sharing the arm terms between law and plant and cutting the
+planar arm's trigonometry barely moved it. Until that is understood, the
+closed form stays.
 """
 
 from __future__ import annotations
