@@ -41,6 +41,7 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 MATCHED = dict(rtol=1e-7, atol=1e-9)  # peers' tolerances: each lands within ~1e-6 rad of the tight reference
 BATCH = 10_000
+CHUNK = 1_000  # members per simulate_batch call: the engine keeps every sample (5 x 1001 x 2 floats a member)
 CHECKED = 3  # batch members checked against their own tight reference
 
 
@@ -92,6 +93,9 @@ def simulation_rows(scenario, progress):
                          ("Dormand-Prince 5(4), rtol 1e-6", dict(method="dopri5", rtol=1e-6, atol=1e-8))):
         seconds, result = timed(lambda: simulate_batch(single, **kwargs), 20)
         rows.append((f"robustarm batched engine, single: {name}", seconds, err(result.q[0])))
+        seconds, result = timed(lambda: simulate_batch(single, _specialise=False, **kwargs), 5)
+        rows.append((f"robustarm batched engine, single, generic loop (no seed closed form): {name}", seconds,
+                     err(result.q[0])))
     rng = np.random.default_rng(0)
     members = batch_from_scenario(scenario, K=design.K, mass_error=rng.uniform(0, 0.4, BATCH),
                                   coriolis_error=rng.uniform(-0.2, 0.2, BATCH),
@@ -107,12 +111,16 @@ def simulation_rows(scenario, progress):
     for name, kwargs in (("RK4, dt 1e-3", dict(method="rk4", dt=1e-3)),
                          ("Dormand-Prince 5(4), rtol 1e-6", dict(method="dopri5", rtol=1e-6, atol=1e-8))):
         progress(f"batch of {BATCH}: {name}")
-        seconds, _ = timed(lambda: simulate_batch(members, store_trajectories=False, **kwargs), 1)
+        chunks = [batch_from_scenario(scenario, K=design.K, mass_error=members.mass_error[i:i + CHUNK],
+                                      coriolis_error=members.coriolis_error[i:i + CHUNK],
+                                      gravity_error=members.gravity_error[i:i + CHUNK]) for i in range(0, BATCH, CHUNK)]
+        seconds, _ = timed(lambda: [simulate_batch(chunk, **kwargs) for chunk in chunks], 1)
         # Members are independent (tests/test_batched.py: batch == alone), so check a few alone.
         accuracy = max(float(np.max(np.abs(simulate_batch(m, **kwargs).q[0] - q))) for m, q in member_refs)
         rows.append((f"robustarm batched engine, batch of {BATCH} ({numba.get_num_threads()} threads): {name} "
                      f"— {seconds:.2f} s for the whole batch (accuracy: worst of {CHECKED} members)",
                      seconds / BATCH, accuracy))
+    rows += planar_rows(progress)
     progress("reference path and peers")
     seconds, result = timed(lambda: ra.simulate(plant, law, ref, scenario.q0, scenario.qdot0, options), 3)
     rows.append((f"robustarm.simulate reference path (Radau, rtol {options.rtol:g})", seconds, err(result.q)))
@@ -124,6 +132,26 @@ def simulation_rows(scenario, progress):
     seconds, res = timed(lambda: control.input_output_response(sys_nl, t_out, 0, x0,
                                                                solve_ivp_kwargs=MATCHED), 2)
     rows.append(("control.input_output_response (RK45 default, rtol 1e-7)", seconds, err(res.states[:2].T)))
+    return rows
+
+
+def planar_rows(progress):
+    """The planar 3-link arm (scenarios/planar_three_link.toml) on the generic loop, for the per-arm cost."""
+    progress("planar 3-link on the generic loop")
+    scenario = ra.load_scenario(ROOT / "scenarios" / "planar_three_link.toml")
+    design = ra.design_scenario(scenario)
+    tight = ra.simulate(scenario.plant, ra.ComputedTorqueLaw(scenario.nominal, design.K), scenario.reference,
+                        scenario.q0, scenario.qdot0,
+                        ra.SimulationOptions(t_final=scenario.options.t_final, rtol=1e-12, atol=1e-14,
+                                             torque_limit=scenario.options.torque_limit)).q
+    batch = batch_from_scenario(scenario, K=design.K)
+    rows = []
+    for name, kwargs in (("RK4, dt 2.5e-4", dict(method="rk4", dt=2.5e-4)),
+                         ("Dormand-Prince 5(4), rtol 1e-6", dict(method="dopri5", rtol=1e-6, atol=1e-8))):
+        simulate_batch(batch, **kwargs)
+        seconds, result = timed(lambda: simulate_batch(batch, **kwargs), 5)
+        rows.append((f"robustarm batched engine, single, planar 3-link (1 kN m limit): {name}", seconds,
+                     float(np.max(np.abs(result.q[0] - tight)))))
     return rows
 
 
