@@ -149,7 +149,7 @@ def plant_accel(plant, q, qd, tau, acc, ws, terms_ready):
     ``terms_ready`` the model's ``M``, ``h``, ``N`` at ``(q, qd)`` are already
     in ``ws`` (the law just computed them on the same model and state).
     """
-    model, scale, visc, coul = plant
+    model, scale, visc, coul = plant[0], plant[1], plant[2], plant[3]   # the loop may append a flag
     M, h, N, L, rhs = ws[0], ws[1], ws[2], ws[7], ws[8]
     if not terms_ready:
         arm_terms(model, q, qd, ws)
