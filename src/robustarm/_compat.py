@@ -26,6 +26,7 @@ MOVED = {
     "robustarm.controller_comparison": "robustarm.studies.compare",
     "robustarm.strip_optimization": "robustarm.studies.strip",
     "robustarm.lmi_optimization": "robustarm.studies.lmi",
+    "robustarm.simulate.batched": "robustarm.simulate.compiled",
 }
 """Old module path -> new module path."""
 

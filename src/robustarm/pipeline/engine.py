@@ -7,7 +7,7 @@ engine (``"rk4"``, ``"dopri5"``). Both honour every effect a scenario states --
 the true plant's errors, payload and friction (``Scenario.plant``), the torque
 limit, the zero-order hold and the measurement noise (``Scenario.options``).
 :func:`lower` turns scenarios that differ only in their plant, start and noise
-stream into one :class:`~robustarm.simulate.batched.BatchSpec` (``K`` is
+stream into one :class:`~robustarm.simulate.compiled.BatchSpec` (``K`` is
 required: the engine knows no scenarios and designs nothing).
 """
 
@@ -53,7 +53,7 @@ def lower(scenarios: Sequence[Scenario], K, *, settle_time: float | None = None)
     :class:`~robustarm.errors.InputError` naming ``[simulation] engine`` when the
     compiled engine cannot run them.
     """
-    from ..simulate.batched import BatchSpec  # numba compiles on first use
+    from ..simulate.compiled import BatchSpec  # numba compiles on first use
 
     first = scenarios[0]
     why = compiled_refuses(first)
@@ -77,10 +77,24 @@ def lower(scenarios: Sequence[Scenario], K, *, settle_time: float | None = None)
         divergence_bound=opts.divergence_bound)
 
 
+def batch_from_scenario(scenario: Scenario, *, K, **overrides):
+    """One scenario lowered to a batch (:func:`lower`), with ``overrides`` replacing :class:`BatchSpec` fields.
+
+    ``K`` is required: the engine designs nothing.
+    """
+    batch = lower([scenario], K)
+    unknown = sorted(set(overrides) - {f.name for f in dataclasses.fields(batch) if f.init})
+    if unknown:
+        raise InputError(f"overrides: unknown BatchSpec fields {unknown}")
+    if "t_final" in overrides and "settle_time" not in overrides:
+        overrides["settle_time"] = None   # the default window of the new horizon
+    return dataclasses.replace(batch, **overrides) if overrides else batch
+
+
 def simulate_gain(scenario: Scenario, K) -> SimulationResult:
     """The scenario's manoeuvre under the robust law with gain ``K``, on the scenario's engine."""
     if scenario.engine in COMPILED_ENGINES:
-        from ..simulate.batched import simulate_one
+        from ..simulate.compiled import simulate_one
 
         return simulate_one(lower([scenario], K), method=scenario.engine, dt=scenario.dt,
                             rtol=scenario.options.rtol, atol=scenario.options.atol)
@@ -114,11 +128,11 @@ def simulate_many(scenarios: Sequence[Scenario], K, *, method: str, rtol: float,
     :func:`robustarm.analysis.metrics.joint_metrics` -- the same definition as
     for a run of the reference path.
     """
-    from ..simulate import batched
+    from ..simulate import compiled
 
     batch = lower(scenarios, K)
-    res = batched.simulate_batch(batch, method=method, dt=scenarios[0].dt if dt is None else dt, rtol=rtol,
+    res = compiled.simulate_batch(batch, method=method, dt=scenarios[0].dt if dt is None else dt, rtol=rtol,
                                  atol=atol)
     metrics = joint_metrics(res.t, res.q_ref - res.q, res.tau, tau_command=getattr(res, "tau_command", None),
                             torque_limit=batch.torque_limit, n_valid=res.n_valid, settle_time=batch.settle)
-    return metrics, batched.status_names(res)
+    return metrics, compiled.status_names(res)

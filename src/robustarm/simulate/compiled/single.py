@@ -1,0 +1,51 @@
+"""One member of a batch as a :class:`~robustarm.simulate.closed_loop.SimulationResult`."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from ...errors import InputTypeError
+from ..closed_loop import SimulationOptions, SimulationResult
+from .batch import STATUS_DIVERGED, STATUS_MAX_STEPS, STATUS_OK, STATUS_STEP_UNDERFLOW, BatchSpec, simulate_batch, status_names
+
+
+def simulate_one(batch: BatchSpec, member: int = 0, *, method: str = "rk4", dt: float = 1e-3, rtol: float = 1e-8,
+                 atol: float = 1e-10, step_control: str = "pi", **overrides) -> SimulationResult:
+    """One member as a :class:`~robustarm.simulate.closed_loop.SimulationResult`.
+
+    ``member`` picks the member of ``batch``; ``overrides`` replace its fields.
+    Arrays are cut at the last valid sample; ``status`` is the member's
+    :class:`~robustarm.errors.Status` (:data:`STATUS_NAMES`).
+    """
+    if not isinstance(batch, BatchSpec):
+        raise InputTypeError(f"batch: expected a BatchSpec, got {type(batch).__name__} (a scenario is lowered by "
+                             "robustarm.pipeline.engine.lower)")
+    batch = batch.member(member)
+    if overrides:
+        batch = dataclasses.replace(batch, **overrides)
+    res = simulate_batch(batch, method=method, dt=dt, rtol=rtol, atol=atol, step_control=step_control)
+    k = int(res.n_valid[0])
+    status = status_names(res)[0]
+    after = f"after t = {res.t_stop[0]:.6g} s"
+    message = {STATUS_OK: "reached t_final",
+               STATUS_DIVERGED: f"state left |x| <= {batch.divergence_bound:g} {after}",
+               STATUS_MAX_STEPS: f"step budget exhausted {after}",
+               STATUS_STEP_UNDERFLOW: f"step size underflow {after}"}[int(res.status[0])]
+    t = res.t[:k]
+    _, qdot_ref, _ = batch.reference.evaluate(t)
+    qdot_ref = np.asarray(qdot_ref).reshape(k, batch.n_joints)
+    command = res.tau_command[0, :k]
+    if batch.torque_limit is None or k == 0:
+        saturated = np.zeros(batch.n_joints)
+    else:
+        saturated = np.mean(np.abs(command) >= batch.torque_limit * (1 - 1e-12), axis=0)
+    options = SimulationOptions(t_final=batch.t_final, output_dt=batch.output_dt,
+                                torque_limit=None if batch.torque_limit is None else tuple(batch.torque_limit),
+                                divergence_bound=batch.divergence_bound, control_period=batch.control_period,
+                                method="RK45")   # the nearest SciPy name: options only describe the run
+    return SimulationResult(t=t, q=res.q[0, :k], qdot=res.qdot[0, :k], q_ref=res.q_ref[0, :k], qdot_ref=qdot_ref,
+                            tau=res.tau[0, :k], status=status, message=message,
+                            rhs_evaluations=int(res.rhs_evaluations[0]), saturated=saturated, options=options,
+                            tau_command=command)
