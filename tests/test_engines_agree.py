@@ -1,8 +1,10 @@
 """The two simulators give the same campaign rows: one metric definition, one status vocabulary.
 
-A campaign over the dissertation's arm with a torque limit (the start saturates every joint), a zero-order hold
-and mass errors down to -0.8 (the hold then destabilises the loop: its fast pole times the period grows five-fold)
-is run once on the adaptive SciPy path and once on the compiled engine. Every row must agree: the same status,
+A campaign over the dissertation's arm with a torque limit (the start saturates every joint), a 2 ms zero-order
+hold and mass errors down to -0.8 (a lighter arm multiplies the loop gain, and the hold then destabilises the fast
+pole: the run leaves the divergence bound) is run once on the adaptive SciPy path and once on the compiled engine.
+Seed 11 draws masses -0.65, -0.56, -0.62, -0.71 (diverging) and 0.28, 0.36 (tracking), none near the boundary of
+stability, where a saturated limit cycle would make the two solvers' trajectories part. Every row must agree: the same status,
 and where a run succeeded the same metrics within the solvers' tolerance.
 """
 
@@ -26,11 +28,12 @@ SATURATION_ATOL = 2e-3
 @pytest.fixture(scope="module")
 def rows(tmp_path_factory):
     data = read_toml(SCENARIOS / "seed_two_link_campaign.toml")
-    data["simulation"].update(t_final=2.0, torque_limit=30000.0, control_period=1e-3, settle_time=1.5)
+    data["simulation"].update(t_final=2.0, torque_limit=30000.0, control_period=2e-3, settle_time=1.5,
+                              divergence_bound=100.0)
     data["campaign"].update(mass=[-0.8, 0.4], pass_max_error_after_settle=1.0)
     out = {}
     for engine in ("reference", "batched"):
-        result = run_campaign(data, samples=8, seed=11, executor="serial",
+        result = run_campaign(data, samples=6, seed=11, executor="serial",
                               out_dir=tmp_path_factory.mktemp(engine), simulator=engine)
         out[engine] = result.table.to_pydict()
     return out

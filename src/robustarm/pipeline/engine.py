@@ -55,24 +55,33 @@ def lower(scenarios: Sequence[Scenario], K, *, settle_time: float | None = None)
     """
     from ..simulate.compiled import BatchSpec  # numba compiles on first use
 
+    return BatchSpec(**_batch_fields(scenarios, K, settle_time))
+
+
+def _batch_fields(scenarios: Sequence[Scenario], K, settle_time: float | None) -> dict:
+    """:func:`lower`'s :class:`BatchSpec` fields (a single scenario's shared, not per member)."""
     first = scenarios[0]
     why = compiled_refuses(first)
     if why:
         raise InputError(f"{first.source}: [simulation] engine: {why}; use engine = 'reference'")
     opts = first.options
     fields = [_plant_fields(s.plant) for s in scenarios]
-    column = (lambda key: np.array([f[key] for f in fields], dtype=float))
-    noise = (lambda name: np.array([np.broadcast_to(np.asarray(getattr(s.options, name), dtype=float),
-                                                    (first.n_joints,)) for s in scenarios]))
-    return BatchSpec(
+    one = len(scenarios) == 1   # a single scenario's values are shared, so overrides may give per-member arrays
+    pick = (lambda arr: arr[0] if one else arr)
+    column = (lambda key: pick(np.array([f[key] for f in fields], dtype=float)))
+    noise = (lambda name: pick(np.array([np.broadcast_to(np.asarray(getattr(s.options, name), dtype=float),
+                                                         (first.n_joints,)) for s in scenarios])))
+    return dict(
         nominal=first.nominal, K=np.asarray(K, dtype=float), reference=first.reference, t_final=opts.t_final,
-        q0=np.array([s.q0 for s in scenarios], dtype=float), qdot0=np.array([s.qdot0 for s in scenarios], dtype=float),
+        q0=pick(np.array([s.q0 for s in scenarios], dtype=float)),
+        qdot0=pick(np.array([s.qdot0 for s in scenarios], dtype=float)),
         mass_error=column("mass_error"), coriolis_error=column("coriolis_error"),
         gravity_error=column("gravity_error"), payload=column("payload"), viscous=column("viscous"),
         coulomb=column("coulomb"), noise_q=noise("noise_q"), noise_qdot=noise("noise_qdot"),
         output_dt=opts.output_dt, torque_limit=None if opts.torque_limit is None else np.asarray(opts.torque_limit),
         control_period=opts.control_period, seed=opts.noise_seed,
-        noise_stream=np.array([s.options.noise_stream for s in scenarios], dtype=np.int64),
+        noise_stream=None if one and opts.noise_stream == 0   # arange(batch): stream 0 for the one member
+        else np.array([s.options.noise_stream for s in scenarios], dtype=np.int64),
         settle_time=first.settle_time if settle_time is None else settle_time,
         divergence_bound=opts.divergence_bound)
 
@@ -82,13 +91,15 @@ def batch_from_scenario(scenario: Scenario, *, K, **overrides):
 
     ``K`` is required: the engine designs nothing.
     """
-    batch = lower([scenario], K)
-    unknown = sorted(set(overrides) - {f.name for f in dataclasses.fields(batch) if f.init})
+    from ..simulate.compiled import BatchSpec
+
+    fields = _batch_fields([scenario], K, None)
+    unknown = sorted(set(overrides) - set(fields) - {"settle_time"})
     if unknown:
         raise InputError(f"overrides: unknown BatchSpec fields {unknown}")
     if "t_final" in overrides and "settle_time" not in overrides:
         overrides["settle_time"] = None   # the default window of the new horizon
-    return dataclasses.replace(batch, **overrides) if overrides else batch
+    return BatchSpec(**(fields | overrides))
 
 
 def simulate_gain(scenario: Scenario, K) -> SimulationResult:
