@@ -196,3 +196,37 @@ def test_installed_entry_point_runs():
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
     assert json.loads(proc.stdout)["r"] == 0.6
+
+
+def test_every_effect_is_honoured_or_the_command_refuses_it(capsys, tmp_path):
+    """compare runs laws the compiled engine lacks: with engine = "rk4" it refuses, naming the key and the command,
+    instead of simulating the rigid loop; without it, the reference path honours the friction and the hold."""
+    text = (SCENARIOS / "seed_two_link.toml").read_text()
+    text = text.replace("gravity = 0.2\n", "gravity = 0.2\nviscous = 50.0\ncoulomb = 20.0\n", 1)
+    text = text.replace("t_final = 10.0\n", 't_final = 10.0\nengine = "rk4"\ncontrol_period = 0.001\n')
+    path = tmp_path / "s.toml"
+    path.write_text(text)
+    code, _, err = run_cli(capsys, "compare", path, "--controllers", "robust")
+    assert code == 2 and err.count("\n") == 1, err
+    assert "[simulation] engine = 'rk4'" in err and "compare" in err
+
+
+def test_compare_and_simulate_see_the_same_effects(capsys, tmp_path):
+    """The robust row of compare is the run simulate makes of the same file: friction and the hold included."""
+    text = (SCENARIOS / "seed_two_link.toml").read_text()
+    text = text.replace("gravity = 0.2\n", "gravity = 0.2\nviscous = 50.0\ncoulomb = 20.0\n", 1)
+    text = text.replace("t_final = 10.0\n", "t_final = 2.0\ncontrol_period = 0.002\n")
+    path = tmp_path / "s.toml"
+    path.write_text(text)
+    code, out, err = run_cli(capsys, "compare", path, "--controllers", "robust", "--json")
+    assert code == 0, err
+    row = json.loads(out)["controllers"][0]["figures"]
+    code, _, err = run_cli(capsys, "simulate", path, "--out", tmp_path / "sim")
+    assert code == 0, err
+    metrics = json.loads((tmp_path / "sim" / "metrics.json").read_text())["metrics"]
+    assert row["max_error_after_settle"] == max(metrics["max_error_after_settle"])
+    frictionless = text.replace("viscous = 50.0\ncoulomb = 20.0\n", "")
+    path.write_text(frictionless)
+    code, out, _ = run_cli(capsys, "compare", path, "--controllers", "robust", "--json")
+    assert abs(json.loads(out)["controllers"][0]["figures"]["max_error_after_settle"]
+               - row["max_error_after_settle"]) > 1e-4   # the friction acts, so dropping it would show

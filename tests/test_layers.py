@@ -8,6 +8,7 @@ cycles inside a folder.
 from __future__ import annotations
 
 import grimp
+import pytest
 
 
 def _cycles(graph) -> list[list[str]]:
@@ -65,3 +66,20 @@ def _cycles_without_init(graph) -> list[list[str]]:
             if module.startswith(imported + "."):   # a module importing its own package
                 sub.remove_import(importer=module, imported=imported)
     return _cycles(sub)
+
+
+@pytest.mark.parametrize(("old", "new", "name"), [
+    ("robustarm.jobs", "robustarm.pipeline.arm", "run_scenario"),
+    ("robustarm.campaign", "robustarm.studies.campaign", "run_campaign"),
+    ("robustarm.trajectories", "robustarm.references.joint", "CosineReference"),
+    ("robustarm.simulate.batched", "robustarm.simulate.compiled", "simulate_batch"),
+    ("robustarm.design.pid_adjust", "robustarm.pipeline.pid_adjust", "adjust_pid"),
+])
+def test_old_module_paths_still_import_with_a_deprecation_warning(old, new, name):
+    import importlib
+    import sys
+
+    sys.modules.pop(old, None)
+    with pytest.warns(DeprecationWarning, match=new.replace(".", r"\.")):
+        module = importlib.import_module(old)
+    assert getattr(module, name) is getattr(importlib.import_module(new), name)

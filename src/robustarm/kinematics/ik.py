@@ -21,7 +21,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..errors import InputError, InputTypeError
+from ..errors import InputError, InputTypeError, Status
 from .. import _validate
 from .dh import DhChain, _float_array, _homogeneous, rotation_log
 from .protocol import validate_kinematic
@@ -29,7 +29,8 @@ from .protocol import validate_kinematic
 if TYPE_CHECKING:
     from .protocol import KinematicModel
 
-STATUSES = ("success", "max_iterations", "out_of_reach", "joint_limits")
+STATUSES = (Status.SUCCESS, Status.MAX_ITERATIONS, Status.OUT_OF_REACH, Status.JOINT_LIMITS)
+"""The outcomes of an IK solve (:class:`~robustarm.errors.Status`, equal to their strings)."""
 
 
 @dataclass(frozen=True)
@@ -268,7 +269,7 @@ def _restart_starts(q_start: np.ndarray, limits: np.ndarray, count: int) -> list
 def _result(problem: _Problem, q: np.ndarray, e: np.ndarray, status: str, message: str, iterations: int) -> IkResult:
     q = np.array(q, dtype=float)
     q.setflags(write=False)
-    return IkResult(q, status, message, *problem.split(e), iterations)
+    return IkResult(q, Status(status), message, *problem.split(e), iterations)
 
 
 def _closed_form(problem: _Problem, lengths: tuple[float, float], q0: np.ndarray, limits: np.ndarray,
