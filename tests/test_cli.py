@@ -216,6 +216,7 @@ def test_compare_and_simulate_see_the_same_effects(capsys, tmp_path):
     text = (SCENARIOS / "seed_two_link.toml").read_text()
     text = text.replace("gravity = 0.2\n", "gravity = 0.2\nviscous = 50.0\ncoulomb = 20.0\n", 1)
     text = text.replace("t_final = 10.0\n", "t_final = 2.0\ncontrol_period = 0.002\n")
+    text += "\n[compare]\nsweep = [[0.4, 0.2, 0.2]]   # the scenario's own plant only\n"
     path = tmp_path / "s.toml"
     path.write_text(text)
     code, out, err = run_cli(capsys, "compare", path, "--controllers", "robust", "--json")

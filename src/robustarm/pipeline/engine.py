@@ -113,15 +113,20 @@ def simulate_gain(scenario: Scenario, K) -> SimulationResult:
     return simulate(scenario.plant, law, scenario.reference, scenario.q0, scenario.qdot0, scenario.options)
 
 
+def require_reference_path(scenario: Scenario, command: str) -> None:
+    """Refuse, naming ``[simulation] engine`` and ``command``, a scenario that asks for the compiled engine."""
+    if scenario.engine in COMPILED_ENGINES:
+        raise InputError(f"{scenario.source}: [simulation] engine = {scenario.engine!r}: {command} runs control "
+                         "laws the compiled engine does not have; use engine = 'reference' for this command")
+
+
 def simulate_law(scenario: Scenario, law, plant=None, *, command: str) -> SimulationResult:
     """Any law on the scenario's plant (or ``plant``), start, reference and options, on the reference path.
 
     The compiled engine runs the robust law only, so a scenario that asks for it
     is refused, naming ``[simulation] engine`` and ``command``.
     """
-    if scenario.engine in COMPILED_ENGINES:
-        raise InputError(f"{scenario.source}: [simulation] engine = {scenario.engine!r}: {command} runs control "
-                         "laws the compiled engine does not have; use engine = 'reference' for this command")
+    require_reference_path(scenario, command)
     return simulate(scenario.plant if plant is None else plant, law, scenario.reference, scenario.q0,
                     scenario.qdot0, scenario.options)
 

@@ -22,7 +22,7 @@ from ..control import tuning
 from ..design.pole_clustering import PoleClusteringDesign, design_pole_clustering
 from ..models.manipulator import ScaledArm, inverse_dynamics
 from ..scenario import Scenario
-from ..pipeline.engine import simulate_law
+from ..pipeline.engine import require_reference_path, simulate_law
 from ..simulate.closed_loop import SimulationResult
 
 METRICS = ("max_error_after_settle", "final_error", "rms_error", "peak_torque", "torque_roughness")
@@ -213,6 +213,7 @@ def compare_controllers(scenario: Scenario, controllers=None, *, design: PoleClu
     if controllers is not None:  # the same checks as a [compare] table's (empty, repeated, unknown names)
         settings = dataclasses.replace(settings, controllers=tuple(controllers))
     names = settings.controllers
+    require_reference_path(scenario, "compare")   # before anything runs: the other laws are not compiled
     design = design_pole_clustering(scenario.spec) if design is None else design
     say = progress or (lambda text: None)
     own = _own_errors(scenario)
