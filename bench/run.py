@@ -35,7 +35,8 @@ import scipy.linalg
 
 import robustarm as ra
 from robustarm.models import forward_dynamics
-from robustarm.simulate.batched import batch_from_scenario, simulate_batch
+from robustarm.pipeline.engine import batch_from_scenario
+from robustarm.simulate.compiled import simulate_batch
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
