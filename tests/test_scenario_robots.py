@@ -266,11 +266,13 @@ def test_campaign_engine_choice_fails_before_writing_anything(capsys, tmp_path):
     code, out, err = run_cli(capsys, "campaign", mixed, "--samples", "2", "--out", tmp_path / "m")
     assert code == 0, err
     assert json.loads((tmp_path / "m" / "campaign.json").read_text())["simulator"] == "reference"
-    # Friction ranges only the batched engine simulates, on an arm it cannot: one line, and no directory.
+    # The batched engine asked for on a plant it cannot simulate: one line, and no directory.
+    code, out, err = run_cli(capsys, "campaign", mixed, "--samples", "2", "--out", tmp_path / "f", "--engine", "batched")
+    assert code == 2 and err.count("\n") == 1 and "--engine batched" in err and not (tmp_path / "f").exists()
+    # Friction ranges on the reference path: both simulators honour every effect, so the campaign runs.
     dh = _write(tmp_path, _two_link_dh() + ranges + "viscous = [0.0, 1.0]\n", "dh.toml")
-    code, out, err = run_cli(capsys, "campaign", dh, "--samples", "2", "--out", tmp_path / "f")
-    assert code == 2 and "[campaign] viscous: only the batched engine simulates viscous" in err
-    assert "cannot run this scenario" in err and not (tmp_path / "f").exists()
+    code, out, err = run_cli(capsys, "campaign", dh, "--samples", "2", "--out", tmp_path / "g")
+    assert code == 0, err
 
 
 def test_urdf_corner_cases(tmp_path):

@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from robustarm.errors import NoCertifiedDesign
+
 from conftest import SCENARIOS
 from robustarm import load_scenario, run_scenario
 from robustarm.studies.strip import optimize_strip
@@ -46,7 +48,7 @@ def test_min_delta_keeps_the_strip(seed):
 def test_infeasible_torque_limit_is_a_clear_error(seed):
     scenario, _ = seed
     # The gentlest certified design for these bounds already needs ~8.5e3 N m from q(0) = (-2, -2).
-    with pytest.raises(ValueError, match=r"no certified design found for max_decay under the torque limit"):
+    with pytest.raises(NoCertifiedDesign, match=r"no certified design found for max_decay under the torque limit"):
         optimize_strip(scenario, objective="max_decay", torque_limit=1000.0, max_evaluations=20)
 
 
