@@ -14,6 +14,7 @@ from ...pipeline.arm import ScenarioRun, design_summary, run_scenario
 from ...scenario import Scenario
 from ..lmi import LmiRun, lmi_summary, optimize_lmi
 from ..strip import OptimizedDesign, optimize_strip
+from ..verify import verify_scenario
 from .scenarios import seed_scenario
 
 SAMPLES, SEED = 400, 2016
@@ -90,10 +91,8 @@ def robustness(*, progress=print) -> RobustnessResults:
     """
     scenario = seed_scenario()
     progress("robustness: verifying the dissertation's design")
-    seed = run_scenario(scenario)
-    check = verification.verify_design(seed.design, samples=SAMPLES, seed=SEED, progress=progress)
-    use = verification.plant_bound_use(scenario.plant, scenario.nominal, seed.result, scenario.reference,
-                                       scenario.spec, delta_w=DELTA_W)
+    verified = verify_scenario(scenario, samples=SAMPLES, seed=SEED, delta_w=DELTA_W, progress=progress)
+    seed, check, use = verified.run, verified.check, verified.bound_use
 
     progress("robustness: optimising the strip (Riccati) and the LMI design")
     gentle = optimize_strip(scenario, objective="min_peak_torque", max_evaluations=OPTIMIZE_EVALUATIONS)
