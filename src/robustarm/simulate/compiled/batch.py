@@ -28,6 +28,7 @@ from ...errors import InputError, Status
 from ...models.planar import PlanarArm
 from ...models.seed import SeedTwoLinkArm
 from ...references.joint import ConstantReference, CosineReference, QuinticReference
+from ...references.task_space import TaskSpaceReference
 from . import laws, loop, models, references
 from .seed import seed_member_loop
 from .tableau import TABLEAUS
@@ -47,6 +48,7 @@ METHODS = ("rk4", "dopri5")
 STEP_CONTROLS = ("pi", "standard", "fixed")
 """dopri5 step control: PI, standard (non-PI), or fixed steps of ``dt`` (for order checks)."""
 
+_REFERENCES = (CosineReference, ConstantReference, QuinticReference, TaskSpaceReference)
 _PER_MEMBER = ("mass_error", "coriolis_error", "gravity_error", "payload")
 _PER_JOINT = ("viscous", "coulomb", "noise_q", "noise_qdot")
 
@@ -89,7 +91,8 @@ class BatchSpec:
     minus friction ``viscous qdot + coulomb tanh(qdot / 1e-3)``.
 
     Shared: ``nominal`` (PlanarArm or SeedTwoLinkArm), ``K`` (n, 2n),
-    ``reference`` (Cosine/Constant/QuinticReference), ``t_final``,
+    ``reference`` (Cosine/Constant/QuinticReference, or a Cartesian path's
+    TaskSpaceReference, followed through its sample table), ``t_final``,
     ``output_dt``, ``torque_limit`` (None or (n,)), ``control_period`` (s; 0
     continuous, else the law is sampled at k Ts from the noisy state and held),
     ``seed`` (measurement noise: member b draws from
@@ -99,7 +102,7 @@ class BatchSpec:
 
     nominal: PlanarArm | SeedTwoLinkArm
     K: np.ndarray
-    reference: CosineReference | ConstantReference | QuinticReference
+    reference: CosineReference | ConstantReference | QuinticReference | TaskSpaceReference
     t_final: float
     q0: np.ndarray
     qdot0: np.ndarray
@@ -124,9 +127,9 @@ class BatchSpec:
         if not isinstance(self.nominal, (PlanarArm, SeedTwoLinkArm)):
             raise InputError(f"nominal: expected a PlanarArm or SeedTwoLinkArm, got {type(self.nominal).__name__}")
         n = self.nominal.n_joints
-        if not isinstance(self.reference, (CosineReference, ConstantReference, QuinticReference)):
-            raise InputError("reference: expected a CosineReference, ConstantReference or QuinticReference, "
-                             f"got {type(self.reference).__name__}")
+        if not isinstance(self.reference, _REFERENCES):
+            raise InputError("reference: expected a CosineReference, ConstantReference, QuinticReference or "
+                             f"TaskSpaceReference, got {type(self.reference).__name__}")
         if self.reference.n_joints != n:
             raise InputError(f"reference: expected {n} joints (the nominal model's), got {self.reference.n_joints}")
         K = _float_array("K", self.K)
@@ -319,14 +322,20 @@ def _plants(batch: BatchSpec):
 
 
 def _reference(ref, n):
+    """The group ``(kind, a, b, c, s, times, table)`` of :mod:`.references` for ``ref``."""
     z = np.zeros(n)
+    times, table = np.zeros(0), np.zeros((0, 3 * n))   # only TABLE reads them
     if isinstance(ref, CosineReference):
         group = (references.COSINE, ref.amplitude, ref.omega, ref.offset, np.zeros(2))
     elif isinstance(ref, ConstantReference):
         group = (references.CONSTANT, ref.value, z, z, np.zeros(2))
+    elif isinstance(ref, TaskSpaceReference):
+        group = (references.TABLE, z, z, z, np.zeros(2))
+        times = ref.times
+        table = np.hstack([ref.joint_path, ref.joint_rates, ref.joint_accelerations])
     else:
         group = (references.QUINTIC, ref.start, ref.goal, z, np.array([ref.duration, ref.t_start], dtype=float))
-    return (group[0],) + tuple(_writable(a) for a in group[1:])
+    return (group[0],) + tuple(_writable(a) for a in group[1:] + (times, table))
 
 
 def _noise(batch: BatchSpec, n_ctrl: int):
@@ -353,7 +362,8 @@ def _member(b, plants, x0, control, timing, outputs, stats, specialised):
     nb = np.int64(b) if has_noise else np.int64(0)   # row 0 (zeros) when no member is noisy
     member_control = (law, reference, limit, noise_q[nb], noise_qd[nb], has_noise)
     out = (outputs[0][b], outputs[1][b], outputs[2][b], outputs[3][b], outputs[4][b])
-    if specialised and kind == models.SEED:
+    # the closed form has no TABLE kind (its references are scalars): a sampled path takes the generic loop
+    if specialised and kind == models.SEED and reference[0] != references.TABLE:
         status, n_valid, steps, rejected, rhs = seed_member_loop(plant, member_control, timing, out, x0[b])
     else:
         n = x0.shape[1] // 2
@@ -378,12 +388,13 @@ def _run_batch(plants, x0, control, timing, outputs, stats, specialised):
     array headers per member).
     """
     kind, params, g, scale, visc, coul = plants
-    (law_kind, K, (nom_kind, nom_params, nom_g)), (rk, ra, rb, rc, rs), limit, nq, nqd, noisy = control
+    (law_kind, K, (nom_kind, nom_params, nom_g)), (rk, ra, rb, rc, rs, rt, rtab), limit, nq, nqd, noisy = control
     (c, A, bw, e, order, fsal), adaptive, dt, rtol, atol, pi, n_out, out_dt, cp, bound, max_steps = timing
     q, qd, qr, tau, cmd = outputs
     for b in prange(x0.shape[0]):
         _member(b, (kind, params, g, scale, visc, coul), x0,
-                ((law_kind, K, (nom_kind, nom_params, nom_g)), (rk, ra, rb, rc, rs), limit, nq, nqd, noisy),
+                ((law_kind, K, (nom_kind, nom_params, nom_g)), (rk, ra, rb, rc, rs, rt, rtab), limit, nq, nqd,
+                 noisy),
                 ((c, A, bw, e, order, fsal), adaptive, dt, rtol, atol, pi, n_out, out_dt, cp, bound, max_steps),
                 (q, qd, qr, tau, cmd), stats, specialised)
 

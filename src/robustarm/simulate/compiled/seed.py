@@ -199,9 +199,12 @@ def _hold(y, t, k_ctrl, noise, args):
 
 @njit(cache=True, inline="always")
 def _groups(plant, control):
-    """The scalars of the seed loop: ``(pp, kk, lim, rkind, rp)`` from the generic groups."""
+    """The scalars of the seed loop: ``(pp, kk, lim, rkind, rp)`` from the generic groups.
+
+    A :data:`.references.TABLE` reference is not read here: :func:`.batch._member` sends it to the generic loop.
+    """
     _, scale, visc, coul = plant
-    (_, K, nominal), (rkind, ra, rb, rc, rs), limit = control[0], control[1], control[2]
+    (_, K, nominal), (rkind, ra, rb, rc, rs, _, _), limit = control[0], control[1], control[2]
     pp = (nominal[2], scale[0], scale[1], scale[2], visc[0], visc[1], coul[0], coul[1])
     kk = (K[0, 0], K[0, 1], K[0, 2], K[0, 3], K[1, 0], K[1, 1], K[1, 2], K[1, 3])
     rp = (ra[0], ra[1], rb[0], rb[1], rc[0], rc[1], rs[0], rs[1])
