@@ -14,6 +14,7 @@ from ..models.planar import STANDARD_GRAVITY, PlanarArm
 from ..models.seed import SeedTwoLinkArm
 from ..simulate.closed_loop import SimulationOptions
 from ..references.joint import ConstantReference, CosineReference, QuinticReference, Reference
+from ..references.task_space import TaskSpaceReference
 from . import robots
 from .compare import CompareSettings, parse_compare
 from .task import TASK_TYPES, task_reference
@@ -221,8 +222,9 @@ def batched_engine_refuses(nominal: ArmModel, reference: Reference, plant: ArmMo
     """Why the compiled batched engine cannot simulate this arm, reference (and true plant): "" when it can."""
     if not isinstance(nominal, (PlanarArm, SeedTwoLinkArm)):
         return f"the batched engine simulates planar and seed arms, not a {type(nominal).__name__}"
-    if not isinstance(reference, (CosineReference, ConstantReference, QuinticReference)):
-        return "the batched engine follows cosine, constant and quintic joint references, not a Cartesian path"
+    if not isinstance(reference, (CosineReference, ConstantReference, QuinticReference, TaskSpaceReference)):
+        return ("the batched engine follows cosine, constant and quintic joint references and Cartesian paths, "
+                f"not a {type(reference).__name__}")
     base = plant.base if isinstance(plant, ScaledArm) else plant
     if plant is not None and base != nominal:
         return "the batched engine simulates the nominal arm scaled by [plant.perturbation], not a [true_plant]"
