@@ -283,7 +283,7 @@ def _closed_form(problem: _Problem, lengths: tuple[float, float], q0: np.ndarray
                        f"target z = {z:g} m: out of reach, the planar arm moves in the plane z = 0", 0)
     try:
         branches = [planar_two_link_ik(l1, l2, x, y, elbow) for elbow in ("up", "down")]
-    except InputError:
+    except InputError as exc:
         toward = np.arctan2(y, x)  # stretched, or folded with the longer link toward the target
         q = [toward, 0.0] if np.hypot(x, y) > l1 + l2 else [toward + (0.0 if l1 >= l2 else np.pi), np.pi]
         q = _wrap_near(np.array(q), q0)
