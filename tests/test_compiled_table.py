@@ -24,7 +24,7 @@ VIA = SCENARIOS / "planar_two_link_via_points.toml"
 # the last roundings of the evaluation (u-powers against PPoly's (t - t_k)-powers): a few ulps of
 # O(1)-O(10) values, far below this.
 TABLE_EXACT = 1e-12
-# dopri5 and SciPy's RK45 at the scenario's rtol 1e-7 / atol 1e-9 on a stable loop over 7 s: each
+# dopri5 and SciPy's RK45 at the scenarios' rtol 1e-7 / atol 1e-9 on stable loops over <= 7 s: each
 # integrator's global error is a few hundred times the local tolerance (~1e-7 rad), well inside this.
 CLOSED_LOOP_Q = 1e-5
 # The torque is the law at the two states: K ~1e3 times the state difference, relative to the peak.
@@ -117,6 +117,23 @@ def test_via_points_closed_loop_agrees_with_the_reference_path(via_runs):
     assert compiled.status == scipy_path.status == "success"
     np.testing.assert_array_equal(compiled.t, scipy_path.t)
     np.testing.assert_allclose(compiled.q_ref, scipy_path.q_ref, rtol=0, atol=TABLE_EXACT)
+    np.testing.assert_allclose(compiled.q, scipy_path.q, rtol=0, atol=CLOSED_LOOP_Q)
+    peak = np.max(np.abs(scipy_path.tau))
+    np.testing.assert_allclose(compiled.tau, scipy_path.tau, rtol=0, atol=CLOSED_LOOP_TAU * peak)
+
+
+def test_seed_arm_on_a_line_takes_the_generic_loop_and_agrees(tmp_path):
+    # the seed closed form has no TABLE kind: the member goes through the generic loop
+    text = (SCENARIOS / "seed_two_link.toml").read_text()
+    head, tail = text[:text.index("[reference]")], text[text.index("[simulation]"):]
+    line = '[reference]\ntype = "line"\ngoal = [1.5, 0.3]\nduration = 1.5\n\n[initial]\nq = [0.3, 1.2]\n\n'
+    path = tmp_path / "seed_line.toml"
+    path.write_text(head + line + tail.replace("t_final = 10.0", 't_final = 2.0\nengine = "dopri5"'))
+    scenario = robustarm.load_scenario(path)
+    assert isinstance(scenario.reference, TaskSpaceReference)
+    design = robustarm.design_scenario(scenario)
+    compiled, scipy_path = (robustarm.run_scenario(s, design).result for s in (scenario, reference_path(scenario)))
+    assert compiled.status == scipy_path.status == "success"
     np.testing.assert_allclose(compiled.q, scipy_path.q, rtol=0, atol=CLOSED_LOOP_Q)
     peak = np.max(np.abs(scipy_path.tau))
     np.testing.assert_allclose(compiled.tau, scipy_path.tau, rtol=0, atol=CLOSED_LOOP_TAU * peak)
