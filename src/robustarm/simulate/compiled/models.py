@@ -5,10 +5,9 @@ parameter array whose layout the kind defines, and the gravity acceleration
 (m/s^2). Kinds:
 
 * :data:`PLANAR` -- the n-link planar point-mass arm, ``params = [masses (n), lengths (n)]``;
-* :data:`SEED` -- the dissertation's printed 2-link model (``params`` unused, empty).
-
-A general serial chain (RNEA for ``C qdot + N``, CRBA for ``M``) would be a
-third kind with its own ``params`` layout, dispatched in :func:`arm_terms`.
+* :data:`SEED` -- the dissertation's printed 2-link model (``params`` unused, empty);
+* :data:`SERIAL` -- any chain of revolute and prismatic joints (RNEA for ``C qdot``
+  and ``N``, CRBA for ``M``): ``params`` and its layout in :mod:`.serial`.
 
 The plant is ``(model, scale, viscous, coulomb)``: ``scale = [1 + mass_error,
 1 + coriolis_error, 1 + gravity_error]`` applied to the model's ``M``, ``C
@@ -23,8 +22,9 @@ import numpy as np
 from numba import njit
 
 from ...models.manipulator import COULOMB_SMOOTHING
+from .serial import serial_terms
 
-PLANAR, SEED = 0, 1
+PLANAR, SEED, SERIAL = 0, 1, 2
 """Model kinds."""
 
 FRICTION_SMOOTHING = COULOMB_SMOOTHING
@@ -33,9 +33,15 @@ FRICTION_SMOOTHING = COULOMB_SMOOTHING
 
 @njit(cache=True)
 def model_workspace(n):
-    """Scratch of :func:`arm_terms` and :func:`plant_accel`: ``(M, h, N, phi, mu, w, tmp, L, rhs, cos, sin)``."""
+    """Scratch of :func:`arm_terms` and :func:`plant_accel`.
+
+    ``(M, h, N, phi, mu, w, tmp, L, rhs, cos, sin, X, mot, frc, Yc)``: the
+    last four are :func:`.serial.serial_terms`' placements, motions, forces
+    and composite inertias (small; every kind gets them so the tuple's type is one).
+    """
     return (np.empty((n, n)), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n),
-            np.empty((n, n)), np.empty((n, n)), np.empty(n), np.empty(n), np.empty(n))
+            np.empty((n, n)), np.empty((n, n)), np.empty(n), np.empty(n), np.empty(n),
+            np.empty((n, 12)), np.empty((n, 18)), np.empty((n, 12)), np.empty((n, 13)))
 
 
 @njit(cache=True, inline="always")
@@ -114,6 +120,8 @@ def arm_terms(model, q, qd, ws):
     kind, p, g = model
     if kind == SEED:
         _seed_terms(g, q, qd, ws[0], ws[1], ws[2])
+    elif kind == SERIAL:
+        serial_terms(p, q, qd, ws[0], ws[1], ws[2], ws[11], ws[12], ws[13], ws[14])
     else:
         _planar_terms(p, g, q, qd, ws[0], ws[1], ws[2], ws[3], ws[4], ws[5], ws[6], ws[9], ws[10])
 
