@@ -10,6 +10,7 @@ import numpy as np
 
 from ..design.pole_clustering import PoleClusteringSpec
 from ..models.manipulator import ArmModel, ScaledArm
+from ..models.pinocchio_arm import PinocchioArm
 from ..models.planar import STANDARD_GRAVITY, PlanarArm
 from ..models.seed import SeedTwoLinkArm
 from ..simulate.closed_loop import SimulationOptions
@@ -218,9 +219,14 @@ ARM_MODELS = ("seed_two_link", "planar", "dh", "urdf")
 
 
 def batched_engine_refuses(nominal: ArmModel, reference: Reference, plant: ArmModel | None = None) -> str:
-    """Why the compiled batched engine cannot simulate this arm, reference (and true plant): "" when it can."""
-    if not isinstance(nominal, (PlanarArm, SeedTwoLinkArm)):
-        return f"the batched engine simulates planar and seed arms, not a {type(nominal).__name__}"
+    """Why the compiled batched engine cannot simulate this arm, reference (and true plant): "" when it can.
+
+    It simulates planar, seed and Pinocchio arms (DH chains, URDFs, robots:
+    model kind SERIAL) on joint references, with the true plant the nominal
+    arm scaled by ``[plant.perturbation]``.
+    """
+    if not isinstance(nominal, (PlanarArm, SeedTwoLinkArm, PinocchioArm)):
+        return f"the batched engine simulates planar, seed and Pinocchio (DH, URDF) arms, not a {type(nominal).__name__}"
     if not isinstance(reference, (CosineReference, ConstantReference, QuinticReference)):
         return "the batched engine follows cosine, constant and quintic joint references, not a Cartesian path"
     base = plant.base if isinstance(plant, ScaledArm) else plant

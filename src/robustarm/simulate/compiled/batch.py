@@ -25,10 +25,11 @@ import numpy as np
 from numba import njit, prange
 
 from ...errors import InputError, Status
+from ...models.pinocchio_arm import PinocchioArm
 from ...models.planar import PlanarArm
 from ...models.seed import SeedTwoLinkArm
 from ...references.joint import ConstantReference, CosineReference, QuinticReference
-from . import laws, loop, models, references
+from . import laws, loop, models, references, serial
 from .seed import seed_member_loop
 from .tableau import TABLEAUS
 
@@ -77,7 +78,8 @@ class BatchSpec:
     Per-member fields (normalised to float arrays by the constructor):
 
     * ``mass_error``, ``coriolis_error``, ``gravity_error`` (> -1), ``payload``
-      (kg >= 0 at the last link's tip; planar arms only): scalar or (batch,);
+      (kg >= 0 at the last link's tip of a planar arm, at the end-effector
+      frame's origin of a PinocchioArm; not on the seed model): scalar or (batch,);
     * ``viscous`` (N m s/rad >= 0), ``coulomb`` (N m >= 0), ``noise_q`` (rad),
       ``noise_qdot`` (rad/s) standard deviations (>= 0): scalar, (batch,) or (batch, n);
     * ``q0``, ``qdot0``: (n,) shared or (batch, n).
@@ -85,10 +87,11 @@ class BatchSpec:
     The batch size is the common leading length of the per-member arrays (1 if
     all are scalars or shared). The true plant of member ``b`` is
     ``ScaledArm(base_b, mass_error[b], coriolis_error[b], gravity_error[b])``
-    with ``base_b`` the nominal model plus ``payload[b]`` on the last tip,
+    with ``base_b`` the nominal model plus ``payload[b]`` as a point mass,
     minus friction ``viscous qdot + coulomb tanh(qdot / 1e-3)``.
 
-    Shared: ``nominal`` (PlanarArm or SeedTwoLinkArm), ``K`` (n, 2n),
+    Shared: ``nominal`` (PlanarArm, SeedTwoLinkArm, or PinocchioArm -- DH
+    chains, URDFs and robots: model kind SERIAL, see :mod:`.serial`), ``K`` (n, 2n),
     ``reference`` (Cosine/Constant/QuinticReference), ``t_final``,
     ``output_dt``, ``torque_limit`` (None or (n,)), ``control_period`` (s; 0
     continuous, else the law is sampled at k Ts from the noisy state and held),
@@ -97,7 +100,7 @@ class BatchSpec:
     ``arange(batch)``), ``settle_time`` (None: 0.8 t_final), ``divergence_bound``.
     """
 
-    nominal: PlanarArm | SeedTwoLinkArm
+    nominal: PlanarArm | SeedTwoLinkArm | PinocchioArm
     K: np.ndarray
     reference: CosineReference | ConstantReference | QuinticReference
     t_final: float
@@ -121,8 +124,9 @@ class BatchSpec:
     size: int = field(init=False, default=1)
 
     def __post_init__(self) -> None:
-        if not isinstance(self.nominal, (PlanarArm, SeedTwoLinkArm)):
-            raise InputError(f"nominal: expected a PlanarArm or SeedTwoLinkArm, got {type(self.nominal).__name__}")
+        if not isinstance(self.nominal, (PlanarArm, SeedTwoLinkArm, PinocchioArm)):
+            raise InputError("nominal: expected a PlanarArm, SeedTwoLinkArm or PinocchioArm, "
+                             f"got {type(self.nominal).__name__}")
         n = self.nominal.n_joints
         if not isinstance(self.reference, (CosineReference, ConstantReference, QuinticReference)):
             raise InputError("reference: expected a CosineReference, ConstantReference or QuinticReference, "
@@ -303,19 +307,24 @@ def _writable(a, dtype=np.float64) -> np.ndarray:
 def _plants(batch: BatchSpec):
     """``(kind, params (batch, P), gravity, scale (batch, 3), viscous, coulomb)``: member b's plant is row b."""
     nominal = batch.nominal
-    if isinstance(nominal, PlanarArm):
-        kind = models.PLANAR
+    if isinstance(nominal, PinocchioArm):
+        kind = models.SERIAL
+        params, gravity = serial.lower_pinocchio(nominal)
+    elif isinstance(nominal, PlanarArm):
+        kind, gravity = models.PLANAR, float(nominal.gravity_acceleration)
         params = np.concatenate([np.asarray(nominal.masses, float), np.asarray(nominal.lengths, float)])
     else:
-        kind, params = models.SEED, np.zeros(0)
+        kind, params, gravity = models.SEED, np.zeros(0), float(nominal.gravity_acceleration)
     plant_params = np.repeat(params[None, :], batch.size, axis=0)
     if kind == models.PLANAR:
         plant_params[:, batch.n_joints - 1] += batch.payload   # payload at the last tip adds to the last mass
+    elif kind == models.SERIAL and np.any(batch.payload != 0):
+        joint, point = serial.end_effector_point(nominal)   # a point mass at the end-effector frame's origin
+        plant_params = serial.add_point_mass(plant_params, joint, point, batch.payload)
     scale = np.stack([1.0 + batch.mass_error, 1.0 + batch.coriolis_error, 1.0 + batch.gravity_error], axis=1)
     w = _writable
-    plants = (kind, w(plant_params), float(nominal.gravity_acceleration), w(scale), w(batch.viscous),
-              w(batch.coulomb))
-    return plants, (kind, w(params), float(nominal.gravity_acceleration))
+    plants = (kind, w(plant_params), gravity, w(scale), w(batch.viscous), w(batch.coulomb))
+    return plants, (kind, w(params), gravity)
 
 
 def _reference(ref, n):

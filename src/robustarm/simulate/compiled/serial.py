@@ -310,9 +310,10 @@ def _joint_kind(model, joint_id):
         raise InputError(f"nominal: joint {model.names[joint_id]!r} is a {name}; the compiled engine simulates "
                          "revolute and prismatic joints only (use engine = 'reference')")
     norm = float(np.linalg.norm(axis))
-    if not norm > 0:
-        raise InputError(f"nominal: joint {model.names[joint_id]!r} has a zero axis")
-    return kind, axis / norm
+    if not abs(norm - 1.0) <= 1e-9:   # Pinocchio reads the axis as unit: another length is no rigid motion
+        raise InputError(f"nominal: joint {model.names[joint_id]!r} has an axis of length {norm:.12g}; "
+                         "expected a unit axis")
+    return kind, axis
 
 
 def lower_pinocchio(arm):
