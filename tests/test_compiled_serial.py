@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -10,6 +12,7 @@ from robustarm.control.computed_torque import ComputedTorqueLaw
 from robustarm.errors import InputError
 from robustarm.kinematics.dh import DhChain, DhLink, rot_x, rot_z, translation
 from robustarm.models import PinocchioArm, ScaledArm
+from robustarm.pipeline.engine import batch_from_scenario
 from robustarm.references.joint import CosineReference, QuinticReference
 from robustarm.scenario import parse_scenario, read_toml
 from robustarm.scenario.arm import batched_engine_refuses
@@ -175,3 +178,14 @@ def test_batched_engine_takes_dh_and_urdf_arms_on_joint_references_only():
     assert "Cartesian" in batched_engine_refuses(circle.nominal, circle.reference, circle.plant)
     other = PinocchioArm.from_robot("ur10")
     assert "[true_plant]" in batched_engine_refuses(ur5, quintic, ScaledArm(other, 0.0, 0.0, 0.0))
+
+
+def test_a_lowered_scenario_is_one_member_with_its_per_joint_friction():
+    """A single scenario's per-joint values stay per joint (BatchSpec reads a 1-d array as per member)."""
+    scenario = _ur5_quintic_scenario()
+    assert batch_from_scenario(scenario, K=np.zeros((6, 12))).size == 1
+    coulomb = (0.5, 0.5, 0.2, 0.1, 0.1, 0.0)
+    rough = dataclasses.replace(scenario, plant=dataclasses.replace(scenario.plant, coulomb=coulomb))
+    batch = batch_from_scenario(rough, K=np.zeros((6, 12)))
+    assert batch.size == 1
+    np.testing.assert_array_equal(batch.coulomb, [coulomb])

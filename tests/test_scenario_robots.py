@@ -211,10 +211,9 @@ def test_malformed_urdf_file_is_one_clear_cli_line(capsys, tmp_path):
     assert code == 2 and err.count("\n") == 1 and "bad.urdf" in err and "Traceback" not in err
 
 
-def test_batched_engine_refuses_a_pinocchio_arm(tmp_path):
+def test_batched_engine_takes_a_pinocchio_arm_on_a_joint_reference(tmp_path):
     text = _urdf_scenario('robot = "ur5"').replace("t_final = 0.5", 't_final = 0.5\nengine = "rk4"')
-    with pytest.raises(ScenarioError, match="the batched engine simulates planar and seed arms"):
-        load_scenario(_write(tmp_path, text))
+    assert load_scenario(_write(tmp_path, text)).engine == "rk4"
 
 
 def test_dh_chain_link_and_pinocchio_frames_agree_for_the_scenario_form(tmp_path):
@@ -230,16 +229,18 @@ def test_a_massless_tip_link_is_refused_at_load(tmp_path):
         load_scenario(_write(tmp_path, text))
 
 
-def test_campaign_on_a_dh_arm_takes_the_reference_path(capsys, tmp_path):
+def test_campaign_on_a_dh_arm_takes_the_batched_engine(capsys, tmp_path):
     import json
 
     path = _write(tmp_path, _two_link_dh() + "\n[campaign]\nmass = [0.0, 0.4]\ncoriolis = [-0.2, 0.2]\n"
-                                            "gravity = [-0.2, 0.2]\n")
+                                            "gravity = [-0.2, 0.2]\nviscous = [0.0, 1.0]\n")
     code, out, err = run_cli(capsys, "campaign", path, "--samples", "2", "--out", tmp_path / "c")
     assert code == 0, err
-    assert json.loads((tmp_path / "c" / "campaign.json").read_text())["simulator"] == "reference"
-    code, out, err = run_cli(capsys, "campaign", path, "--samples", "2", "--out", tmp_path / "d", "--engine", "batched")
-    assert code == 2 and "--engine batched: the batched engine simulates planar and seed arms" in err
+    assert json.loads((tmp_path / "c" / "campaign.json").read_text())["simulator"] == "batched"
+    code, out, err = run_cli(capsys, "campaign", path, "--samples", "2", "--out", tmp_path / "d", "--engine",
+                             "reference")
+    assert code == 0, err
+    assert json.loads((tmp_path / "d" / "campaign.json").read_text())["simulator"] == "reference"
 
 
 def test_armature_keys_reach_the_mass_matrix(tmp_path):
@@ -266,11 +267,11 @@ def test_campaign_engine_choice_fails_before_writing_anything(capsys, tmp_path):
     code, out, err = run_cli(capsys, "campaign", mixed, "--samples", "2", "--out", tmp_path / "m")
     assert code == 0, err
     assert json.loads((tmp_path / "m" / "campaign.json").read_text())["simulator"] == "reference"
-    # Friction ranges only the batched engine simulates, on an arm it cannot: one line, and no directory.
-    dh = _write(tmp_path, _two_link_dh() + ranges + "viscous = [0.0, 1.0]\n", "dh.toml")
-    code, out, err = run_cli(capsys, "campaign", dh, "--samples", "2", "--out", tmp_path / "f")
-    assert code == 2 and "[campaign] viscous: only the batched engine simulates viscous" in err
-    assert "cannot run this scenario" in err and not (tmp_path / "f").exists()
+    # The batched engine asked for on a plant it cannot simulate: one line, and no directory.
+    code, out, err = run_cli(capsys, "campaign", mixed, "--samples", "2", "--out", tmp_path / "f", "--engine",
+                             "batched")
+    assert code == 2 and "--engine batched: the batched engine simulates the nominal arm scaled" in err
+    assert err.count("\n") == 1 and not (tmp_path / "f").exists()
 
 
 def test_urdf_corner_cases(tmp_path):

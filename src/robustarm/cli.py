@@ -79,7 +79,7 @@ def _parser() -> argparse.ArgumentParser:
     camp.add_argument("--resume", action="store_true", help="continue an interrupted campaign in --out")
     camp.add_argument("--engine", default="auto", choices=["auto", "batched", "reference"],
                       help="batched: the compiled engine; reference: the adaptive SciPy path; auto (default): "
-                           "batched where it applies (planar and seed arms on joint references)")
+                           "batched where it applies (planar, seed, DH and URDF arms on joint references)")
     comp = sub.add_parser("compare", help="PID, PD+gravity, computed torque, adaptive, sliding mode and the robust "
                                           "law on the same plant, reference and perturbations")
     comp.add_argument("scenario", type=Path)

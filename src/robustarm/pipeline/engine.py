@@ -69,15 +69,19 @@ def _batch_fields(scenarios: Sequence[Scenario], K, settle_time: float | None) -
     one = len(scenarios) == 1   # a single scenario's values are shared, so overrides may give per-member arrays
     pick = (lambda arr: arr[0] if one else arr)
     column = (lambda key: pick(np.array([f[key] for f in fields], dtype=float)))
-    noise = (lambda name: pick(np.array([np.broadcast_to(np.asarray(getattr(s.options, name), dtype=float),
-                                                         (first.n_joints,)) for s in scenarios])))
+    # Per-joint values: BatchSpec reads a 1-d array as one value per *member*, so a single scenario's
+    # (n,) row is shared as a number when its joints agree and kept as one member's row (1, n) when not.
+    per_joint = (lambda rows: (rows[0, 0] if np.all(rows == rows[0, 0]) else rows) if one else rows)
+    joint_column = (lambda key: per_joint(np.array([f[key] for f in fields], dtype=float)))
+    noise = (lambda name: per_joint(np.array([np.broadcast_to(np.asarray(getattr(s.options, name), dtype=float),
+                                                              (first.n_joints,)) for s in scenarios])))
     return dict(
         nominal=first.nominal, K=np.asarray(K, dtype=float), reference=first.reference, t_final=opts.t_final,
         q0=pick(np.array([s.q0 for s in scenarios], dtype=float)),
         qdot0=pick(np.array([s.qdot0 for s in scenarios], dtype=float)),
         mass_error=column("mass_error"), coriolis_error=column("coriolis_error"),
-        gravity_error=column("gravity_error"), payload=column("payload"), viscous=column("viscous"),
-        coulomb=column("coulomb"), noise_q=noise("noise_q"), noise_qdot=noise("noise_qdot"),
+        gravity_error=column("gravity_error"), payload=column("payload"), viscous=joint_column("viscous"),
+        coulomb=joint_column("coulomb"), noise_q=noise("noise_q"), noise_qdot=noise("noise_qdot"),
         output_dt=opts.output_dt, torque_limit=None if opts.torque_limit is None else np.asarray(opts.torque_limit),
         control_period=opts.control_period, seed=opts.noise_seed,
         noise_stream=None if one and opts.noise_stream == 0   # arange(batch): stream 0 for the one member

@@ -226,7 +226,8 @@ def batched_engine_refuses(nominal: ArmModel, reference: Reference, plant: ArmMo
     arm scaled by ``[plant.perturbation]``.
     """
     if not isinstance(nominal, (PlanarArm, SeedTwoLinkArm, PinocchioArm)):
-        return f"the batched engine simulates planar, seed and Pinocchio (DH, URDF) arms, not a {type(nominal).__name__}"
+        return ("the batched engine simulates planar, seed and Pinocchio (DH, URDF) arms, "
+                f"not a {type(nominal).__name__}")
     if not isinstance(reference, (CosineReference, ConstantReference, QuinticReference)):
         return "the batched engine follows cosine, constant and quintic joint references, not a Cartesian path"
     base = plant.base if isinstance(plant, ScaledArm) else plant

@@ -395,7 +395,7 @@ def run_campaign(scenario_path_or_data: str | os.PathLike | Mapping[str, Any], *
         :func:`robustarm.report.campaign_figures.histogram_png`); the study itself draws nothing.
     simulator : str
         A key of :data:`SIMULATORS`, or ``"auto"``: the batched engine where it
-        applies (planar and seed arms on joint references), the reference path otherwise.
+        applies (planar, seed, DH and URDF arms on joint references), the reference path otherwise.
 
     Raises
     ------
