@@ -287,7 +287,7 @@ def _dot_axis(p, o, F):
 
 @njit(cache=True, inline="always")
 def serial_terms(p, q, qd, M, h, N, X, mot, frc, Yc):
-    """``M(q)``, ``h = C(q, qd) qd`` and ``N(q)`` of the SERIAL model ``p``; ``X``, ``mot``, ``frc``, ``Yc`` are scratch."""
+    """``M(q)``, ``h = C(q, qd) qd`` and ``N(q)`` of SERIAL model ``p``; ``X``, ``mot``, ``frc``, ``Yc``: scratch."""
     _forward(p, q, qd, X, mot, frc)
     _backward(p, X, frc, h, N)
     _crba(p, X, Yc, M)
