@@ -8,7 +8,9 @@
    batch of 1000 perturbed plants), robustarm's adaptive reference path,
    SciPy ``solve_ivp`` (RK45, LSODA, Radau) and python-control's
    ``input_output_response`` on the same right-hand side.
-3. General arms (bench/general_arms.py): DH and Pinocchio kinematics, the
+3. The UR5 and the Panda on the compiled engine (kind SERIAL) against a
+   Pinocchio-only RK4 loop (crba, computeCoriolisMatrix, gravity, NumPy).
+4. General arms (bench/general_arms.py): DH and Pinocchio kinematics, the
    UR5's dynamics per call against Pinocchio's own calls, IK, and a UR5
    closed loop.
 
@@ -35,7 +37,8 @@ import scipy.linalg
 
 import robustarm as ra
 from robustarm.models import forward_dynamics
-from robustarm.simulate.batched import batch_from_scenario, simulate_batch
+from robustarm.pipeline.engine import batch_from_scenario
+from robustarm.simulate.compiled import simulate_batch
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
@@ -155,12 +158,87 @@ def planar_rows(progress):
     return rows
 
 
+SERIAL_ARMS = (("UR5", "ur5_circle.toml"), ("Panda", "panda_via_points.toml"))
+"""Pinocchio arms of the compiled-engine rows: each scenario's arm, law and plant on a joint quintic (the
+engine follows joint references only) from the scenario's [initial] q to 0.3 rad further on every joint."""
+
+
+def _pinocchio_rk4(arm, K, reference, q0, t_final, dt, scale, every):
+    """The robust law on the scaled plant by classic RK4 on Pinocchio's crba, Coriolis matrix and gravity.
+
+    ``scale = (1 + mass, 1 + coriolis, 1 + gravity error)``; returns ``q`` every ``every`` steps.
+    """
+    import pinocchio as pin
+
+    model, data = arm.model, arm.model.createData()
+    n = model.nv
+
+    def derivative(t, x):
+        q, qd = x[:n], x[n:]
+        qr, vr, ar = reference.evaluate(t)
+        M = pin.crba(model, data, q)
+        M = np.triu(M) + np.triu(M, 1).T
+        h = pin.computeCoriolisMatrix(model, data, q, qd) @ qd
+        N = pin.computeGeneralizedGravity(model, data, q).copy()
+        tau = M @ (ar + K @ np.concatenate([qr - q, vr - qd])) + h + N   # u = -K x: qdd_ref - u
+        return np.concatenate([qd, np.linalg.solve(scale[0] * M, tau - scale[1] * h - scale[2] * N)])
+
+    steps = int(round(t_final / dt))
+    x = np.concatenate([q0, np.zeros(n)])
+    out = [x[:n].copy()]
+    for k in range(steps):
+        t = k * dt
+        k1 = derivative(t, x)
+        k2 = derivative(t + dt / 2, x + dt / 2 * k1)
+        k3 = derivative(t + dt / 2, x + dt / 2 * k2)
+        k4 = derivative(t + dt, x + dt * k3)
+        x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        if (k + 1) % every == 0:
+            out.append(x[:n].copy())
+    return np.array(out)
+
+
+def serial_rows(progress):
+    """UR5 and Panda, 5 s robust-law loop: the compiled engine (kind SERIAL) against a Pinocchio-only RK4 loop.
+
+    The error column is the max |q| difference from the Pinocchio RK4 loop at 1 ms (the same method and step
+    for the compiled RK4 row: round-off only).
+    """
+    from robustarm.scenario import parse_scenario, read_toml
+    from robustarm.simulate.compiled import BatchSpec
+
+    rows = []
+    for name, file in SERIAL_ARMS:
+        progress(f"{name}: compiled engine (kind SERIAL) against a Pinocchio RK4 loop")
+        data = read_toml(ROOT / "scenarios" / file)
+        q0 = np.array(data["initial"]["q"], dtype=float)
+        data["reference"] = {"type": "quintic", "start": q0.tolist(), "goal": (q0 + 0.3).tolist(), "duration": 4.0}
+        scenario = parse_scenario(data, source=file)
+        K = ra.design_scenario(scenario).K
+        plant = scenario.plant
+        scale = (1 + plant.mass_error, 1 + plant.coriolis_error, 1 + plant.gravity_error)
+        batch = BatchSpec(nominal=scenario.nominal, K=K, reference=scenario.reference, t_final=5.0, q0=q0,
+                          qdot0=np.zeros(len(q0)), mass_error=plant.mass_error, coriolis_error=plant.coriolis_error,
+                          gravity_error=plant.gravity_error, output_dt=0.01)
+        seconds, peer = timed(lambda: _pinocchio_rk4(scenario.nominal, K, scenario.reference, q0, 5.0, 1e-3, scale,
+                                                     10), 2)
+        rows.append((f"{name} 5 s robust loop: Pinocchio crba/computeCoriolisMatrix/gravity + NumPy RK4, dt 1e-3 "
+                     "(peer)", seconds, None))
+        for label, kwargs in (("RK4, dt 1e-3", dict(method="rk4", dt=1e-3)),
+                              ("Dormand-Prince 5(4), rtol 1e-6", dict(method="dopri5", rtol=1e-6, atol=1e-8))):
+            simulate_batch(batch, **kwargs)
+            seconds, result = timed(lambda: simulate_batch(batch, **kwargs), 5)
+            rows.append((f"{name} 5 s robust loop: robustarm batched engine, single, kind SERIAL: {label} "
+                         "(|Δq| vs the peer)", seconds, float(np.max(np.abs(result.q[0] - peer)))))
+    return rows
+
+
 def main() -> None:
     def progress(text):
         print(f"bench: {text}", file=sys.stderr, flush=True)
 
     scenario = ra.load_scenario(ROOT / "scenarios" / "seed_two_link.toml")
-    rows = design_rows(scenario) + simulation_rows(scenario, progress)
+    rows = design_rows(scenario) + simulation_rows(scenario, progress) + serial_rows(progress)
     from general_arms import general_rows  # bench/ is on sys.path when run as a script
 
     general = general_rows(progress)
