@@ -108,6 +108,21 @@ def test_unaligned_and_x_y_joints_of_a_pinocchio_model_agree():
     _assert_terms_agree(PinocchioArm(model), rng)
 
 
+def test_a_tree_of_joints_agrees_too():
+    """Two branches on one trunk joint: parents are data, and M's cross-branch entries are zero."""
+    rng = np.random.default_rng(15)
+    model = pin.Model()
+    for k, parent in enumerate((0, 1, 2, 1, 4)):
+        placement = pin.SE3(pin.exp3(rng.normal(size=3)), rng.normal(size=3) * 0.3)
+        joint = model.addJoint(parent, pin.JointModelRZ() if k != 3 else pin.JointModelPX(), placement, f"j{k}")
+        model.appendBodyToJoint(joint, pin.Inertia(rng.uniform(0.5, 3), rng.normal(size=3) * 0.1,
+                                                   _random_inertia(rng)), pin.SE3.Identity())
+        model.addJointFrame(joint)
+    arm = PinocchioArm(model)
+    _assert_terms_agree(arm, rng)
+    assert _terms(arm, np.ones(5), np.ones(5))[0][1, 3] == 0.0
+
+
 def test_payload_is_a_point_mass_at_the_end_effector():
     arm = PinocchioArm.from_robot("ur5")
     joint, point = serial.end_effector_point(arm)
