@@ -183,14 +183,14 @@ def test_batchspec_takes_a_pinocchio_arm_and_validates_its_payload():
         BatchSpec(nominal=object(), K=np.zeros((6, 12)), reference=ref, t_final=0.1, q0=UR5_Q0, qdot0=np.zeros(6))
 
 
-def test_batched_engine_takes_dh_and_urdf_arms_on_joint_references_only():
+def test_batched_engine_takes_dh_and_urdf_arms_on_joint_references_and_cartesian_paths():
     ur5 = PinocchioArm.from_robot("ur5")
     puma = ra.load_scenario(SCENARIOS / "puma560_dh.toml")
     quintic = QuinticReference(start=UR5_Q0.tolist(), goal=UR5_GOAL.tolist(), duration=1.0)
     assert batched_engine_refuses(ur5, quintic, ScaledArm(ur5, 0.4, 0.2, 0.2)) == ""
     assert batched_engine_refuses(puma.nominal, puma.reference, puma.plant) == ""
-    circle = ra.load_scenario(SCENARIOS / "ur5_circle.toml")
-    assert "Cartesian" in batched_engine_refuses(circle.nominal, circle.reference, circle.plant)
+    circle = ra.load_scenario(SCENARIOS / "ur5_circle.toml")   # a Cartesian path: its sample table, kind TABLE
+    assert batched_engine_refuses(circle.nominal, circle.reference, circle.plant) == ""
     other = PinocchioArm.from_robot("ur10")
     assert "[true_plant]" in batched_engine_refuses(ur5, quintic, ScaledArm(other, 0.0, 0.0, 0.0))
 
@@ -204,3 +204,19 @@ def test_a_lowered_scenario_is_one_member_with_its_per_joint_friction():
     batch = batch_from_scenario(rough, K=np.zeros((6, 12)))
     assert batch.size == 1
     np.testing.assert_array_equal(batch.coulomb, [coulomb])
+
+
+def test_the_ur5_circle_runs_compiled_as_on_the_reference_path():
+    """A 6-joint arm on a Cartesian path, compiled: the UR5 circle (SERIAL model, TABLE reference) against the
+    SciPy path. Dormand-Prince at rtol 1e-8 against Radau at the scenario's 1e-7 agree to the reference path's own
+    global error (about 1e-8 rad measured); 1e-5 rad and 1e-4 relative torque are the issue's bounds."""
+    from robustarm.scenario import parse_scenario, read_toml
+
+    data = read_toml(SCENARIOS / "ur5_circle.toml")
+    reference = ra.run_scenario(parse_scenario(data))
+    data["simulation"].update(engine="dopri5", rtol=1e-8, atol=1e-10)
+    compiled = ra.run_scenario(parse_scenario(data))
+    assert reference.result.ok and compiled.result.ok
+    np.testing.assert_allclose(compiled.result.q, reference.result.q, rtol=0, atol=1e-5)
+    scale = np.max(np.abs(reference.result.tau))
+    np.testing.assert_allclose(compiled.result.tau, reference.result.tau, rtol=0, atol=1e-4 * scale)
