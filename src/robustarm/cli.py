@@ -8,24 +8,23 @@ internal failure.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import traceback
 from pathlib import Path
 
 import numpy as np
 
-from .pipeline import arm as jobs
-
-from .pipeline import joint as joint_jobs
-from .pipeline.arm import design_summary, run_scenario, trajectory_columns
-from .studies.verify import verify_scenario
 from .errors import InputError, NoCertifiedDesign, Status
+from .pipeline import joint as joint_jobs
+from .pipeline.arm import design_scenario, design_summary, run_scenario, trajectory_columns
 from .report import figures, io, joint_figures, pictures, verification_figures
 from .report.reproduce import write_reproduction
 from .scenario import JointScenario, Scenario, load_scenario
 from .studies.lmi import lmi_summary, optimize_lmi
 from .studies.reproduction import reproduce_all
 from .studies.strip import OBJECTIVES, optimize_strip
+from .studies.verify import verify_scenario
 
 
 class _UsageError(Exception):
@@ -79,7 +78,8 @@ def _parser() -> argparse.ArgumentParser:
     camp.add_argument("--resume", action="store_true", help="continue an interrupted campaign in --out")
     camp.add_argument("--engine", default="auto", choices=["auto", "batched", "reference"],
                       help="batched: the compiled engine; reference: the adaptive SciPy path; auto (default): "
-                           "batched where it applies (planar, seed, DH and URDF arms on joint references)")
+                           "batched where it applies (planar, seed, DH and URDF arms; joint references and Cartesian "
+                           "paths)")
     comp = sub.add_parser("compare", help="PID, PD+gravity, computed torque, adaptive, sliding mode and the robust "
                                           "law on the same plant, reference and perturbations")
     comp.add_argument("scenario", type=Path)
@@ -210,15 +210,15 @@ def _settings(path: Path, scenario) -> dict:
 
 
 def _design(scenario, path: Path):
-    """The scenario's design; a design-time ValueError names the file and [controller]."""
+    """The scenario's design; a design-time InputError names the file and [controller]."""
     try:
-        return jobs.design_scenario(scenario)
+        return design_scenario(scenario)
     except InputError as exc:
         raise InputError(f"{path}: [controller] {exc}") from None
 
 
 def _run(scenario, path: Path, design=None):
-    """Design and simulate; a ValueError from the engine names the file (its message names the key)."""
+    """Design and simulate; an InputError from the engine names the file (its message names the key)."""
     design = _design(scenario, path) if design is None else design
     try:
         return run_scenario(scenario, design)
@@ -390,6 +390,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("robustarm: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the reader of stdout went away (``robustarm design S | head``): nothing to say
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
     except Exception as exc:  # not bad input: a numerical library's error or a bug
         if debug:
             traceback.print_exc()
