@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import pickle
 
 import numpy as np
 import pytest
@@ -220,3 +221,26 @@ def test_the_ur5_circle_runs_compiled_as_on_the_reference_path():
     np.testing.assert_allclose(compiled.result.q, reference.result.q, rtol=0, atol=1e-5)
     scale = np.max(np.abs(reference.result.tau))
     np.testing.assert_allclose(compiled.result.tau, reference.result.tau, rtol=0, atol=1e-4 * scale)
+
+
+def test_a_payload_at_the_end_effector_is_the_same_on_both_simulators():
+    """2 kg at the UR5's tool0 on the SciPy path (PinocchioArm.with_payload) and on the compiled engine (the
+    point mass added to the lowered body): one loaded arm. Tolerances as for the closed loop above."""
+    from robustarm.scenario import parse_scenario, read_toml
+
+    data = read_toml(SCENARIOS / "ur5_circle.toml")
+    data["plant"].setdefault("perturbation", {})["payload"] = 2.0
+    data["simulation"]["t_final"] = 2.0
+    reference = ra.run_scenario(parse_scenario(data))
+    unloaded = dict(data, plant=dict(data["plant"], perturbation=dict(data["plant"]["perturbation"], payload=0.0)))
+    light = ra.run_scenario(parse_scenario(unloaded))
+    data["simulation"].update(engine="dopri5", rtol=1e-8, atol=1e-10)
+    compiled = ra.run_scenario(parse_scenario(data))
+    assert reference.result.ok and compiled.result.ok
+    np.testing.assert_allclose(compiled.result.q, reference.result.q, rtol=0, atol=1e-5)
+    scale = np.max(np.abs(reference.result.tau))
+    np.testing.assert_allclose(compiled.result.tau, reference.result.tau, rtol=0, atol=1e-4 * scale)
+    assert np.max(np.abs(reference.result.tau - light.result.tau)) > 1.0   # 2 kg at the tool needs torque (N m)
+    loaded = PinocchioArm.from_robot("ur5").with_payload(2.0)
+    assert loaded.provenance()["payload"] == 2.0 and pickle.loads(pickle.dumps(loaded)).mass_matrix(UR5_Q0) \
+        == pytest.approx(loaded.mass_matrix(UR5_Q0))

@@ -78,7 +78,7 @@ class ScaledArm:
     ``M = (1 + mass_error) M0``, ``C = (1 + coriolis_error) C0``,
     ``N = (1 + gravity_error) N0``; with 0.4, 0.2, 0.2 it is the plant of
     figures 4.3-4.6. ``M0, C0, N0`` are the base arm's carrying ``payload``
-    (kg at the last tip; planar arms), and the joints feel the friction torque
+    (kg at the last tip of a planar arm, at the end effector of a Pinocchio arm), and the joints feel the friction torque
     ``viscous qdot + coulomb tanh(qdot / COULOMB_SMOOTHING)``, which no
     controller's model knows.
 
@@ -89,7 +89,8 @@ class ScaledArm:
     mass_error, coriolis_error, gravity_error : float
         Relative errors; each must be > -1 so the scaled term keeps its sign.
     payload : float
-        kg (>= 0) at the last link's tip; needs a base with ``with_payload`` (a PlanarArm).
+        kg (>= 0): a point mass at the last link's tip of a PlanarArm, at the end-effector frame of a
+        PinocchioArm (the base's ``with_payload``).
     viscous, coulomb : float or sequence of float
         N m s/rad and N m (>= 0): one number for every joint, or one per joint.
     """
@@ -114,7 +115,7 @@ class ScaledArm:
         loaded = self.base
         if payload:
             if not hasattr(self.base, "with_payload"):
-                raise InputError(f"payload: a payload at the last tip needs a planar arm, not a "
+                raise InputError(f"payload: a payload needs a planar or Pinocchio (DH, URDF) arm, not a "
                                  f"{type(self.base).__name__}")
             loaded = self.base.with_payload(payload)
         object.__setattr__(self, "_loaded", loaded)

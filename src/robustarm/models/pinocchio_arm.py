@@ -211,6 +211,30 @@ class PinocchioArm:
             object.__setattr__(arm, "source", ("armature", {"base": base, "values": tuple(values.tolist())}))
         return arm
 
+    def with_payload(self, mass: float) -> PinocchioArm:
+        """This arm carrying a point mass of ``mass`` kg (>= 0) at the end-effector frame's origin.
+
+        The mass joins the inertia of the body whose joint carries the end-effector
+        frame (no rotational inertia of its own) -- as the compiled engine's
+        SERIAL kind adds it, so both simulators see the same loaded arm.
+        """
+        mass = _validate.positive_number("payload", mass, allow_zero=True)
+        if mass == 0:
+            return self
+        pin = robots.pinocchio_module()
+        model = self.model.copy()
+        frame = model.frames[self._ee_id]
+        joint = frame.parentJoint if hasattr(frame, "parentJoint") else frame.parent
+        if joint < 1:
+            raise InputError(f"payload: the end effector {self.end_effector!r} is fixed to the base; nothing "
+                             "carries it")
+        model.inertias[joint] = model.inertias[joint] + pin.Inertia(mass, np.array(frame.placement.translation),
+                                                                    np.zeros((3, 3)))
+        arm = PinocchioArm(model, self.end_effector, self.link_frame_names)
+        if self.source is not None:
+            object.__setattr__(arm, "source", ("payload", {"base": self.source, "mass": mass}))
+        return arm
+
     def copy(self) -> PinocchioArm:
         """An equal arm with its own model and data (e.g. one per thread)."""
         return PinocchioArm(self.model, self.end_effector, self.link_frame_names, source=self.source)
@@ -342,6 +366,10 @@ class PinocchioArm:
         if self.source is None:
             return {"kind": "model", "name": self.model.name}
         kind, options = self.source
+        payload = None
+        if kind == "payload":
+            payload = options["mass"]
+            kind, options = options["base"]
         armature = None
         if kind == "armature":
             armature = list(options["values"])
@@ -349,6 +377,8 @@ class PinocchioArm:
         out = {"kind": kind, "end_effector": self.end_effector, "joints": list(self.joint_names)}
         if armature is not None:
             out["armature"] = armature
+        if payload is not None:
+            out["payload"] = payload
         if kind == "urdf":  # the file's bytes as read (the text's when it came as text)
             digest = options.get("sha256") or hashlib.sha256(options["text"].encode()).hexdigest()
             out |= {"file": options["label"], "sha256": digest}
@@ -389,7 +419,9 @@ def _rebuild(kind: str, options: dict) -> PinocchioArm:
                                        options["locked_joints"])
     if kind == "armature":
         return _rebuild(*options["base"]).with_armature(options["values"])
-    raise InputError(f"source: expected 'dh', 'urdf', 'robot' or 'armature', got {kind!r}")
+    if kind == "payload":
+        return _rebuild(*options["base"]).with_payload(options["mass"])
+    raise InputError(f"source: expected 'dh', 'urdf', 'robot', 'armature' or 'payload', got {kind!r}")
 
 
 def _default_end_effector(pin, model) -> str:
