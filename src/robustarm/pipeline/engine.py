@@ -58,9 +58,19 @@ def lower(scenarios: Sequence[Scenario], K, *, settle_time: float | None = None)
     return BatchSpec(**_batch_fields(scenarios, K, settle_time))
 
 
+_SHARED_OPTIONS = ("t_final", "output_dt", "torque_limit", "control_period", "noise_seed", "divergence_bound")
+
+
 def _batch_fields(scenarios: Sequence[Scenario], K, settle_time: float | None) -> dict:
     """:func:`lower`'s :class:`BatchSpec` fields (a single scenario's shared, not per member)."""
+    if not scenarios:
+        raise InputError("scenarios: expected at least one scenario to lower, got none")
     first = scenarios[0]
+    for s in scenarios[1:]:   # members differ in their plant, start and noise only (pipeline.perturbed's copies)
+        if s.nominal is not first.nominal or s.reference is not first.reference or s.settle_time != first.settle_time \
+                or any(getattr(s.options, k) != getattr(first.options, k) for k in _SHARED_OPTIONS):
+            raise InputError("scenarios: a batch shares one nominal arm, reference and timing; lower scenarios made "
+                             "from one by robustarm.pipeline.perturbed")
     why = compiled_refuses(first)
     if why:
         raise InputError(f"{first.source}: [simulation] engine: {why}; use engine = 'reference'")
