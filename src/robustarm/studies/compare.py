@@ -22,6 +22,7 @@ from ..control import tuning
 from ..design.pole_clustering import PoleClusteringDesign, design_pole_clustering
 from ..models.manipulator import ScaledArm, inverse_dynamics
 from ..scenario import Scenario
+from ..pipeline.arm import perturbed
 from ..pipeline.engine import require_reference_path, simulate_law
 from ..simulate.closed_loop import SimulationResult
 
@@ -134,8 +135,7 @@ class ControllerComparison:
 
 def _sweep_plant(scenario: Scenario, row):
     """The scenario's true plant with the sweep row's (mass, coriolis, gravity) errors; payload and friction kept."""
-    plant = scenario.plant if isinstance(scenario.plant, ScaledArm) else ScaledArm(scenario.plant)
-    return dataclasses.replace(plant, mass_error=row[0], coriolis_error=row[1], gravity_error=row[2])
+    return perturbed(scenario, mass=row[0], coriolis=row[1], gravity=row[2]).plant
 
 
 def _own_errors(scenario: Scenario) -> tuple[float, float, float] | None:
