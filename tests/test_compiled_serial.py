@@ -207,6 +207,14 @@ def test_a_lowered_scenario_is_one_member_with_its_per_joint_friction():
     np.testing.assert_array_equal(batch.coulomb, [coulomb])
 
 
+def _assert_runs_agree(compiled, reference):
+    """Both runs reached t_final and agree within the closed-loop bounds (CLOSED_LOOP_Q, CLOSED_LOOP_TAU_REL)."""
+    assert reference.ok and compiled.ok
+    np.testing.assert_allclose(compiled.q, reference.q, rtol=0, atol=CLOSED_LOOP_Q)
+    np.testing.assert_allclose(compiled.tau, reference.tau, rtol=0,
+                               atol=CLOSED_LOOP_TAU_REL * np.max(np.abs(reference.tau)))
+
+
 def test_the_ur5_circle_runs_compiled_as_on_the_reference_path():
     """A 6-joint arm on a Cartesian path, compiled: the UR5 circle (SERIAL model, TABLE reference) against the
     SciPy path. Dormand-Prince at rtol 1e-8 against Radau at the scenario's 1e-7 agree to the reference path's own
@@ -217,10 +225,7 @@ def test_the_ur5_circle_runs_compiled_as_on_the_reference_path():
     reference = ra.run_scenario(parse_scenario(data))
     data["simulation"].update(engine="dopri5", rtol=1e-8, atol=1e-10)
     compiled = ra.run_scenario(parse_scenario(data))
-    assert reference.result.ok and compiled.result.ok
-    np.testing.assert_allclose(compiled.result.q, reference.result.q, rtol=0, atol=1e-5)
-    scale = np.max(np.abs(reference.result.tau))
-    np.testing.assert_allclose(compiled.result.tau, reference.result.tau, rtol=0, atol=1e-4 * scale)
+    _assert_runs_agree(compiled.result, reference.result)
 
 
 def test_a_payload_at_the_end_effector_is_the_same_on_both_simulators():
@@ -236,10 +241,7 @@ def test_a_payload_at_the_end_effector_is_the_same_on_both_simulators():
     light = ra.run_scenario(parse_scenario(unloaded))
     data["simulation"].update(engine="dopri5", rtol=1e-8, atol=1e-10)
     compiled = ra.run_scenario(parse_scenario(data))
-    assert reference.result.ok and compiled.result.ok
-    np.testing.assert_allclose(compiled.result.q, reference.result.q, rtol=0, atol=1e-5)
-    scale = np.max(np.abs(reference.result.tau))
-    np.testing.assert_allclose(compiled.result.tau, reference.result.tau, rtol=0, atol=1e-4 * scale)
+    _assert_runs_agree(compiled.result, reference.result)
     assert np.max(np.abs(reference.result.tau - light.result.tau)) > 1.0   # 2 kg at the tool needs torque (N m)
     loaded = PinocchioArm.from_robot("ur5").with_payload(2.0)
     assert loaded.provenance()["payload"] == 2.0 and pickle.loads(pickle.dumps(loaded)).mass_matrix(UR5_Q0) \
