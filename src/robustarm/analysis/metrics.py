@@ -35,10 +35,8 @@ import numpy as np
 from ..errors import InputError
 from .. import _validate
 from ..errors import Status
-from ..simulate.closed_loop import SimulationResult
+from ..simulate.closed_loop import SATURATION_RTOL, SimulationResult
 
-SATURATION_RTOL = 1e-12
-"""A command counts as saturated at ``|tau*| >= limit (1 - SATURATION_RTOL)`` (the applied torque is then the limit)."""
 
 ROW_METRICS = ("max_error", "final_error", "rms_error", "max_error_after_settle", "peak_torque", "saturation_time")
 """The figures of one run in a campaign row, each the worst joint's (``saturation_time`` is already over all joints)."""

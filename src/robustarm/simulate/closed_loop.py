@@ -204,6 +204,18 @@ class SimulationResult:
         return self.q_ref - self.q
 
 
+SATURATION_RTOL = 1e-12
+"""A command counts as saturated at ``|tau*| >= limit (1 - SATURATION_RTOL)`` (the applied torque is then the limit)."""
+
+
+def saturated_fraction(command: np.ndarray, limit) -> np.ndarray:
+    """Per joint, the fraction of samples of ``command`` (T, n) at its limit; zeros without a limit or samples."""
+    command = np.asarray(command, dtype=float)
+    if limit is None or len(command) == 0:
+        return np.zeros(command.shape[-1])
+    return np.mean(np.abs(command) >= np.asarray(limit, dtype=float) * (1 - SATURATION_RTOL), axis=0)
+
+
 def sample_dense(solver, t_out: np.ndarray, states: np.ndarray, filled: int) -> int:
     """Write ``solver``'s dense output at the ``t_out`` it has passed since ``filled``; the new count filled."""
     upto = int(np.searchsorted(t_out, solver.t, side="right"))
@@ -375,10 +387,7 @@ def simulate(plant: ArmModel, law: ControlLaw, reference: Reference, q0, qdot0,
         command = np.array([loop.command(t, y[:n], y[n:2 * n], y[2 * n:])[0]
                             for t, y in zip(t_out, states)]).reshape(len(t_out), n)
     tau = loop.clip(command)
-    if loop.limit is None or len(t_out) == 0:
-        saturated = np.zeros(n)
-    else:
-        saturated = np.mean(np.abs(tau) >= loop.limit * (1 - 1e-12), axis=0)
+    saturated = saturated_fraction(command, loop.limit)
     return SimulationResult(t=t_out, q=states[:, :n], qdot=states[:, n:2 * n], q_ref=q_ref, qdot_ref=qdot_ref,
                             tau=tau, status=status, message=message, rhs_evaluations=loop.evaluations,
                             saturated=saturated, options=options, controller_state=states[:, 2 * n:],

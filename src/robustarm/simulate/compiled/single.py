@@ -7,7 +7,7 @@ import dataclasses
 import numpy as np
 
 from ...errors import InputTypeError
-from ..closed_loop import SimulationOptions, SimulationResult
+from ..closed_loop import SimulationOptions, SimulationResult, saturated_fraction
 from .batch import STATUS_DIVERGED, STATUS_MAX_STEPS, STATUS_OK, STATUS_STEP_UNDERFLOW, BatchSpec, simulate_batch, status_names
 
 
@@ -37,10 +37,7 @@ def simulate_one(batch: BatchSpec, member: int = 0, *, method: str = "rk4", dt: 
     _, qdot_ref, _ = batch.reference.evaluate(t)
     qdot_ref = np.asarray(qdot_ref).reshape(k, batch.n_joints)
     command = res.tau_command[0, :k]
-    if batch.torque_limit is None or k == 0:
-        saturated = np.zeros(batch.n_joints)
-    else:
-        saturated = np.mean(np.abs(command) >= batch.torque_limit * (1 - 1e-12), axis=0)
+    saturated = saturated_fraction(command, batch.torque_limit)
     options = SimulationOptions(t_final=batch.t_final, output_dt=batch.output_dt,
                                 torque_limit=None if batch.torque_limit is None else tuple(batch.torque_limit),
                                 divergence_bound=batch.divergence_bound, control_period=batch.control_period,
