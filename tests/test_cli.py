@@ -198,17 +198,29 @@ def test_installed_entry_point_runs():
     assert json.loads(proc.stdout)["r"] == 0.6
 
 
-def test_every_effect_is_honoured_or_the_command_refuses_it(capsys, tmp_path):
-    """compare runs laws the compiled engine lacks: with engine = "rk4" it refuses, naming the key and the command,
-    instead of simulating the rigid loop; without it, the reference path honours the friction and the hold."""
+def test_compare_runs_every_law_compiled_with_the_effects_as_the_reference_path_does(capsys, tmp_path):
+    """compare on engine = "dopri5": every controller (PID and adaptive with their state) on the compiled engine,
+    with friction and a zero-order hold, gives the figures the reference path gives -- within the issue's 1e-5
+    rad and 1e-4 relative torque."""
     text = (SCENARIOS / "seed_two_link.toml").read_text()
     text = text.replace("gravity = 0.2\n", "gravity = 0.2\nviscous = 50.0\ncoulomb = 20.0\n", 1)
-    text = text.replace("t_final = 10.0\n", 't_final = 10.0\nengine = "rk4"\ncontrol_period = 0.001\n')
-    path = tmp_path / "s.toml"
-    path.write_text(text)
-    code, _, err = run_cli(capsys, "compare", path, "--controllers", "robust")
-    assert code == 2 and err.count("\n") == 1, err
-    assert "[simulation] engine = 'rk4'" in err and "compare" in err
+    text = text.replace("t_final = 10.0\n", "t_final = 2.0\ncontrol_period = 0.002\n")
+    text += "\n[compare]\nsweep = [[0.4, 0.2, 0.2], [0.0, 0.0, 0.0]]\n"
+    rows = {}
+    for engine in ("reference", "dopri5"):
+        path = tmp_path / f"{engine}.toml"
+        path.write_text(text.replace("control_period = 0.002\n", f'control_period = 0.002\nengine = "{engine}"\n'))
+        code, out, err = run_cli(capsys, "compare", path, "--json")
+        assert code == 0, err
+        rows[engine] = {c["name"]: c for c in json.loads(out)["controllers"]}
+    assert set(rows["dopri5"]) == set(rows["reference"]) and len(rows["reference"]) == 6
+    for name, ref in rows["reference"].items():
+        got = rows["dopri5"][name]
+        for a, b in zip([ref["figures"], *ref["sweep"]], [got["figures"], *got["sweep"]]):
+            assert a["status"] == b["status"] == "success", name
+            for key in ("max_error_after_settle", "final_error", "rms_error"):
+                assert abs(a[key] - b[key]) <= 1e-5, (name, key)
+            assert abs(a["peak_torque"] - b["peak_torque"]) <= 1e-4 * a["peak_torque"], name
 
 
 def test_compare_and_simulate_see_the_same_effects(capsys, tmp_path):

@@ -45,23 +45,25 @@ def _plant_fields(plant) -> dict:
             "viscous": np.zeros(n), "coulomb": np.zeros(n)}
 
 
-def lower(scenarios: Sequence[Scenario], K, *, settle_time: float | None = None):
+def lower(scenarios: Sequence[Scenario], K=None, *, law=None, settle_time: float | None = None):
     """One batch member per scenario; they must share the nominal arm, reference and timing.
 
     Per member: the plant's errors, payload and friction, ``q0``, ``qdot0``,
-    the measurement-noise levels and ``noise_stream``. Raises
+    the measurement-noise levels and ``noise_stream``. The law is the robust
+    one with gain ``K``, or ``law`` (any law the compiled engine has, see
+    :mod:`robustarm.simulate.compiled.laws`), not both. Raises
     :class:`~robustarm.errors.InputError` naming ``[simulation] engine`` when the
     compiled engine cannot run them.
     """
     from ..simulate.compiled import BatchSpec  # numba compiles on first use
 
-    return BatchSpec(**_batch_fields(scenarios, K, settle_time))
+    return BatchSpec(**_batch_fields(scenarios, K, settle_time, law))
 
 
 _SHARED_OPTIONS = ("t_final", "output_dt", "torque_limit", "control_period", "noise_seed", "divergence_bound")
 
 
-def _batch_fields(scenarios: Sequence[Scenario], K, settle_time: float | None) -> dict:
+def _batch_fields(scenarios: Sequence[Scenario], K, settle_time: float | None, law=None) -> dict:
     """:func:`lower`'s :class:`BatchSpec` fields (a single scenario's shared, not per member)."""
     if not scenarios:
         raise InputError("scenarios: expected at least one scenario to lower, got none")
@@ -86,7 +88,8 @@ def _batch_fields(scenarios: Sequence[Scenario], K, settle_time: float | None) -
     noise = (lambda name: per_joint(np.array([np.broadcast_to(np.asarray(getattr(s.options, name), dtype=float),
                                                               (first.n_joints,)) for s in scenarios])))
     return dict(
-        nominal=first.nominal, K=np.asarray(K, dtype=float), reference=first.reference, t_final=opts.t_final,
+        nominal=first.nominal, K=None if K is None else np.asarray(K, dtype=float), law=law,
+        reference=first.reference, t_final=opts.t_final,
         q0=pick(np.array([s.q0 for s in scenarios], dtype=float)),
         qdot0=pick(np.array([s.qdot0 for s in scenarios], dtype=float)),
         mass_error=column("mass_error"), coriolis_error=column("coriolis_error"),
@@ -118,31 +121,23 @@ def batch_from_scenario(scenario: Scenario, *, K, **overrides):
 
 def simulate_gain(scenario: Scenario, K) -> SimulationResult:
     """The scenario's manoeuvre under the robust law with gain ``K``, on the scenario's engine."""
+    return simulate_law(scenario, ComputedTorqueLaw(scenario.nominal, K))
+
+
+def simulate_law(scenario: Scenario, law) -> SimulationResult:
+    """``law`` on the scenario's plant, start, reference and options, on the scenario's engine.
+
+    The compiled engine runs every law of :mod:`robustarm.simulate.compiled.laws`
+    (the robust law, PD + gravity, independent-joint PID, sliding mode,
+    Slotine-Li adaptive), the SciPy path any law. A sweep's other plants are
+    other scenarios (:func:`robustarm.pipeline.arm.perturbed`).
+    """
     if scenario.engine in COMPILED_ENGINES:
         from ..simulate.compiled import simulate_one
 
-        return simulate_one(lower([scenario], K), method=scenario.engine, dt=scenario.dt,
+        return simulate_one(lower([scenario], law=law), method=scenario.engine, dt=scenario.dt,
                             rtol=scenario.options.rtol, atol=scenario.options.atol)
-    law = ComputedTorqueLaw(scenario.nominal, K)
     return simulate(scenario.plant, law, scenario.reference, scenario.q0, scenario.qdot0, scenario.options)
-
-
-def require_reference_path(scenario: Scenario, command: str) -> None:
-    """Refuse, naming ``[simulation] engine`` and ``command``, a scenario that asks for the compiled engine."""
-    if scenario.engine in COMPILED_ENGINES:
-        raise InputError(f"{scenario.source}: [simulation] engine = {scenario.engine!r}: {command} runs control "
-                         "laws the compiled engine does not have; use engine = 'reference' for this command")
-
-
-def simulate_law(scenario: Scenario, law, plant=None, *, command: str) -> SimulationResult:
-    """Any law on the scenario's plant (or ``plant``), start, reference and options, on the reference path.
-
-    The compiled engine runs the robust law only, so a scenario that asks for it
-    is refused, naming ``[simulation] engine`` and ``command``.
-    """
-    require_reference_path(scenario, command)
-    return simulate(scenario.plant if plant is None else plant, law, scenario.reference, scenario.q0,
-                    scenario.qdot0, scenario.options)
 
 
 def reference_path(scenario: Scenario) -> Scenario:

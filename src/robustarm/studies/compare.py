@@ -23,7 +23,7 @@ from ..design.pole_clustering import PoleClusteringDesign, design_pole_clusterin
 from ..models.manipulator import ScaledArm, inverse_dynamics
 from ..scenario import Scenario
 from ..pipeline.arm import perturbed
-from ..pipeline.engine import require_reference_path, simulate_law
+from ..pipeline.engine import simulate_law
 from ..simulate.closed_loop import SimulationResult
 
 METRICS = ("max_error_after_settle", "final_error", "rms_error", "peak_torque", "torque_roughness")
@@ -133,9 +133,10 @@ class ControllerComparison:
                 "tuning_rule": tuning.RULE, "metrics": {m: UNITS[m] for m in METRICS}}
 
 
-def _sweep_plant(scenario: Scenario, row):
-    """The scenario's true plant with the sweep row's (mass, coriolis, gravity) errors; payload and friction kept."""
-    return perturbed(scenario, mass=row[0], coriolis=row[1], gravity=row[2]).plant
+def _sweep_scenario(scenario: Scenario, row) -> Scenario:
+    """The scenario with the sweep row's (mass, coriolis, gravity) errors on its true plant; payload and friction
+    kept."""
+    return perturbed(scenario, mass=row[0], coriolis=row[1], gravity=row[2])
 
 
 def _own_errors(scenario: Scenario) -> tuple[float, float, float] | None:
@@ -213,7 +214,6 @@ def compare_controllers(scenario: Scenario, controllers=None, *, design: PoleClu
     if controllers is not None:  # the same checks as a [compare] table's (empty, repeated, unknown names)
         settings = dataclasses.replace(settings, controllers=tuple(controllers))
     names = settings.controllers
-    require_reference_path(scenario, "compare")   # before anything runs: the other laws are not compiled
     design = design_pole_clustering(scenario.spec) if design is None else design
     say = progress or (lambda text: None)
     own = _own_errors(scenario)
@@ -231,7 +231,7 @@ def compare_controllers(scenario: Scenario, controllers=None, *, design: PoleClu
             say(f"compare: {name} skipped: {exc}")
             continue
         say(f"compare: {name} on the scenario's plant")
-        result = simulate_law(scenario, law, command="compare")
+        result = simulate_law(scenario, law)
         figures = run_figures(result, scenario.settle_time)
         sweep = []
         for row in settings.sweep:
@@ -239,7 +239,7 @@ def compare_controllers(scenario: Scenario, controllers=None, *, design: PoleClu
                 sweep.append(dataclasses.replace(figures, plant=row))
                 continue
             say(f"compare: {name} on the plant with errors (mass, coriolis, gravity) = {row}")
-            run = simulate_law(scenario, law, _sweep_plant(scenario, row), command="compare")
+            run = simulate_law(_sweep_scenario(scenario, row), law)
             sweep.append(run_figures(run, scenario.settle_time, plant=row))
         outcomes.append(ControllerOutcome(name, rule, result, figures, tuple(sweep), gains=law_gains(law),
                                           note=_note(name, scenario, design, settings)))

@@ -30,7 +30,9 @@ from ...models.planar import PlanarArm
 from ...models.seed import SeedTwoLinkArm
 from ...references.joint import ConstantReference, CosineReference, QuinticReference
 from ...references.task_space import TaskSpaceReference
-from . import laws, loop, models, references, serial
+from . import loop, models, references, serial
+from .lowering import ARMS, LAWS, law_group, model_group
+from .laws import COMPUTED_TORQUE
 from .seed import seed_member_loop
 from .tableau import TABLEAUS
 
@@ -93,7 +95,11 @@ class BatchSpec:
     minus friction ``viscous qdot + coulomb tanh(qdot / 1e-3)``.
 
     Shared: ``nominal`` (PlanarArm, SeedTwoLinkArm, or PinocchioArm -- DH
-    chains, URDFs and robots: model kind SERIAL, see :mod:`.serial`), ``K`` (n, 2n),
+    chains, URDFs and robots: model kind SERIAL, see :mod:`.serial`), ``K`` (n, 2n)
+    of the robust law (computed torque on ``nominal`` with ``u = -K x``), or
+    ``K = None`` and ``law``: any law of :data:`.lowering.LAWS` (computed torque,
+    PD + gravity, independent-joint PID, sliding mode, Slotine-Li adaptive; see
+    :mod:`.laws`), its state integrated with the arm's,
     ``reference`` (Cosine/Constant/QuinticReference, or a Cartesian path's
     TaskSpaceReference, followed through its sample table), ``t_final``,
     ``output_dt``, ``torque_limit`` (None or (n,)), ``control_period`` (s; 0
@@ -104,7 +110,7 @@ class BatchSpec:
     """
 
     nominal: PlanarArm | SeedTwoLinkArm | PinocchioArm
-    K: np.ndarray
+    K: np.ndarray | None
     reference: CosineReference | ConstantReference | QuinticReference | TaskSpaceReference
     t_final: float
     q0: np.ndarray
@@ -124,21 +130,20 @@ class BatchSpec:
     noise_stream: np.ndarray | None = None
     settle_time: float | None = None
     divergence_bound: float = 1e6
+    law: object | None = None
     size: int = field(init=False, default=1)
 
     def __post_init__(self) -> None:
-        if not isinstance(self.nominal, (PlanarArm, SeedTwoLinkArm, PinocchioArm)):
+        if not isinstance(self.nominal, ARMS):
             raise InputError("nominal: expected a PlanarArm, SeedTwoLinkArm or PinocchioArm, "
                              f"got {type(self.nominal).__name__}")
         n = self.nominal.n_joints
+        self._check_law(n)
         if not isinstance(self.reference, _REFERENCES):
             raise InputError("reference: expected a CosineReference, ConstantReference, QuinticReference or "
                              f"TaskSpaceReference, got {type(self.reference).__name__}")
         if self.reference.n_joints != n:
             raise InputError(f"reference: expected {n} joints (the nominal model's), got {self.reference.n_joints}")
-        K = _float_array("K", self.K)
-        if K.shape != (n, 2 * n):
-            raise InputError(f"K: expected shape ({n}, {2 * n}) for a {n}-joint model, got {K.shape}")
         for name in ("t_final", "output_dt"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float, np.floating, np.integer)) and np.isfinite(v) and v > 0):
@@ -222,16 +227,40 @@ class BatchSpec:
                 raise InputError(f"settle_time: expected None or a number in [0, t_final = {self.t_final:g}], "
                                  f"got {settle!r}")
             object.__setattr__(self, "settle_time", settle)
-        K.setflags(write=False)
-        object.__setattr__(self, "K", K)
         object.__setattr__(self, "t_final", float(self.t_final))
         object.__setattr__(self, "output_dt", float(self.output_dt))
         object.__setattr__(self, "control_period", float(cp))
         object.__setattr__(self, "size", int(size))
 
+    def _check_law(self, n: int) -> None:
+        """``K`` (n, 2n) of the robust law, or ``K = None`` and a ``law`` the engine runs."""
+        if self.law is None:
+            if self.K is None:
+                raise InputError("K: expected the robust law's (n, 2n) gain, or K = None with a law, got None")
+            K = _float_array("K", self.K)
+            if K.shape != (n, 2 * n):
+                raise InputError(f"K: expected shape ({n}, {2 * n}) for a {n}-joint model, got {K.shape}")
+            K.setflags(write=False)
+            object.__setattr__(self, "K", K)
+            return
+        if self.K is not None:
+            raise InputError("K: expected None when a law is given (the law carries its gains), got an array")
+        if not isinstance(self.law, LAWS):
+            raise InputError(f"law: expected one of {', '.join(t.__name__ for t in LAWS)}, "
+                             f"got {type(self.law).__name__}")
+        if self.law.n_joints != n:
+            raise InputError(f"law: expected {n} joints (the nominal model's), got {self.law.n_joints}")
+
     @property
     def n_joints(self) -> int:
         return self.nominal.n_joints
+
+    @property
+    def control_law(self):
+        """The law the batch runs: ``law``, or computed torque on ``nominal`` with ``K``."""
+        from ...control.computed_torque import ComputedTorqueLaw
+
+        return ComputedTorqueLaw(self.nominal, self.K) if self.law is None else self.law
 
     @property
     def settle(self) -> float:
@@ -310,14 +339,7 @@ def _writable(a, dtype=np.float64) -> np.ndarray:
 def _plants(batch: BatchSpec):
     """``(kind, params (batch, P), gravity, scale (batch, 3), viscous, coulomb)``: member b's plant is row b."""
     nominal = batch.nominal
-    if isinstance(nominal, PinocchioArm):
-        kind = models.SERIAL
-        params, gravity = serial.lower_pinocchio(nominal)
-    elif isinstance(nominal, PlanarArm):
-        kind, gravity = models.PLANAR, float(nominal.gravity_acceleration)
-        params = np.concatenate([np.asarray(nominal.masses, float), np.asarray(nominal.lengths, float)])
-    else:
-        kind, params, gravity = models.SEED, np.zeros(0), float(nominal.gravity_acceleration)
+    kind, params, gravity = model_group(nominal)
     plant_params = np.repeat(params[None, :], batch.size, axis=0)
     if kind == models.PLANAR:
         plant_params[:, batch.n_joints - 1] += batch.payload   # payload at the last tip adds to the last mass
@@ -368,17 +390,17 @@ def _member(b, plants, x0, control, timing, outputs, stats, specialised):
     kind, params, g, scale, visc, coul = plants
     law, reference, limit, noise_q, noise_qd, has_noise = control
     plant = ((kind, params[b], g), scale[b], visc[b], coul[b])
+    n = outputs[0].shape[2]
     nb = np.int64(b) if has_noise else np.int64(0)   # row 0 (zeros) when no member is noisy
     member_control = (law, reference, limit, noise_q[nb], noise_qd[nb], has_noise)
     out = (outputs[0][b], outputs[1][b], outputs[2][b], outputs[3][b], outputs[4][b])
     # the closed form has no TABLE kind (its references are scalars): a sampled path takes the generic loop
-    if specialised and kind == models.SEED and reference[0] != references.TABLE:
+    if specialised and kind == models.SEED and reference[0] != references.TABLE and law[0] == COMPUTED_TORQUE:
         status, n_valid, steps, rejected, rhs = seed_member_loop(plant, member_control, timing, out, x0[b])
     else:
-        n = x0.shape[1] // 2
-        ws = loop.workspace(n, timing[0][0].shape[0])
+        ws = loop.workspace(law, n, timing[0][0].shape[0])
         x = ws[0][1]
-        for i in range(2 * n):
+        for i in range(x0.shape[1]):   # [q0, qdot0, z0]
             x[i] = x0[b, i]
         status, n_valid, steps, rejected, rhs = loop.member_loop(plant, member_control, timing, out, ws)
     stats[b, 0] = status
@@ -397,13 +419,14 @@ def _run_batch(plants, x0, control, timing, outputs, stats, specialised):
     array headers per member).
     """
     kind, params, g, scale, visc, coul = plants
-    (law_kind, K, (nom_kind, nom_params, nom_g)), (rk, ra, rb, rc, rs, rt, rtab), limit, nq, nqd, noisy = control
+    ((law_kind, K, (nom_kind, nom_params, nom_g), mats, vecs, gamma, structure, B, nz),
+     (rk, ra, rb, rc, rs, rt, rtab), limit, nq, nqd, noisy) = control
     (c, A, bw, e, order, fsal), adaptive, dt, rtol, atol, pi, n_out, out_dt, cp, bound, max_steps = timing
     q, qd, qr, tau, cmd = outputs
     for b in prange(x0.shape[0]):
         _member(b, (kind, params, g, scale, visc, coul), x0,
-                ((law_kind, K, (nom_kind, nom_params, nom_g)), (rk, ra, rb, rc, rs, rt, rtab), limit, nq, nqd,
-                 noisy),
+                ((law_kind, K, (nom_kind, nom_params, nom_g), mats, vecs, gamma, structure, B, nz),
+                 (rk, ra, rb, rc, rs, rt, rtab), limit, nq, nqd, noisy),
                 ((c, A, bw, e, order, fsal), adaptive, dt, rtol, atol, pi, n_out, out_dt, cp, bound, max_steps),
                 (q, qd, qr, tau, cmd), stats, specialised)
 
@@ -457,8 +480,8 @@ def simulate_batch(batch: BatchSpec, *, method: str = "rk4", dt: float = 1e-3, r
     fixed = _check_method(batch, method, dt, rtol, atol, step_control, max_steps)
     t_out = batch.output_times()
     n_out, n, nb = len(t_out), batch.n_joints, batch.size
-    plants, nominal = _plants(batch)
-    law = (laws.COMPUTED_TORQUE, _writable(batch.K), nominal)
+    plants, _ = _plants(batch)
+    law, z0 = law_group(batch.control_law, n)
     limit = np.full(n, np.inf) if batch.torque_limit is None else _writable(batch.torque_limit)
     cp = batch.control_period
     n_ctrl = int(np.floor(t_out[-1] / cp + 1e-9)) + 1 if cp > 0 else 0
@@ -469,7 +492,7 @@ def simulate_batch(batch: BatchSpec, *, method: str = "rk4", dt: float = 1e-3, r
               float(batch.output_dt), float(cp), float(batch.divergence_bound), int(max_steps))
     outputs = tuple(np.zeros((nb, n_out, n)) for _ in range(5))
     stats = np.zeros((nb, 5), dtype=np.int64)
-    x0 = _writable(np.hstack([batch.q0, batch.qdot0]))
+    x0 = _writable(np.hstack([batch.q0, batch.qdot0, np.broadcast_to(z0, (nb, z0.size))]))
     # the seed closed form is exact to 1e-12 of the generic loop and >10x faster (see .seed); fixed-step
     # dopri5 (an order check) takes the generic loop
     specialised = not (method == "dopri5" and step_control == "fixed") and _specialise

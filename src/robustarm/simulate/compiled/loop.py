@@ -15,6 +15,10 @@ Argument groups (plain tuples, so numba compiles one loop for every kind):
 * ``outputs = (q, qdot, q_ref, tau, tau_command)``, each ``(n_out, n)``;
 * ``ws`` -- :func:`workspace`, allocated once per member.
 
+The state is ``x = [q; qdot; z]``, ``z`` the law's state (``law[8]``
+entries, :mod:`.laws`), integrated with the arm's and inside the error norm
+and the divergence bound, as on the SciPy path.
+
 Events at an instant come before the step from it: first the controller
 (zero-order hold: the law at the sampled, noisy state, held until the next
 instant), then the output sample (the applied torque ``tau`` after the limit
@@ -30,7 +34,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .laws import apply_limit, command, law_workspace
+from .laws import ADAPTIVE, INDEPENDENT_PID, apply_limit, command, law_workspace
 from .models import model_workspace, plant_accel
 from .references import evaluate
 from .step_control import (ERR_OLD_FLOOR, accepted_step, controller_exponents, error_norm, initial_step,
@@ -46,18 +50,20 @@ MIN_STEP_RTOL = 1e-14
 
 
 @njit(cache=True)
-def workspace(n, stages):
+def workspace(law, n, stages):
     """Per-member scratch, three flat tuples: ``ws``, the law's and the model's.
 
-    ``ws = (k, x, xs, xn, q, qd, acc, tau, cmd, held_tau, held_cmd)``, ``k``
-    holding the ``stages`` stage derivatives of the ``2n`` state ``x``. Flat
-    and apart, so each helper receives only the scratch it uses and never
-    takes a tuple of arrays out of another one in the right-hand side.
+    ``ws = (k, x, xs, xn, q, qd, acc, tau, cmd, held_tau, held_cmd, zdot,
+    held_zdot)``, ``k`` holding the ``stages`` stage derivatives of the ``2n +
+    nz`` state ``x``. Flat and apart, so each helper receives only the scratch
+    it uses and never takes a tuple of arrays out of another one in the
+    right-hand side.
     """
-    m = 2 * n
+    nz = law[8]
+    m = 2 * n + nz
     ws = (np.empty((stages, m)), np.empty(m), np.empty(m), np.empty(m), np.empty(n), np.empty(n), np.empty(n),
-          np.empty(n), np.empty(n), np.zeros(n), np.zeros(n))
-    return ws, law_workspace(n), model_workspace(n)
+          np.empty(n), np.empty(n), np.zeros(n), np.zeros(n), np.zeros(nz), np.zeros(nz))
+    return ws, law_workspace(law, n), model_workspace(n)
 
 
 @njit(cache=True, inline="always")
@@ -66,20 +72,23 @@ def _derivative(plant, law, reference, limit, cont, t, y, k, s, ws, law_ws, mode
 
     ``plant[4]`` (set by :func:`member_loop`) says the plant's model is the law's: the law's arm terms serve both.
     """
-    q, qd, acc, tau, cmd, held_tau = ws[4], ws[5], ws[6], ws[7], ws[8], ws[9]
+    q, qd, acc, tau, cmd, held_tau, zdot = ws[4], ws[5], ws[6], ws[7], ws[8], ws[9], ws[11]
     n = q.shape[0]
     for i in range(n):
         q[i] = y[i]
         qd[i] = y[n + i]
         k[s, i] = y[n + i]
     if cont:
-        command(law, reference, t, q, qd, cmd, law_ws, model_ws)
+        command(law, reference, t, q, qd, y[2 * n:], cmd, zdot, law_ws, model_ws)
         apply_limit(cmd, limit, tau)
         plant_accel(plant, q, qd, tau, acc, model_ws, plant[4])
     else:
+        zdot = ws[12]   # held with the torque
         plant_accel(plant, q, qd, held_tau, acc, model_ws, False)
     for i in range(n):
         k[s, n + i] = acc[i]
+    for i in range(zdot.shape[0]):
+        k[s, 2 * n + i] = zdot[i]
 
 
 @njit(cache=True, inline="always")
@@ -109,9 +118,9 @@ def _stages(plant, law, reference, limit, cont, t, h, tableau, ws, law_ws, model
 
 @njit(cache=True, inline="always")
 def _controller_event(law, reference, limit, noise, t, k_ctrl, ws, law_ws, model_ws):
-    """Sample the state (plus noise ``k_ctrl``), and hold the law's command and its limited torque."""
+    """Sample the state (plus noise ``k_ctrl``), and hold the law's command, its limited torque and state rate."""
     noise_q, noise_qd, has_noise = noise
-    x, q, qd, held_tau, held_cmd = ws[1], ws[4], ws[5], ws[9], ws[10]
+    x, q, qd, held_tau, held_cmd, held_zdot = ws[1], ws[4], ws[5], ws[9], ws[10], ws[12]
     n = q.shape[0]
     for i in range(n):
         q[i] = x[i]
@@ -119,7 +128,7 @@ def _controller_event(law, reference, limit, noise, t, k_ctrl, ws, law_ws, model
         if has_noise:
             q[i] += noise_q[k_ctrl, i]
             qd[i] += noise_qd[k_ctrl, i]
-    command(law, reference, t, q, qd, held_cmd, law_ws, model_ws)
+    command(law, reference, t, q, qd, x[2 * n:], held_cmd, held_zdot, law_ws, model_ws)
     apply_limit(held_cmd, limit, held_tau)
 
 
@@ -134,7 +143,7 @@ def _output_sample(law, reference, limit, cont, t, i_out, outputs, ws, law_ws, m
         for j in range(n):
             q[j] = x[j]
             qd[j] = x[n + j]
-        command(law, reference, t, q, qd, cmd, law_ws, model_ws)
+        command(law, reference, t, q, qd, x[2 * n:], cmd, ws[11], law_ws, model_ws)
         apply_limit(cmd, limit, tau)
     else:
         for j in range(n):
@@ -254,7 +263,9 @@ def member_loop(plant, control, timing, outputs, ws):
     # Groups taken apart once, here: the helpers below each receive the flat groups they read.
     law, reference, limit, noise = control[0], control[1], control[2], (control[3], control[4], control[5])
     ws, law_ws, model_ws = ws
-    plant = (plant[0], plant[1], plant[2], plant[3], _same_model(plant[0], law[2]))
+    # the law's arm terms serve the plant when the law computes them on the plant's model
+    shares = law[0] != INDEPENDENT_PID and law[0] != ADAPTIVE
+    plant = (plant[0], plant[1], plant[2], plant[3], shares and _same_model(plant[0], law[2]))
     tableau, adaptive, dt = timing[0], timing[1], timing[2]
     n_out, output_dt, ctrl_period, bound, max_steps = timing[6], timing[7], timing[8], timing[9], timing[10]
     cont = ctrl_period <= 0.0

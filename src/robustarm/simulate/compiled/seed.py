@@ -204,7 +204,7 @@ def _groups(plant, control):
     A :data:`.references.TABLE` reference is not read here: :func:`.batch._member` sends it to the generic loop.
     """
     _, scale, visc, coul = plant
-    (_, K, nominal), (rkind, ra, rb, rc, rs, _, _), limit = control[0], control[1], control[2]
+    K, nominal, (rkind, ra, rb, rc, rs, _, _), limit = control[0][1], control[0][2], control[1], control[2]
     pp = (nominal[2], scale[0], scale[1], scale[2], visc[0], visc[1], coul[0], coul[1])
     kk = (K[0, 0], K[0, 1], K[0, 2], K[0, 3], K[1, 0], K[1, 1], K[1, 2], K[1, 3])
     rp = (ra[0], ra[1], rb[0], rb[1], rc[0], rc[1], rs[0], rs[1])

@@ -128,6 +128,53 @@ def _store(row, at, t6):
         row[at + k] = t6[k]
 
 
+@njit(cache=True, inline="always")
+def _child_motion(X, i, row, at, pr, pat):
+    """``row[at:at+6] = X_i^-1 pr[pat:pat+6]``."""
+    _store(row, at, _motion_to_child(X, i, pr[pat], pr[pat + 1], pr[pat + 2], pr[pat + 3], pr[pat + 4],
+                                     pr[pat + 5]))
+
+
+@njit(cache=True, inline="always")
+def _add_joint_rate(p, o, row, vat, aat, rate, with_product):
+    """``v += S rate`` at ``row[vat:]``; with ``with_product`` first ``a += v x (S rate)`` at ``row[aat:]``."""
+    ax, ay, az = p[o + _AXIS] * rate, p[o + _AXIS + 1] * rate, p[o + _AXIS + 2] * rate
+    vx, vy, vz, wx, wy, wz = row[vat], row[vat + 1], row[vat + 2], row[vat + 3], row[vat + 4], row[vat + 5]
+    prism = p[o + _TYPE] == PRISMATIC
+    if with_product:
+        if prism:
+            row[aat] += wy * az - wz * ay
+            row[aat + 1] += wz * ax - wx * az
+            row[aat + 2] += wx * ay - wy * ax
+        else:
+            row[aat] += vy * az - vz * ay
+            row[aat + 1] += vz * ax - vx * az
+            row[aat + 2] += vx * ay - vy * ax
+            row[aat + 3] += wy * az - wz * ay
+            row[aat + 4] += wz * ax - wx * az
+            row[aat + 5] += wx * ay - wy * ax
+    off = vat if prism else vat + 3
+    row[off] += ax
+    row[off + 1] += ay
+    row[off + 2] += az
+
+
+@njit(cache=True, inline="always")
+def _placed_row(p, q, i, X, mot, width):
+    """Place joint ``i`` (``X[i]``) and set ``mot[i, :width]`` to its parent's motions seen from it, zeros at the
+    base; True for a joint on the base (the caller adds the base's acceleration by gravity)."""
+    _placement(p, i, q[i], X)
+    par = int(p[i * BLOCK + _PARENT])
+    row = mot[i]
+    if par < 0:
+        for k in range(width):
+            row[k] = 0.0
+        return True
+    for at in range(0, width, 6):
+        _child_motion(X, i, row, at, mot[par], at)
+    return False
+
+
 @njit(cache=True)
 def _forward(p, q, qd, X, mot, frc):
     """The forward sweep: placements into ``X``; ``mot[i] = [v, a_c, a_g]``; body forces ``frc[i] = [f_c, f_g]``.
@@ -139,40 +186,10 @@ def _forward(p, q, qd, X, mot, frc):
     n = q.shape[0]
     g0 = n * BLOCK
     for i in range(n):
-        o = i * BLOCK
-        _placement(p, i, q[i], X)
-        par = int(p[o + _PARENT])
-        row = mot[i]
-        if par < 0:
-            _store(row, 0, (0.0, 0.0, 0.0, 0.0, 0.0, 0.0))
-            _store(row, 6, (0.0, 0.0, 0.0, 0.0, 0.0, 0.0))
+        o, row = i * BLOCK, mot[i]
+        if _placed_row(p, q, i, X, mot, 18):
             _store(row, 12, _motion_to_child(X, i, -p[g0], -p[g0 + 1], -p[g0 + 2], 0.0, 0.0, 0.0))
-        else:
-            pr = mot[par]
-            for at in (0, 6, 12):
-                _store(row, at, _motion_to_child(X, i, pr[at], pr[at + 1], pr[at + 2], pr[at + 3], pr[at + 4],
-                                                 pr[at + 5]))
-        # S qd, and a_c += v x (S qd): the joint's rate seen from the moving frame
-        prism = p[o + _TYPE] == PRISMATIC
-        ax, ay, az = p[o + _AXIS] * qd[i], p[o + _AXIS + 1] * qd[i], p[o + _AXIS + 2] * qd[i]
-        vx, vy, vz, wx, wy, wz = row[0], row[1], row[2], row[3], row[4], row[5]
-        if prism:   # S qd = (a, 0): v x (a, 0) = (w x a, 0)
-            row[6] += wy * az - wz * ay
-            row[7] += wz * ax - wx * az
-            row[8] += wx * ay - wy * ax
-            row[0] += ax
-            row[1] += ay
-            row[2] += az
-        else:       # S qd = (0, a): v x (0, a) = (v x a, w x a)
-            row[6] += vy * az - vz * ay
-            row[7] += vz * ax - vx * az
-            row[8] += vx * ay - vy * ax
-            row[9] += wy * az - wz * ay
-            row[10] += wz * ax - wx * az
-            row[11] += wx * ay - wy * ax
-            row[3] += ax
-            row[4] += ay
-            row[5] += az
+        _add_joint_rate(p, o, row, 0, 6, qd[i], True)   # v += S qd, a_c += v x (S qd)
         _body_forces(p, o, row, frc[i])
 
 
@@ -375,3 +392,197 @@ def add_point_mass(params, joint, point, mass):
     out[..., o + _FIRST:o + _FIRST + 3] += mass * r
     out[..., o + _INERTIA:o + _INERTIA + 9] += mass * (r @ r * np.eye(3) - np.outer(r, r)).ravel()
     return out
+
+
+# --- M a + C(q, qdot) v + g, and the regressor's transpose, for Slotine-Li laws -----
+
+PHI = 11
+"""Standard parameters per joint in :func:`slotine_li_terms`' ``grad``: Pinocchio's ``toDynamicParameters``
+order ``[m, m c (3), I_xx, I_xy, I_yy, I_xz, I_yz, I_zz]`` (about the joint frame's origin), then the armature."""
+
+
+@njit(cache=True, inline="always")
+def _grad_add(g, go, w, B, bat, A, aat):
+    """``g[go:go+10] += w d(B . I A)/d(m, h, I_xx, I_xy, I_yy, I_xz, I_yz, I_zz)`` for motions ``B``, ``A``.
+
+    ``B . I A = m b.a + h.(b x alpha + a x beta) + beta^T I_o alpha`` with ``B = (b, beta)``, ``A = (a, alpha)``.
+    """
+    b0, b1, b2, be0, be1, be2 = B[bat], B[bat + 1], B[bat + 2], B[bat + 3], B[bat + 4], B[bat + 5]
+    a0, a1, a2, al0, al1, al2 = A[aat], A[aat + 1], A[aat + 2], A[aat + 3], A[aat + 4], A[aat + 5]
+    g[go] += w * (b0 * a0 + b1 * a1 + b2 * a2)
+    g[go + 1] += w * (b1 * al2 - b2 * al1 + a1 * be2 - a2 * be1)
+    g[go + 2] += w * (b2 * al0 - b0 * al2 + a2 * be0 - a0 * be2)
+    g[go + 3] += w * (b0 * al1 - b1 * al0 + a0 * be1 - a1 * be0)
+    g[go + 4] += w * be0 * al0
+    g[go + 5] += w * (be0 * al1 + be1 * al0)
+    g[go + 6] += w * be1 * al1
+    g[go + 7] += w * (be0 * al2 + be2 * al0)
+    g[go + 8] += w * (be1 * al2 + be2 * al1)
+    g[go + 9] += w * be2 * al2
+
+
+@njit(cache=True, inline="always")
+def _cross_back(V, vat, U, uat, out):
+    """``out = -(U x V)`` for motions ``U = (u_l, u_w)`` at ``uat`` and ``V = (v_l, v_w)`` at ``vat``:
+    ``(v_l x u_w + v_w x u_l, v_w x u_w)`` -- so that ``V . (U x* f) = out . f``."""
+    ul0, ul1, ul2, uw0, uw1, uw2 = U[uat], U[uat + 1], U[uat + 2], U[uat + 3], U[uat + 4], U[uat + 5]
+    vl0, vl1, vl2, vw0, vw1, vw2 = V[vat], V[vat + 1], V[vat + 2], V[vat + 3], V[vat + 4], V[vat + 5]
+    out[0] = vl1 * uw2 - vl2 * uw1 + vw1 * ul2 - vw2 * ul1
+    out[1] = vl2 * uw0 - vl0 * uw2 + vw2 * ul0 - vw0 * ul2
+    out[2] = vl0 * uw1 - vl1 * uw0 + vw0 * ul1 - vw1 * ul0
+    out[3] = vw1 * uw2 - vw2 * uw1
+    out[4] = vw2 * uw0 - vw0 * uw2
+    out[5] = vw0 * uw1 - vw1 * uw0
+
+
+@njit(cache=True, inline="always")
+def polarisation_scale(x, y):
+    """``(both non-zero, c)`` with ``c = sqrt(|y| / |x|)``: ``B(c x, y / c) = B(x, y)`` at equal norms."""
+    nx = 0.0
+    ny = 0.0
+    for i in range(x.shape[0]):
+        nx += x[i] * x[i]
+        ny += y[i] * y[i]
+    if nx > 0.0 and ny > 0.0:
+        return True, math.sqrt(math.sqrt(ny / nx))
+    return False, 1.0
+
+
+@njit(cache=True)
+def slotine_li_terms(p, q, qd, v, a, s, want_grad, tau, grad, X, mot, frc, tmp):
+    """``tau = M(q) a + C(q, qd) v + g(q)`` of SERIAL model ``p``, and (``want_grad``) ``grad = Y^T s``.
+
+    ``C`` is the Christoffel matrix: ``B(x, y) = C(q, x) y`` is the symmetric
+    bilinear form of the quadratic ``h(q, x) = C(q, x) x``, so ``C(q, qd) v =
+    [h(x + y) - h(x - y)] / 4`` with ``x = c qd``, ``y = v / c`` (``c`` equalises
+    the norms), exact -- the polarisation the reference path's regressor uses
+    (:meth:`~robustarm.models.PinocchioArm.regressor`). ``Y`` is the regressor in
+    the standard parameters (:data:`PHI` per joint), so ``grad`` has ``PHI n``
+    entries: body ``j``'s are ``d(V_j(s) . f_j)/d(params)``, ``V_j(s)`` body
+    ``j``'s velocity under joint rates ``s`` (``s^T tau = sum_j V_j(s) . f_j``).
+    Scratch: ``X`` (n, 12), ``mot`` (n, 36: ``[V(s), A_0, V+, A+, V-, A-]`` with
+    ``A_0`` the acceleration under ``a`` and gravity at rest, ``V+-``/``A+-``
+    the velocity and velocity-product acceleration under ``x +- y``),
+    ``frc`` (n, 6), ``tmp`` (6,).
+    """
+    n = q.shape[0]
+    g0 = n * BLOCK
+    polar, c = polarisation_scale(qd, v)
+    for i in range(n):
+        o, row = i * BLOCK, mot[i]
+        if _placed_row(p, q, i, X, mot, 36):
+            _store(row, 6, _motion_to_child(X, i, -p[g0], -p[g0 + 1], -p[g0 + 2], 0.0, 0.0, 0.0))
+        _add_joint_rate(p, o, row, 0, 0, s[i], False)
+        _add_joint_rate(p, o, row, 6, 6, a[i], False)   # S a: the acceleration at rest
+        if polar:
+            xp = c * qd[i] + v[i] / c
+            xm = c * qd[i] - v[i] / c
+            _add_joint_rate(p, o, row, 12, 18, xp, True)
+            _add_joint_rate(p, o, row, 24, 30, xm, True)
+        # body force f = I A_0 + [I A+ + V+ x* I V+ - (I A- + V- x* I V-)] / 4
+        m, hx, hy, hz = p[o + _MASS], p[o + _FIRST], p[o + _FIRST + 1], p[o + _FIRST + 2]
+        io = o + _INERTIA
+        f = frc[i]
+        _store(f, 0, _inertia_times(m, hx, hy, hz, p, io, row[6], row[7], row[8], row[9], row[10], row[11]))
+        if polar:
+            for sign, vat in ((0.25, 12), (-0.25, 24)):
+                fa = _inertia_times(m, hx, hy, hz, p, io, row[vat + 6], row[vat + 7], row[vat + 8], row[vat + 9],
+                                    row[vat + 10], row[vat + 11])
+                bl = _inertia_times(m, hx, hy, hz, p, io, row[vat], row[vat + 1], row[vat + 2], row[vat + 3],
+                                    row[vat + 4], row[vat + 5])
+                vx, vy, vz, wx, wy, wz = row[vat], row[vat + 1], row[vat + 2], row[vat + 3], row[vat + 4], row[vat + 5]
+                f[0] += sign * (fa[0] + wy * bl[2] - wz * bl[1])
+                f[1] += sign * (fa[1] + wz * bl[0] - wx * bl[2])
+                f[2] += sign * (fa[2] + wx * bl[1] - wy * bl[0])
+                f[3] += sign * (fa[3] + wy * bl[5] - wz * bl[4] + vy * bl[2] - vz * bl[1])
+                f[4] += sign * (fa[4] + wz * bl[3] - wx * bl[5] + vz * bl[0] - vx * bl[2])
+                f[5] += sign * (fa[5] + wx * bl[4] - wy * bl[3] + vx * bl[1] - vy * bl[0])
+        if want_grad:
+            go = i * PHI
+            for k in range(PHI):
+                grad[go + k] = 0.0
+            _grad_add(grad, go, 1.0, row, 0, row, 6)
+            if polar:
+                for sign, vat in ((0.25, 12), (-0.25, 24)):
+                    _grad_add(grad, go, sign, row, 0, row, vat + 6)
+                    _cross_back(row, 0, row, vat, tmp)
+                    _grad_add(grad, go, sign, tmp, 0, row, vat)
+            grad[go + 10] = s[i] * a[i]
+    for i in range(n - 1, -1, -1):
+        o = i * BLOCK
+        f = frc[i]
+        tau[i] = _axis_dot_row(p, o, f, 0) + p[o + _ARMATURE] * a[i]
+        par = int(p[o + _PARENT])
+        if par >= 0:
+            up = _force_to_parent(X, i, f[0], f[1], f[2], f[3], f[4], f[5])
+            dst = frc[par]
+            for k in range(6):
+                dst[k] += up[k]
+
+
+@njit(cache=True, inline="always")
+def write_parameters(structure, phi, p):
+    """``p`` = ``structure`` with each joint's mass, first moment, inertia and armature from ``phi`` (:data:`PHI` each)."""
+    for k in range(structure.shape[0]):
+        p[k] = structure[k]
+    n = phi.shape[0] // PHI
+    for i in range(n):
+        o, go = i * BLOCK, i * PHI
+        p[o + _MASS] = phi[go]
+        p[o + _FIRST] = phi[go + 1]
+        p[o + _FIRST + 1] = phi[go + 2]
+        p[o + _FIRST + 2] = phi[go + 3]
+        xx, xy, yy, xz, yz, zz = phi[go + 4], phi[go + 5], phi[go + 6], phi[go + 7], phi[go + 8], phi[go + 9]
+        io = o + _INERTIA
+        p[io], p[io + 1], p[io + 2] = xx, xy, xz
+        p[io + 3], p[io + 4], p[io + 5] = xy, yy, yz
+        p[io + 6], p[io + 7], p[io + 8] = xz, yz, zz
+        p[o + _ARMATURE] = phi[go + 10]
+
+
+def lower_planar(masses, lengths, gravity):
+    """The SERIAL params of the planar point-mass arm: revolute z joints, joint ``i + 1`` at ``(l_i, 0, 0)``.
+
+    Mass ``m_i`` sits at ``(l_i, 0, 0)`` of joint ``i``'s frame; gravity is
+    ``(0, -g, 0)`` (the link angles are measured from the horizontal x axis).
+    """
+    masses, lengths = np.asarray(masses, dtype=float), np.asarray(lengths, dtype=float)
+    n = len(lengths)
+    params = np.zeros(n * BLOCK + 3)
+    for i in range(n):
+        block = params[i * BLOCK:(i + 1) * BLOCK]
+        block[_TYPE], block[_PARENT] = REVOLUTE, i - 1.0
+        block[_R:_R + 9] = np.eye(3).ravel()
+        block[_P] = 0.0 if i == 0 else lengths[i - 1]
+        block[_AXIS:_AXIS + 3] = (0.0, 0.0, 1.0)
+    params[n * BLOCK:] = (0.0, -float(gravity), 0.0)
+    return add_point_mass_each(params, [(i, (lengths[i], 0.0, 0.0), masses[i]) for i in range(n)])
+
+
+def add_point_mass_each(params, points):
+    """``params`` with point masses ``(joint, point, mass)`` added (see :func:`add_point_mass`)."""
+    for joint, point, mass in points:
+        params = add_point_mass(params, joint, point, mass)
+    return params
+
+
+def planar_parameter_map(lengths):
+    """``B`` (PHI n, n): the standard parameters of tip masses ``theta`` are ``B theta`` (see :func:`lower_planar`)."""
+    lengths = np.asarray(lengths, dtype=float)
+    n = len(lengths)
+    B = np.zeros((PHI * n, n))
+    for i, l in enumerate(lengths):
+        B[PHI * i:PHI * i + 10, i] = (1.0, l, 0.0, 0.0, 0.0, 0.0, l * l, 0.0, 0.0, l * l)
+    return B
+
+
+def pinocchio_parameter_map(n, n_parameters):
+    """``B`` (PHI n, p) from a PinocchioArm's ``parameters()`` (10 per body, then n armatures if p = 11 n)."""
+    if n_parameters not in (10 * n, 11 * n):
+        raise InputError(f"law: a {n}-joint Pinocchio regressor has 10 n or 11 n parameters, got {n_parameters}")
+    B = np.zeros((PHI * n, n_parameters))
+    for i in range(n):
+        B[PHI * i:PHI * i + 10, 10 * i:10 * i + 10] = np.eye(10)
+        if n_parameters == 11 * n:
+            B[PHI * i + 10, 10 * n + i] = 1.0
+    return B

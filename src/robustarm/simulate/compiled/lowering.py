@@ -1,0 +1,93 @@
+"""Lowering models and control laws to the compiled engine's flat groups (:mod:`.models`, :mod:`.laws`).
+
+:func:`model_group` gives a nominal arm's ``(kind, params, gravity)``;
+:func:`law_group` a law's ``(kind, K, nominal, mats, vecs, gamma, structure,
+B, nz)`` and its initial state. A law or model the engine does not have is
+refused with an :class:`~robustarm.errors.InputError` naming it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...control.adaptive import SlotineLiAdaptiveLaw
+from ...control.computed_torque import ComputedTorqueLaw
+from ...control.independent_pid import IndependentJointPid
+from ...control.pd_gravity import PdGravityLaw
+from ...control.sliding_mode import SlidingModeLaw
+from ...errors import InputError
+from ...models.pinocchio_arm import PinocchioArm
+from ...models.planar import PlanarArm
+from ...models.regressor import PlanarRegressor, RegressorView
+from ...models.seed import SeedTwoLinkArm
+from . import laws, models, serial
+
+LAWS = (ComputedTorqueLaw, PdGravityLaw, IndependentJointPid, SlidingModeLaw, SlotineLiAdaptiveLaw)
+"""The law types the compiled engine runs."""
+ARMS = (PlanarArm, SeedTwoLinkArm, PinocchioArm)
+"""The nominal models it lowers."""
+
+
+def _writable(a) -> np.ndarray:
+    """A C-contiguous writable float64 copy: one compiled signature for every call."""
+    return np.array(a, dtype=np.float64, order="C", copy=True)
+
+
+def model_group(arm, name: str = "nominal"):
+    """``(kind, params, gravity)`` of a PlanarArm, SeedTwoLinkArm or PinocchioArm (:mod:`.models`)."""
+    if isinstance(arm, PinocchioArm):
+        params, gravity = serial.lower_pinocchio(arm)
+        return models.SERIAL, _writable(params), gravity
+    if isinstance(arm, PlanarArm):
+        params = np.concatenate([np.asarray(arm.masses, float), np.asarray(arm.lengths, float)])
+        return models.PLANAR, _writable(params), float(arm.gravity_acceleration)
+    if isinstance(arm, SeedTwoLinkArm):
+        return models.SEED, np.zeros(0), float(arm.gravity_acceleration)
+    raise InputError(f"{name}: expected a PlanarArm, SeedTwoLinkArm or PinocchioArm, got {type(arm).__name__}")
+
+
+def _regressor(model):
+    """``(structure, B)`` of a regressor model: its SERIAL arm and the map from its parameters to the standard ones."""
+    if isinstance(model, RegressorView):   # the scale is in the law's theta0; the regressor is the model's
+        model = model.model
+    if isinstance(model, PinocchioArm):
+        params, _ = serial.lower_pinocchio(model)
+        return params, serial.pinocchio_parameter_map(model.n_joints, model.parameters().size)
+    if isinstance(model, PlanarRegressor):
+        n = model.n_joints
+        return (serial.lower_planar(np.zeros(n), model.lengths, model.gravity_acceleration),
+                serial.planar_parameter_map(model.lengths))
+    raise InputError(f"law.regressor_model: the compiled engine has the regressors of PinocchioArm and "
+                     f"PlanarRegressor models, got {type(model).__name__}; use engine = 'reference'")
+
+
+def law_group(law, n: int):
+    """``(group, z0)``: the :mod:`.laws` group of ``law`` for ``n`` joints and its initial state."""
+    if not isinstance(law, LAWS):
+        raise InputError(f"law: the compiled engine runs {', '.join(t.__name__ for t in LAWS)}; got "
+                         f"{type(law).__name__} (use engine = 'reference')")
+    if law.n_joints != n:
+        raise InputError(f"law: expected {n} joints (the nominal model's), got {law.n_joints}")
+    empty2, empty3 = np.zeros((0, 0)), np.zeros((0, n, n))
+    K, mats, vecs, gamma = np.zeros((n, 2 * n)), empty3, np.zeros((0, n)), empty2
+    structure, B = np.zeros(0), empty2
+    nominal = (models.SEED, np.zeros(0), 0.0)   # unread by the kinds without a model
+    z0 = np.zeros(0)
+    if isinstance(law, ComputedTorqueLaw):
+        kind, K, nominal = laws.COMPUTED_TORQUE, law.K, model_group(law.nominal, "law.nominal")
+    elif isinstance(law, PdGravityLaw):
+        kind, mats, nominal = laws.PD_GRAVITY, np.stack([law.kp, law.kd]), model_group(law.nominal, "law.nominal")
+    elif isinstance(law, IndependentJointPid):
+        kind, vecs, z0 = laws.INDEPENDENT_PID, np.stack([law.kp, law.ki, law.kd]), law.initial_state()
+    elif isinstance(law, SlidingModeLaw):
+        kind, nominal = laws.SLIDING_MODE, model_group(law.nominal, "law.nominal")
+        mats, vecs = np.stack([law.lam, law.kd]), np.stack([law.k, law.phi])
+    else:
+        kind, mats, gamma, z0 = laws.ADAPTIVE, np.stack([law.lam, law.kd]), law.gamma, law.initial_state()
+        structure, B = _regressor(law.regressor_model)
+        if B.shape[1] != z0.size:
+            raise InputError(f"law.theta0: expected {B.shape[1]} parameters (the regressor's), got {z0.size}")
+    w = _writable
+    group = (int(kind), w(K), (nominal[0], w(nominal[1]), float(nominal[2])), w(mats), w(vecs), w(gamma),
+             w(structure), w(B), int(np.size(z0)))
+    return group, w(np.asarray(z0, dtype=float).reshape(-1))
