@@ -55,6 +55,7 @@ from .kinematics.ik import IkResult, inverse_kinematics
 from .models import (
     ArmModel,
     DcMotorJoint,
+    Payload,
     PinocchioArm,
     PlanarArm,
     ScaledArm,
@@ -110,6 +111,7 @@ __all__ = [
     "PidController",
     "PidDesign",
     "PidGains",
+    "Payload",
     "PinocchioArm",
     "PlanarArm",
     "PlantBoundUse",

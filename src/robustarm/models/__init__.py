@@ -1,5 +1,6 @@
 """Equations of motion; nothing here knows about control."""
 
+from .payload import Payload
 from .manipulator import ArmModel, ScaledArm, forward_dynamics, inverse_dynamics, validate_arm
 from .planar import STANDARD_GRAVITY, PlanarArm
 from .seed import SeedTwoLinkArm
@@ -10,6 +11,7 @@ from .dc_motor import DcMotorJoint, chapter2_joint, chapter2_printed_plant, ctms
 __all__ = [
     "ArmModel",
     "DcMotorJoint",
+    "Payload",
     "PinocchioArm",
     "PlanarArm",
     "STANDARD_GRAVITY",

@@ -30,6 +30,7 @@ import numpy as np
 from ..errors import InputError, InputTypeError
 from .. import _validate
 from . import robots
+from .payload import Payload
 
 if TYPE_CHECKING:  # pragma: no cover
     import pinocchio
@@ -211,15 +212,20 @@ class PinocchioArm:
             object.__setattr__(arm, "source", ("armature", {"base": base, "values": tuple(values.tolist())}))
         return arm
 
-    def with_payload(self, mass: float) -> PinocchioArm:
-        """This arm carrying a point mass of ``mass`` kg (>= 0) at the end-effector frame's origin.
+    def with_payload(self, payload: float | Payload) -> PinocchioArm:
+        """This arm carrying ``payload`` at its end-effector (tool) frame.
 
-        The mass joins the inertia of the body whose joint carries the end-effector
-        frame (no rotational inertia of its own) -- as the compiled engine's
-        SERIAL kind adds it, so both simulators see the same loaded arm.
+        ``payload`` is a :class:`~robustarm.models.Payload` (mass, centre of
+        mass in the tool frame, rotational inertia about it in tool-frame axes)
+        or a number: a point mass of that many kg at the tool frame's origin.
+        The body, moved to the frame of the joint that carries the end-effector
+        frame (``frame.placement.act``), joins that joint's body inertia -- as
+        the compiled engine's SERIAL kind adds it
+        (:func:`robustarm.simulate.compiled.serial.add_payload`), so both
+        simulators see the same loaded arm.
         """
-        mass = _validate.positive_number("payload", mass, allow_zero=True)
-        if mass == 0:
+        payload = Payload.of(payload)
+        if payload.mass == 0:
             return self
         pin = robots.pinocchio_module()
         model = self.model.copy()
@@ -228,11 +234,12 @@ class PinocchioArm:
         if joint < 1:
             raise InputError(f"payload: the end effector {self.end_effector!r} is fixed to the base; nothing "
                              "carries it")
-        model.inertias[joint] = model.inertias[joint] + pin.Inertia(mass, np.array(frame.placement.translation),
-                                                                    np.zeros((3, 3)))
+        body = pin.Inertia(payload.mass, payload.com_vector, payload.inertia_matrix)   # in the tool frame
+        model.inertias[joint] = model.inertias[joint] + frame.placement.act(body)
         arm = PinocchioArm(model, self.end_effector, self.link_frame_names)
         if self.source is not None:
-            object.__setattr__(arm, "source", ("payload", {"base": self.source, "mass": mass}))
+            object.__setattr__(arm, "source", ("payload", {"base": self.source, "mass": payload.mass,
+                                                           "com": payload.com, "inertia": payload.inertia}))
         return arm
 
     def copy(self) -> PinocchioArm:
@@ -368,7 +375,7 @@ class PinocchioArm:
         kind, options = self.source
         payload = None
         if kind == "payload":
-            payload = options["mass"]
+            payload = _payload(options).as_dict()
             kind, options = options["base"]
         armature = None
         if kind == "armature":
@@ -377,8 +384,8 @@ class PinocchioArm:
         out = {"kind": kind, "end_effector": self.end_effector, "joints": list(self.joint_names)}
         if armature is not None:
             out["armature"] = armature
-        if payload is not None:
-            out["payload"] = payload
+        if payload is not None:   # payload (kg), payload_com (m), payload_inertia (kg m^2)
+            out |= payload
         if kind == "urdf":  # the file's bytes as read (the text's when it came as text)
             digest = options.get("sha256") or hashlib.sha256(options["text"].encode()).hexdigest()
             out |= {"file": options["label"], "sha256": digest}
@@ -420,8 +427,13 @@ def _rebuild(kind: str, options: dict) -> PinocchioArm:
     if kind == "armature":
         return _rebuild(*options["base"]).with_armature(options["values"])
     if kind == "payload":
-        return _rebuild(*options["base"]).with_payload(options["mass"])
+        return _rebuild(*options["base"]).with_payload(_payload(options))
     raise InputError(f"source: expected 'dh', 'urdf', 'robot', 'armature' or 'payload', got {kind!r}")
+
+
+def _payload(options: dict) -> Payload:
+    """The payload of a ``("payload", options)`` source (a point mass when it predates com and inertia)."""
+    return Payload(options["mass"], options.get("com", (0.0, 0.0, 0.0)), options.get("inertia", (0.0, 0.0, 0.0)))
 
 
 def _default_end_effector(pin, model) -> str:

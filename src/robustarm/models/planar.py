@@ -28,7 +28,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import _validate
+from ..errors import InputError
 from ..kinematics.dh import DhChain, DhLink
+from .payload import Payload
 
 STANDARD_GRAVITY = 9.81
 """m/s^2, the value used throughout the dissertation's examples."""
@@ -101,9 +103,22 @@ class PlanarArm(ChainKinematics):
     def n_joints(self) -> int:
         return len(self.masses)
 
-    def with_payload(self, mass: float) -> "PlanarArm":
-        """The same arm carrying a point payload of ``mass`` kg (>= 0) at the last link's tip."""
-        mass = _validate.positive_number("payload", mass, allow_zero=True)
+    def with_payload(self, payload: "float | Payload") -> "PlanarArm":
+        """The same arm carrying a point payload (kg >= 0, or a point :class:`~robustarm.models.Payload`) at the
+        last link's tip.
+
+        The planar arm is a point-mass model (each link's mass at its tip, no
+        rotational inertia): a payload with a centre-of-mass offset or an
+        inertia is refused naming ``payload_com`` / ``payload_inertia`` rather
+        than silently dropped.
+        """
+        payload = Payload.of(payload)
+        for key, value in (("payload_com", payload.com), ("payload_inertia", payload.inertia)):
+            if np.any(np.asarray(value) != 0):
+                raise InputError(f"{key}: the planar arm is a point-mass model (masses at the link tips); expected "
+                                 f"0 (a point payload at the last tip), got {np.asarray(value).tolist()}; "
+                                 "use a DH or URDF arm for a payload with a shape")
+        mass = payload.mass
         return dataclasses.replace(self, masses=self.masses[:-1] + (self.masses[-1] + mass,))
 
     def _link_angles(self, q: np.ndarray) -> np.ndarray:

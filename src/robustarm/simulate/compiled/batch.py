@@ -25,6 +25,7 @@ import numpy as np
 from numba import njit, prange
 
 from ...errors import InputError, Status
+from ...models.payload import Payload
 from ...models.pinocchio_arm import PinocchioArm
 from ...models.planar import PlanarArm
 from ...models.seed import SeedTwoLinkArm
@@ -81,7 +82,7 @@ class BatchSpec:
 
     * ``mass_error``, ``coriolis_error``, ``gravity_error`` (> -1), ``payload``
       (kg >= 0 at the last link's tip of a planar arm, at the end-effector
-      frame's origin of a PinocchioArm; not on the seed model): scalar or (batch,);
+      frame of a PinocchioArm; not on the seed model): scalar or (batch,);
     * ``viscous`` (N m s/rad >= 0), ``coulomb`` (N m >= 0), ``noise_q`` (rad),
       ``noise_qdot`` (rad/s) standard deviations (>= 0): scalar, (batch,) or (batch, n);
     * ``q0``, ``qdot0``: (n,) shared or (batch, n).
@@ -89,8 +90,10 @@ class BatchSpec:
     The batch size is the common leading length of the per-member arrays (1 if
     all are scalars or shared). The true plant of member ``b`` is
     ``ScaledArm(base_b, mass_error[b], coriolis_error[b], gravity_error[b])``
-    with ``base_b`` the nominal model plus ``payload[b]`` as a point mass,
-    minus friction ``viscous qdot + coulomb tanh(qdot / 1e-3)``.
+    with ``base_b`` the nominal model carrying ``payload_shape.with_mass(payload[b])``
+    (:class:`~robustarm.models.Payload`: the shared body at the member's mass,
+    its inertia scaled by ``payload[b] / payload_shape.mass``; None, the
+    default, a point mass at the end-effector frame's origin), minus friction ``viscous qdot + coulomb tanh(qdot / 1e-3)``.
 
     Shared: ``nominal`` (PlanarArm, SeedTwoLinkArm, or PinocchioArm -- DH
     chains, URDFs and robots: model kind SERIAL, see :mod:`.serial`), ``K`` (n, 2n),
@@ -113,6 +116,7 @@ class BatchSpec:
     coriolis_error: np.ndarray = 0.0
     gravity_error: np.ndarray = 0.0
     payload: np.ndarray = 0.0
+    payload_shape: Payload | None = None
     viscous: np.ndarray = 0.0
     coulomb: np.ndarray = 0.0
     noise_q: np.ndarray = 0.0
@@ -200,6 +204,14 @@ class BatchSpec:
                 raise InputError(f"{name}: expected values >= 0, got {arr[arr < 0].ravel()[0]!r}")
         if isinstance(self.nominal, SeedTwoLinkArm) and np.any(self.payload != 0):
             raise InputError("payload: the seed 2-link model has printed matrices; a payload needs a PlanarArm")
+        shape = self.payload_shape
+        if shape is not None and not isinstance(shape, Payload):
+            raise InputError(f"payload_shape: expected None or a Payload, got {type(shape).__name__}")
+        if shape is not None and not shape.is_point and not isinstance(self.nominal, PinocchioArm):
+            if isinstance(self.nominal, PlanarArm):
+                self.nominal.with_payload(shape)   # refuses, naming payload_com / payload_inertia
+            raise InputError("payload_shape: a payload with a centre-of-mass offset or an inertia needs a "
+                             f"PinocchioArm, not a {type(self.nominal).__name__}")
         if cp == 0 and (np.any(self.noise_q > 0) or np.any(self.noise_qdot > 0)):
             raise InputError("noise_q/noise_qdot: measurement noise is sampled at the controller instants; "
                              "set control_period > 0")
@@ -321,9 +333,8 @@ def _plants(batch: BatchSpec):
     plant_params = np.repeat(params[None, :], batch.size, axis=0)
     if kind == models.PLANAR:
         plant_params[:, batch.n_joints - 1] += batch.payload   # payload at the last tip adds to the last mass
-    elif kind == models.SERIAL and np.any(batch.payload != 0):
-        joint, point = serial.end_effector_point(nominal)   # a point mass at the end-effector frame's origin
-        plant_params = serial.add_point_mass(plant_params, joint, point, batch.payload)
+    elif kind == models.SERIAL and np.any(batch.payload != 0):   # the body moved to the carrying joint's frame
+        plant_params = serial.add_payload(plant_params, nominal, batch.payload_shape or Payload(), batch.payload)
     scale = np.stack([1.0 + batch.mass_error, 1.0 + batch.coriolis_error, 1.0 + batch.gravity_error], axis=1)
     w = _writable
     plants = (kind, w(plant_params), gravity, w(scale), w(batch.viscous), w(batch.coulomb))

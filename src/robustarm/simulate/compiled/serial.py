@@ -30,8 +30,8 @@ The integer fields are stored as floats (exact for any arm size) so that a
 SERIAL model is the same ``(kind, params, gravity)`` tuple as every other
 kind and the one compiled loop serves them all; the tuple's scalar
 ``gravity`` is ``|g|``, informative only (the kernel reads the vector). The
-inertia about the origin, with the first moment, makes a point payload a sum
-(see :func:`add_point_mass`) and saves the parallel-axis work per call.
+inertia about the origin, with the first moment, makes a payload a sum
+(see :func:`add_payload`) and saves the parallel-axis work per call.
 
 Spatial vectors are ``(linear, angular)`` 6-vectors at the frame's origin in
 the frame's axes; the motion subspace ``S`` of a revolute joint is
@@ -351,14 +351,42 @@ def lower_pinocchio(arm):
     return params, float(np.linalg.norm(gravity))
 
 
-def end_effector_point(arm):
-    """``(joint index, point)``: the end-effector frame's origin in the frame of the joint that carries it, m."""
+def end_effector_placement(arm):
+    """``(joint index, R, p)``: the end-effector frame's pose in the frame of the joint that carries it."""
     model = arm.model
     frame = model.frames[model.getFrameId(arm.end_effector)]
     joint = frame.parentJoint if hasattr(frame, "parentJoint") else frame.parent
     if joint < 1:
         raise InputError(f"payload: the end effector {arm.end_effector!r} is fixed to the base; nothing carries it")
-    return joint - 1, np.asarray(frame.placement.translation, dtype=float)
+    return (joint - 1, np.asarray(frame.placement.rotation, dtype=float),
+            np.asarray(frame.placement.translation, dtype=float))
+
+
+def end_effector_point(arm):
+    """``(joint index, point)``: the end-effector frame's origin in the frame of the joint that carries it, m."""
+    joint, _, point = end_effector_placement(arm)
+    return joint, point
+
+
+def add_rigid_body(params, joint, mass, com, inertia):
+    """``params`` rows (shape (..., P)) with a rigid body added to ``joint``'s: sums of inertial parameters.
+
+    ``mass`` (kg, per row or shared), ``com`` its centre of mass in the joint's
+    frame (m, (3,)), ``inertia`` its rotational inertia about ``com`` in the
+    joint's axes (kg m^2, (3, 3) shared or (..., 3, 3) per row). The body adds
+    ``m`` to the mass, ``m c`` to the first moment and, by the parallel axis,
+    ``I_c + m (|c|^2 E - c c^T)`` to the inertia about the joint frame's origin.
+    """
+    out = np.array(params, dtype=float, copy=True)
+    mass = np.broadcast_to(np.asarray(mass, dtype=float), out.shape[:-1])[..., None]
+    inertia = np.broadcast_to(np.asarray(inertia, dtype=float), out.shape[:-1] + (3, 3))
+    o = joint * BLOCK
+    c = np.asarray(com, dtype=float)
+    out[..., o + _MASS] += mass[..., 0]
+    out[..., o + _FIRST:o + _FIRST + 3] += mass * c
+    shift = (c @ c * np.eye(3) - np.outer(c, c)).ravel()
+    out[..., o + _INERTIA:o + _INERTIA + 9] += inertia.reshape(out.shape[:-1] + (9,)) + mass * shift
+    return out
 
 
 def add_point_mass(params, joint, point, mass):
@@ -367,11 +395,20 @@ def add_point_mass(params, joint, point, mass):
     A point mass adds ``m`` to the mass, ``m r`` to the first moment and
     ``m (|r|^2 E - r r^T)`` to the inertia about the origin.
     """
-    out = np.array(params, dtype=float, copy=True)
-    mass = np.asarray(mass, dtype=float)[..., None]
-    o = joint * BLOCK
-    r = np.asarray(point, dtype=float)
-    out[..., o + _MASS] += mass[..., 0]
-    out[..., o + _FIRST:o + _FIRST + 3] += mass * r
-    out[..., o + _INERTIA:o + _INERTIA + 9] += mass * (r @ r * np.eye(3) - np.outer(r, r)).ravel()
-    return out
+    return add_rigid_body(params, joint, mass, point, np.zeros((3, 3)))
+
+
+def add_payload(params, arm, payload, masses):
+    """``params`` rows (shape (batch, P)) of ``arm`` with row b carrying ``payload.with_mass(masses[b])``.
+
+    ``payload`` is a :class:`~robustarm.models.Payload` in the tool frame:
+    its centre of mass moves to the carrying joint's frame as ``p + R c`` and
+    its inertia as ``R I R^T`` (``(R, p)`` the end-effector frame's placement),
+    the inertia scaled by ``masses[b] / payload.mass`` (zero for a massless
+    ``payload``, which is a point at ``c``) -- the same body at each member's mass.
+    """
+    joint, R, p = end_effector_placement(arm)
+    masses = np.asarray(masses, dtype=float)
+    per_kg = payload.inertia_matrix / payload.mass if payload.mass > 0 else np.zeros((3, 3))
+    inertia = masses[..., None, None] * (R @ per_kg @ R.T)
+    return add_rigid_body(params, joint, masses, p + R @ payload.com_vector, inertia)
