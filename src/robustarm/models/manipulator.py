@@ -13,6 +13,7 @@ import numpy as np
 
 from ..errors import InputError, InputTypeError
 from .. import _validate
+from .payload import Payload
 
 
 @runtime_checkable
@@ -78,9 +79,8 @@ class ScaledArm:
     ``M = (1 + mass_error) M0``, ``C = (1 + coriolis_error) C0``,
     ``N = (1 + gravity_error) N0``; with 0.4, 0.2, 0.2 it is the plant of
     figures 4.3-4.6. ``M0, C0, N0`` are the base arm's carrying ``payload``
-    (kg at the last tip of a planar arm, at the end effector of a Pinocchio arm), and the joints feel the friction torque
-    ``viscous qdot + coulomb tanh(qdot / COULOMB_SMOOTHING)``, which no
-    controller's model knows.
+    (at the last tip of a planar arm, at the end-effector frame of a Pinocchio arm), and the joints feel the
+    friction torque ``viscous qdot + coulomb tanh(qdot / COULOMB_SMOOTHING)``, which no controller's model knows.
 
     Parameters
     ----------
@@ -88,9 +88,10 @@ class ScaledArm:
         The nominal arm.
     mass_error, coriolis_error, gravity_error : float
         Relative errors; each must be > -1 so the scaled term keeps its sign.
-    payload : float
-        kg (>= 0): a point mass at the last link's tip of a PlanarArm, at the end-effector frame of a
-        PinocchioArm (the base's ``with_payload``).
+    payload : Payload or float
+        A :class:`~robustarm.models.Payload` (mass, centre of mass and inertia in the tool frame) or a number
+        of kg (>= 0): a point mass. Stored as a Payload. A PlanarArm takes point masses at its last tip only;
+        a PinocchioArm any rigid body at its end-effector frame (the base's ``with_payload``).
     viscous, coulomb : float or sequence of float
         N m s/rad and N m (>= 0): one number for every joint, or one per joint.
     """
@@ -99,7 +100,7 @@ class ScaledArm:
     mass_error: float = 0.0
     coriolis_error: float = 0.0
     gravity_error: float = 0.0
-    payload: float = 0.0
+    payload: Payload | float = Payload()
     viscous: float | tuple[float, ...] = 0.0
     coulomb: float | tuple[float, ...] = 0.0
 
@@ -110,10 +111,10 @@ class ScaledArm:
             if value <= -1.0:
                 raise InputError(f"{field}: expected a relative error > -1, got {value!r}")
             object.__setattr__(self, field, value)
-        payload = _validate.positive_number("payload", self.payload, allow_zero=True)
+        payload = Payload.of(self.payload)
         object.__setattr__(self, "payload", payload)
         loaded = self.base
-        if payload:
+        if payload.mass or not payload.is_point:   # a shape without mass still meets the base's refusal
             if not hasattr(self.base, "with_payload"):
                 raise InputError(f"payload: a payload needs a planar or Pinocchio (DH, URDF) arm, not a "
                                  f"{type(self.base).__name__}")

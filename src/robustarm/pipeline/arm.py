@@ -54,14 +54,17 @@ def perturbed(scenario: Scenario, *, mass: float, coriolis: float, gravity: floa
 
     ``mass``, ``coriolis``, ``gravity`` replace ``[plant.perturbation]``'s; the
     initial-angle offset (rad, every joint), payload (kg), viscous and Coulomb
-    friction (every joint) and angle-noise level are added to the scenario's;
+    friction (every joint) and angle-noise level are added to the scenario's
+    (the payload is the scenario's body at the new mass: its ``payload_com`` kept,
+    its ``payload_inertia`` scaled with the mass, :meth:`~robustarm.models.Payload.with_mass`);
     ``noise_stream`` numbers this run's noise draw. A campaign's samples are
     made here, for both simulators.
     """
     plant = scenario.plant if isinstance(scenario.plant, ScaledArm) else ScaledArm(scenario.plant)
     add = (lambda own, extra: float(own) + extra if np.ndim(own) == 0 else tuple(np.asarray(own) + extra))
     plant = dataclasses.replace(plant, mass_error=mass, coriolis_error=coriolis, gravity_error=gravity,
-                                payload=plant.payload + payload, viscous=add(plant.viscous, viscous),
+                                payload=plant.payload.with_mass(plant.payload.mass + payload),
+                                viscous=add(plant.viscous, viscous),
                                 coulomb=add(plant.coulomb, coulomb))
     options = dataclasses.replace(scenario.options, noise_q=add(scenario.options.noise_q, noise_q),
                                   noise_stream=noise_stream)

@@ -22,6 +22,7 @@ from ..analysis.metrics import joint_metrics
 from ..control.computed_torque import ComputedTorqueLaw
 from ..errors import InputError
 from ..models.manipulator import ScaledArm
+from ..models.payload import Payload
 from ..scenario import Scenario
 from ..scenario.arm import batched_engine_refuses
 from ..simulate.closed_loop import SimulationResult, simulate
@@ -37,7 +38,7 @@ def compiled_refuses(scenario: Scenario) -> str:
 def _plant_fields(plant) -> dict:
     if isinstance(plant, ScaledArm):
         return {"mass_error": plant.mass_error, "coriolis_error": plant.coriolis_error,
-                "gravity_error": plant.gravity_error, "payload": plant.payload,
+                "gravity_error": plant.gravity_error, "payload": plant.payload.mass,
                 "viscous": np.broadcast_to(np.asarray(plant.viscous, dtype=float), (plant.n_joints,)),
                 "coulomb": np.broadcast_to(np.asarray(plant.coulomb, dtype=float), (plant.n_joints,))}
     n = plant.n_joints
@@ -48,8 +49,9 @@ def _plant_fields(plant) -> dict:
 def lower(scenarios: Sequence[Scenario], K, *, settle_time: float | None = None):
     """One batch member per scenario; they must share the nominal arm, reference and timing.
 
-    Per member: the plant's errors, payload and friction, ``q0``, ``qdot0``,
-    the measurement-noise levels and ``noise_stream``. Raises
+    Per member: the plant's errors, payload mass and friction, ``q0``, ``qdot0``,
+    the measurement-noise levels and ``noise_stream``; the payload's shape
+    (centre of mass, inertia per kg) is shared (:func:`_payload_shape`). Raises
     :class:`~robustarm.errors.InputError` naming ``[simulation] engine`` when the
     compiled engine cannot run them.
     """
@@ -90,7 +92,8 @@ def _batch_fields(scenarios: Sequence[Scenario], K, settle_time: float | None) -
         q0=pick(np.array([s.q0 for s in scenarios], dtype=float)),
         qdot0=pick(np.array([s.qdot0 for s in scenarios], dtype=float)),
         mass_error=column("mass_error"), coriolis_error=column("coriolis_error"),
-        gravity_error=column("gravity_error"), payload=column("payload"), viscous=joint_column("viscous"),
+        gravity_error=column("gravity_error"), payload=column("payload"),
+        payload_shape=_payload_shape([s.plant for s in scenarios]), viscous=joint_column("viscous"),
         coulomb=joint_column("coulomb"), noise_q=noise("noise_q"), noise_qdot=noise("noise_qdot"),
         output_dt=opts.output_dt, torque_limit=None if opts.torque_limit is None else np.asarray(opts.torque_limit),
         control_period=opts.control_period, seed=opts.noise_seed,
@@ -98,6 +101,30 @@ def _batch_fields(scenarios: Sequence[Scenario], K, settle_time: float | None) -
         else np.array([s.options.noise_stream for s in scenarios], dtype=np.int64),
         settle_time=first.settle_time if settle_time is None else settle_time,
         divergence_bound=opts.divergence_bound)
+
+
+def _payload_shape(plants) -> Payload | None:
+    """The one payload body of a batch's plants (None: point masses at the tool frame's origin).
+
+    The members carry ``shape.with_mass(payload[b])``, so every plant's payload
+    must be that body at its own mass: one centre of mass and one inertia per kg
+    (what :func:`robustarm.pipeline.perturbed`'s copies have). A massless
+    payload carries no shape and imposes none.
+    """
+    payloads = [p.payload for p in plants if isinstance(p, ScaledArm)]
+    if all(p.is_point for p in payloads):
+        return None
+    massive = [p for p in payloads if p.mass > 0]
+    if not massive:
+        return None   # every member's payload is 0 kg: nothing is added
+    shape = massive[0]
+    for other in massive[1:]:
+        if not (np.allclose(other.com, shape.com, rtol=1e-12, atol=0)
+                and np.allclose(other.inertia_matrix / other.mass, shape.inertia_matrix / shape.mass,
+                                rtol=1e-12, atol=1e-300)):
+            raise InputError("payload: a batch shares one payload body (payload_com and the inertia per kg); "
+                             f"got {shape.as_dict()} and {other.as_dict()}")
+    return shape
 
 
 def batch_from_scenario(scenario: Scenario, *, K, **overrides):

@@ -10,6 +10,7 @@ import numpy as np
 
 from ..design.pole_clustering import PoleClusteringSpec
 from ..models.manipulator import ArmModel, ScaledArm
+from ..models.payload import Payload
 from ..models.pinocchio_arm import PinocchioArm
 from ..models.planar import STANDARD_GRAVITY, PlanarArm
 from ..models.seed import SeedTwoLinkArm
@@ -29,7 +30,9 @@ ENGINES = ("reference", "rk4", "dopri5")
 class Effects:
     """What a real arm adds to the rigid, continuous loop, as the scenario states it (a view, for the results).
 
-    ``payload`` (kg at the last link's tip, planar arms), ``viscous`` (N m s/rad)
+    ``payload`` (kg), ``payload_com`` (m, its centre of mass in the tool frame)
+    and ``payload_inertia`` (kg m^2, about that centre in tool-frame axes; a
+    :class:`~robustarm.models.Payload`), ``viscous`` (N m s/rad)
     and ``coulomb`` (N m) friction of the true plant come from
     ``[plant.perturbation]`` and live in ``Scenario.plant`` (a
     :class:`~robustarm.models.ScaledArm`); ``control_period`` (s, zero-order
@@ -46,6 +49,8 @@ class Effects:
     noise_qdot: float = 0.0
     noise_seed: int = 0
     payload: float = 0.0
+    payload_com: tuple[float, ...] = (0.0, 0.0, 0.0)
+    payload_inertia: tuple[tuple[float, ...], ...] = ((0.0,) * 3,) * 3
     viscous: tuple[float, ...] | float = 0.0
     coulomb: tuple[float, ...] | float = 0.0
 
@@ -104,10 +109,11 @@ class Scenario:
         """The real-arm effects the scenario states (the plant's and the options'), and the engine."""
         plant, o = self.plant, self.options
         scaled = isinstance(plant, ScaledArm)
+        payload = plant.payload if scaled else Payload()
         return Effects(engine=self.engine, dt=self.dt, control_period=o.control_period, noise_q=o.noise_q,
-                       noise_qdot=o.noise_qdot, noise_seed=o.noise_seed,
-                       payload=plant.payload if scaled else 0.0, viscous=plant.viscous if scaled else 0.0,
-                       coulomb=plant.coulomb if scaled else 0.0)
+                       noise_qdot=o.noise_qdot, noise_seed=o.noise_seed, payload=payload.mass,
+                       payload_com=payload.com, payload_inertia=payload.inertia,
+                       viscous=plant.viscous if scaled else 0.0, coulomb=plant.coulomb if scaled else 0.0)
 
 
 def _arm(table: Table) -> ArmModel:
@@ -136,15 +142,25 @@ def _non_negative(table: Table, key: str, n: int):
 
 
 def _perturbed(source: str, plant: Table, base: ArmModel) -> ArmModel:
-    """The true plant: ``base`` with ``[plant.perturbation]``'s errors, payload and friction."""
+    """The true plant: ``base`` with ``[plant.perturbation]``'s errors, payload and friction.
+
+    The payload is ``payload`` (kg), ``payload_com`` (3 numbers, m, in the tool
+    frame; default 0) and ``payload_inertia`` (kg m^2 about the centre of mass
+    in tool-frame axes: 3 numbers for the diagonal or a 3x3 list; default 0,
+    a point mass). A planar arm (a point-mass model) refuses a non-zero
+    ``payload_com`` or ``payload_inertia``, naming the key.
+    """
     table = Table(source, "plant.perturbation", plant.data.get("perturbation"), required=False)
     friction = {key: _non_negative(table, key, base.n_joints) for key in ("viscous", "coulomb")}
-    payload = _non_negative(table, "payload", 1)
+    mass = _non_negative(table, "payload", 1)
+    com = table.get("payload_com", [0.0, 0.0, 0.0], kind=list)
+    inertia = table.get("payload_inertia", [0.0, 0.0, 0.0], kind=list)
+    payload = table.build(Payload, mass=mass if isinstance(mass, float) else mass[0], com=com, inertia=inertia)
     model = table.build(ScaledArm, rename={"mass_error": "mass", "coriolis_error": "coriolis",
                                            "gravity_error": "gravity"},
                         base=base, mass_error=table.get("mass", 0.0),
                         coriolis_error=table.get("coriolis", 0.0), gravity_error=table.get("gravity", 0.0),
-                        payload=payload if isinstance(payload, float) else payload[0], **friction)
+                        payload=payload, **friction)
     table.finish()
     return model
 

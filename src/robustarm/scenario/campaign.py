@@ -28,7 +28,9 @@ class CampaignSpec:
     q0_offset : (float, float)
         Range of the offset added to every joint's initial angle, rad.
     payload, viscous, coulomb, noise_q : (float, float)
-        Ranges (each >= 0) of the payload at the last tip (kg, planar arms), the
+        Ranges (each >= 0) of the payload mass added to the scenario's (kg; the
+        body is ``[plant.perturbation]``'s: its ``payload_com`` kept and its
+        ``payload_inertia`` scaled with the mass, a point mass if it has none), the
         viscous (N m s/rad) and Coulomb (N m) friction of every joint, and the
         angle-measurement noise (rad; needs ``[simulation] control_period``).
     pass_max_error_after_settle : float
@@ -102,6 +104,11 @@ def parse_campaign(data: Mapping[str, Any], source: str = "<scenario>") -> Campa
         raise ScenarioError(f"{source}: [campaign]: missing table; a campaign needs [campaign] with "
                             f"mass, coriolis and gravity ranges")
     table = Table(source, "campaign", data["campaign"])
+    for key in ("payload_com", "payload_inertia"):
+        if key in table.data:
+            raise table.error("the payload's body is the scenario's [plant.perturbation] payload_com and "
+                              "payload_inertia (its inertia scales with the sampled mass); [campaign] samples the "
+                              f"mass only (payload = [low, high]), got {key} = {table.data[key]!r}", key)
     ranges = {key: _range(table, key, above=-1.0) for key in ("mass", "coriolis", "gravity")}
     q0_offset = _range(table, "q0_offset", (0.0, 0.0))
     effects = {key: _range(table, key, (0.0, 0.0), above=-1e-300) for key in ENGINE_ONLY}
