@@ -229,20 +229,28 @@ def test_the_ur5_circle_runs_compiled_as_on_the_reference_path():
 
 
 def test_a_payload_at_the_end_effector_is_the_same_on_both_simulators():
-    """2 kg at the UR5's tool0 on the SciPy path (PinocchioArm.with_payload) and on the compiled engine (the
-    point mass added to the lowered body): one loaded arm. Tolerances as for the closed loop above."""
+    """A 2 kg body at the UR5's tool0 -- its centre of mass 9 cm off the flange's origin and a full inertia about
+    it -- on the SciPy path (PinocchioArm.with_payload) and on the compiled engine (serial.add_payload on the
+    lowered body): one loaded arm. Tolerances as for the closed loop above; the body's shape (against the same
+    mass as a point at the flange) and the mass itself both change the torque by far more."""
     from robustarm.scenario import parse_scenario, read_toml
 
     data = read_toml(SCENARIOS / "ur5_circle.toml")
-    data["plant"].setdefault("perturbation", {})["payload"] = 2.0
+    body = {"payload": 2.0, "payload_com": [0.03, -0.02, 0.08],
+            "payload_inertia": [[0.012, 0.001, -0.002], [0.001, 0.020, 0.003], [-0.002, 0.003, 0.015]]}
+    data["plant"].setdefault("perturbation", {}).update(body)
     data["simulation"]["t_final"] = 2.0
     reference = ra.run_scenario(parse_scenario(data))
-    unloaded = dict(data, plant=dict(data["plant"], perturbation=dict(data["plant"]["perturbation"], payload=0.0)))
-    light = ra.run_scenario(parse_scenario(unloaded))
+    point = dict(data, plant=dict(data["plant"], perturbation=dict(data["plant"]["perturbation"],
+                                                                   payload_com=[0.0] * 3, payload_inertia=[0.0] * 3)))
+    point_run = ra.run_scenario(parse_scenario(point))
     data["simulation"].update(engine="dopri5", rtol=1e-8, atol=1e-10)
     compiled = ra.run_scenario(parse_scenario(data))
     _assert_runs_agree(compiled.result, reference.result)
-    assert np.max(np.abs(reference.result.tau - light.result.tau)) > 1.0   # 2 kg at the tool needs torque (N m)
-    loaded = PinocchioArm.from_robot("ur5").with_payload(2.0)
-    assert loaded.provenance()["payload"] == 2.0 and pickle.loads(pickle.dumps(loaded)).mass_matrix(UR5_Q0) \
-        == pytest.approx(loaded.mass_matrix(UR5_Q0))
+    assert np.max(np.abs(reference.result.tau - point_run.result.tau)) > 0.1   # the body's shape acts (N m)
+    point["simulation"] = dict(data["simulation"])
+    compiled_point = ra.run_scenario(parse_scenario(point))
+    _assert_runs_agree(compiled_point.result, point_run.result)
+    loaded = PinocchioArm.from_robot("ur5").with_payload(ra.Payload(2.0, body["payload_com"], body["payload_inertia"]))
+    assert loaded.provenance()["payload"] == 2.0 and loaded.provenance()["payload_com"] == body["payload_com"]
+    assert pickle.loads(pickle.dumps(loaded)).mass_matrix(UR5_Q0) == pytest.approx(loaded.mass_matrix(UR5_Q0))
