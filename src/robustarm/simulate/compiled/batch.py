@@ -93,7 +93,8 @@ class BatchSpec:
     with ``base_b`` the nominal model carrying ``payload_shape.with_mass(payload[b])``
     (:class:`~robustarm.models.Payload`: the shared body at the member's mass,
     its inertia scaled by ``payload[b] / payload_shape.mass``; None, the
-    default, a point mass at the end-effector frame's origin), minus friction ``viscous qdot + coulomb tanh(qdot / 1e-3)``.
+    default, a point mass at the end-effector frame's origin), minus friction
+    ``viscous qdot + coulomb tanh(qdot / 1e-3)``.
 
     Shared: ``nominal`` (PlanarArm, SeedTwoLinkArm, or PinocchioArm -- DH
     chains, URDFs and robots: model kind SERIAL, see :mod:`.serial`), ``K`` (n, 2n),
