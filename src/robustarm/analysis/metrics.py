@@ -102,19 +102,36 @@ def joint_metrics(t, error, tau, *, tau_command=None, torque_limit=None, n_valid
     late = valid & (t[None, :] >= settle_time - 1e-12)
     count = valid.sum(axis=1)[:, None].astype(float)                            # (B, 1)
     late_count = late.sum(axis=1)[:, None].astype(float)
+    # Each figure is over a member's valid samples (NaN errors ignored by max and sums). A batch whose members
+    # all reached t_final (the usual case) skips the masks: the same values in the same order, so the same bits.
+    every = bool(np.all(valid))
+    valid3, late3 = valid[..., None], late[..., None]
+    squared = error * error
+    has_nan = bool(np.isnan(error).any())
+    if has_nan:
+        counted, late_counted = valid3 & ~np.isnan(error), late3 & ~np.isnan(error)
+    else:
+        counted, late_counted = (None if every else valid3), late3
     with np.errstate(invalid="ignore", divide="ignore"):
-        masked = np.where(valid[..., None], error, np.nan)
-        late_masked = np.where(late[..., None], error, np.nan)
         none = count == 0
-        max_error = np.where(none, np.nan, np.nanmax(np.where(valid[..., None], error, -np.inf), axis=1))
-        rms_error = np.sqrt(np.nansum(masked**2, axis=1) / count)
-        after = np.where(late_count == 0, np.nan, np.nanmax(np.where(late[..., None], error, -np.inf), axis=1))
-        rms_after = np.sqrt(np.nansum(late_masked**2, axis=1) / late_count)
+        max_error = np.where(none, np.nan, _over_time(np.fmax, error if every else np.where(valid3, error, -np.inf)))
+        rms_error = np.sqrt(np.sum(squared if counted is None else np.where(counted, squared, 0.0), axis=1) / count)
+        suffix = every and not has_nan and bool(np.all(t[1:] >= t[:-1]))   # late = t[first_late:], every member
+        first_late = int(np.searchsorted(t, settle_time - 1e-12)) if suffix else 0
+        if first_late >= T:
+            after = np.full((nb, n), np.nan)
+        else:
+            after = np.where(late_count == 0, np.nan, _over_time(np.fmax, error[:, first_late:] if suffix
+                                                                  else np.where(late3, error, -np.inf)))
+        rms_after = np.sqrt(np.sum(np.where(late_counted, squared, 0.0), axis=1) / late_count)
         last = np.clip(valid_count - 1, 0, None)
         final_error = np.where(none, np.nan, error[np.arange(nb), last])
-        peak = np.where(none, np.nan, np.max(np.where(valid[..., None], np.abs(tau), -np.inf), axis=1))
-        steps = valid[:, 1:] & valid[:, :-1]
-        variation = np.sum(np.where(steps[..., None], np.abs(np.diff(tau, axis=1)), 0.0), axis=1)
+        abs_tau = np.abs(tau)
+        peak = np.where(none, np.nan, _over_time(np.maximum, abs_tau if every else np.where(valid3, abs_tau, -np.inf)))
+        variation = np.abs(np.diff(tau, axis=1))
+        if not every:
+            variation = np.where((valid[:, 1:] & valid[:, :-1])[..., None], variation, 0.0)
+        variation = np.sum(variation, axis=1)
         span = np.where(valid_count > 1, t[np.clip(valid_count - 1, 0, None)] - t[0], np.nan)[:, None]
         roughness = variation / span
         if torque_limit is None:
@@ -122,14 +139,28 @@ def joint_metrics(t, error, tau, *, tau_command=None, torque_limit=None, n_valid
             saturation_time = np.zeros(nb)
         else:
             limit = np.broadcast_to(np.asarray(torque_limit, dtype=float), (n,))
-            hit = np.abs(command) >= limit * (1.0 - SATURATION_RTOL)
-            fraction = np.sum(hit & valid[..., None], axis=1) / count
-            excess = np.max(np.abs(command) / limit, axis=2) - 1.0                  # (B, T)
+            abs_command = abs_tau if command is tau else np.abs(command)
+            hit = abs_command >= limit * (1.0 - SATURATION_RTOL)
+            fraction = np.sum(hit if every else hit & valid3, axis=1) / count
+            excess = _over_joints(np.maximum, abs_command / limit) - 1.0            # (B, T)
             saturation_time = _time_above_zero(t, excess, valid)
     return JointMetricArrays(max_error=max_error, rms_error=rms_error, max_error_after_settle=after,
                              rms_error_after_settle=rms_after, final_error=final_error, peak_torque=peak,
                              saturated_fraction=fraction, torque_roughness=roughness,
                              saturation_time=saturation_time)
+
+
+def _over_time(ufunc, a: np.ndarray) -> np.ndarray:
+    """``ufunc.reduce`` over axis 1 of (B, T, n), the time axis made contiguous first (a max or fmax: any order)."""
+    return ufunc.reduce(np.ascontiguousarray(np.moveaxis(a, 1, -1)), axis=-1)
+
+
+def _over_joints(ufunc, a: np.ndarray) -> np.ndarray:
+    """``ufunc.reduce`` over the last, short axis of (B, T, n) as n - 1 elementwise calls (a max: any order)."""
+    out = a[..., 0].copy()
+    for j in range(1, a.shape[-1]):
+        ufunc(out, a[..., j], out=out)
+    return out
 
 
 def _time_above_zero(t: np.ndarray, g: np.ndarray, valid: np.ndarray) -> np.ndarray:
