@@ -160,6 +160,31 @@ def test_chunk_size_and_process_pool_do_not_change_the_rows(reference, tmp_path,
         "campaign [####################] 8/8 samples")
 
 
+def test_the_local_executor_runs_the_batched_engine_in_process(reference, tmp_path, monkeypatch):
+    """The engine already runs a chunk's members on every core: no process pool (its start-up was the overhead)."""
+    from robustarm.studies import campaign
+
+    def no_pool(tasks, workers):
+        raise AssertionError("a process pool for the batched engine")
+
+    monkeypatch.setattr(campaign, "_process_pool", no_pool)
+    result = run_campaign(_data(chunk_size=3), samples=SAMPLES, seed=SEED, executor="local", out_dir=tmp_path / "out")
+    assert result.table.equals(reference.table)
+
+
+def test_the_process_pool_gives_the_in_process_rows(reference):
+    """The pool (the reference path's, and any executor's run_chunk on plain arguments) computes the same rows."""
+    import pyarrow as pa
+
+    from robustarm.studies.campaign import _process_pool
+
+    spec = split_scenario(_data())[1]
+    tasks = [(k, (_data(), "<scenario>", spec, SEED, a, min(SAMPLES, a + 3), "batched"))
+             for k, a in enumerate(range(0, SAMPLES, 3))]
+    chunks = dict(_process_pool(tasks, 2))
+    assert pa.concat_tables([chunks[k] for k in sorted(chunks)]).equals(reference.table)
+
+
 def test_a_dask_cluster_gives_the_same_rows(reference, tmp_path):
     distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:

@@ -38,8 +38,6 @@ import threadpoolctl
 from .. import outputs
 from ..errors import InputError
 from ..scenario import Scenario, ScenarioError, parse_scenario, read_toml
-from .. import outputs
-from ..errors import InputError
 from ..scenario.campaign import PARAMETERS, CampaignSpec, parse_campaign
 from ..analysis.metrics import ROW_METRICS, ROW_UNITS, JointMetricArrays, joint_metrics, run_figures
 
@@ -180,9 +178,15 @@ def run_chunk(scenario_data: Mapping[str, Any], source: str, spec: CampaignSpec,
 
     data = {k: v for k, v in scenario_data.items() if k != "campaign"}
     scenario = parse_scenario(data, source=source)
-    params = _draw(spec, seed, start, stop)
     with _one_blas_thread():
-        metrics = SIMULATORS[simulator](scenario, design_scenario(scenario), params)
+        return _chunk_table(scenario, design_scenario(scenario), spec, seed, start, stop, simulator)
+
+
+def _chunk_table(scenario: Scenario, design, spec: CampaignSpec, seed: int, start: int, stop: int,
+                 simulator: str) -> pa.Table:
+    """:func:`run_chunk` on a parsed scenario and its design (under one BLAS thread)."""
+    params = _draw(spec, seed, start, stop)
+    metrics = SIMULATORS[simulator](scenario, design, params)
     columns = dict(params) | {m: np.asarray(metrics[m], dtype=float) for m in METRICS}
     columns["status"] = [str(s) for s in metrics["status"]]
     columns["passed"] = _passed(spec, metrics)
@@ -259,8 +263,17 @@ def stderr_progress(line: str) -> None:
 # --- executors ------------------------------------------------------------------------
 
 def _serial(tasks):
-    for index, args in tasks:
-        yield index, run_chunk(*args)
+    """In this process: the scenario parsed and designed once (as :func:`run_chunk` does), then every chunk."""
+    from ..pipeline.arm import design_scenario
+
+    if not tasks:
+        return
+    data, source = tasks[0][1][:2]
+    scenario = parse_scenario({k: v for k, v in data.items() if k != "campaign"}, source=source)
+    with _one_blas_thread():
+        design = design_scenario(scenario)
+        for index, (_, _, spec, seed, start, stop, simulator) in tasks:
+            yield index, _chunk_table(scenario, design, spec, seed, start, stop, simulator)
 
 
 def _process_pool(tasks, workers: int):
@@ -379,8 +392,10 @@ def run_campaign(scenario_path_or_data: str | os.PathLike | Mapping[str, Any], *
     samples, seed : int
         Number of samples (>= 1) and the seed (>= 0) of their draw.
     executor : str
-        ``"local"`` (a process pool of ``os.cpu_count()`` workers, in-process
-        when one worker or one chunk would do), ``"serial"`` (in-process) or
+        ``"local"`` (every core of this machine: the batched engine in-process,
+        each chunk's members in parallel on numba's threads; the reference path
+        in a process pool of ``os.cpu_count()`` workers, in-process when one
+        worker or one chunk would do), ``"serial"`` (in-process) or
         ``"dask://HOST:PORT"`` (a running dask scheduler).
     out_dir : path
         Must be new or empty, unless ``resume`` continues the campaign stored there.
@@ -430,13 +445,18 @@ def run_campaign(scenario_path_or_data: str | os.PathLike | Mapping[str, Any], *
     if kind == "dask":
         results = _dask(tasks, address)
     else:
+        # the batched engine runs a chunk's members in parallel on every core itself (numba threads), so only
+        # the reference path, one process per sample at a time, gains from a pool
         workers = min(os.cpu_count() or 1, len(tasks))
-        results = _process_pool(tasks, workers) if kind == "local" and workers > 1 else _serial(tasks)
+        pool = kind == "local" and simulator != "batched" and workers > 1
+        results = _process_pool(tasks, workers) if pool else _serial(tasks)
     if progress is not None and done:
         progress(progress_bar(done, samples))
+    fresh: dict[int, pa.Table] = {}   # the chunks run now, as written (the others are read back)
     try:
         for index, chunk in results:
             _write_atomic(_chunk_path(out_dir, index), lambda p, t=chunk: pq.write_table(t, p))
+            fresh[index] = chunk
             done += chunk.num_rows
             if progress is not None:
                 progress(progress_bar(done, samples))
@@ -445,7 +465,8 @@ def run_campaign(scenario_path_or_data: str | os.PathLike | Mapping[str, Any], *
         if close is not None:
             close()  # runs the executor's cleanup: cancels what has not started
 
-    table = pa.concat_tables([pq.read_table(_chunk_path(out_dir, k), schema=SCHEMA) for k, _, _ in bounds])
+    table = pa.concat_tables([fresh[k] if k in fresh else pq.read_table(_chunk_path(out_dir, k), schema=SCHEMA)
+                              for k, _, _ in bounds])
     table = table.sort_by("sample")
     return _finish(out_dir, table, manifest, executor, chunks_run=len(pending),
                    chunks_skipped=len(bounds) - len(pending), histograms=histograms)
