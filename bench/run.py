@@ -10,21 +10,30 @@
    ``input_output_response`` on the same right-hand side.
 3. The UR5 and the Panda on the compiled engine (kind SERIAL) against a
    Pinocchio-only RK4 loop (crba, computeCoriolisMatrix, gravity, NumPy).
-4. General arms (bench/general_arms.py): DH and Pinocchio kinematics, the
+   Where ``mujoco`` imports (the ``bench`` extra), ``mujoco.rollout`` on the
+   same UR5 URDF under a joint PD law (bench/mujoco_peer.py) as a further peer.
+4. Campaigns: the same 10,000-sample seed batch through the campaign driver
+   (``run_campaign``, local executor, chunk files, samples.parquet, summary,
+   histograms) and through the engine alone, with their ratio; a
+   10,000-sample UR5 circle campaign (Dormand-Prince).
+5. General arms (bench/general_arms.py): DH and Pinocchio kinematics, the
    UR5's dynamics per call against Pinocchio's own calls, IK, and a UR5
    closed loop.
 
 Writes bench/results.md and bench/results.json (date, machine, versions) and
-prints the table. Run: make bench
+prints the table. Run: make bench. ``python bench/run.py --only campaign,mujoco``
+prints only those cases (``serial``, ``campaign``, ``mujoco``) and writes nothing.
 """
 
 from __future__ import annotations
 
+import argparse
 import datetime
 import json
 import os
 import platform
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -230,15 +239,137 @@ def serial_rows(progress):
             seconds, result = timed(lambda: simulate_batch(batch, **kwargs), 5)
             rows.append((f"{name} 5 s robust loop: robustarm batched engine, single, kind SERIAL: {label} "
                          "(|Δq| vs the peer)", seconds, float(np.max(np.abs(result.q[0] - peer)))))
+        if name == "UR5":
+            rows += mujoco_rows(progress, scenario.nominal, q0)
     return rows
 
 
+MUJOCO_GAINS = (200.0, 20.0)
+"""kp (N m/rad) and kd (N m s/rad) of every joint in the MuJoCo peer's PD law."""
+
+
+def mujoco_rows(progress, arm, q0):
+    """``mujoco.rollout`` of the UR5 (the same URDF) for 5 s at 1 ms, RK4, no contacts, under joint PD.
+
+    The compiled engine has the robust law only, so the laws differ: the row names both. Its last column is
+    the model check, the largest difference of MuJoCo's joint-space inertia matrix from Pinocchio's at q0.
+    """
+    try:
+        import mujoco  # noqa: F401
+    except ImportError:
+        print("bench: mujoco does not import (pip install mujoco, or the bench extra): no MuJoCo peer row",
+              file=sys.stderr)
+        return []
+    import mujoco_peer  # bench/ is on sys.path when run as a script
+
+    progress("UR5: mujoco.rollout under joint PD")
+    from robustarm.models.robots import robot_urdf_path
+
+    model = mujoco_peer.pd_model(robot_urdf_path("ur5"), *MUJOCO_GAINS)
+    assert mujoco_peer.joint_names(model) == list(arm.model.names)[1:], "MuJoCo and Pinocchio joint orders differ"
+    mass_diff = float(np.max(np.abs(mujoco_peer.mass_matrix(model, q0) - arm.mass_matrix(q0))))
+    mujoco_peer.rollout(model, q0, q0 + 0.3, 5.0)   # the thread pool and first call outside the timing
+    seconds, _ = timed(lambda: mujoco_peer.rollout(model, q0, q0 + 0.3, 5.0), 5)
+    kp, kd = MUJOCO_GAINS
+    return [(f"UR5 5 s: mujoco {mujoco.__version__} rollout.rollout, RK4 dt 1e-3, no contacts, joint PD "
+             f"tau = {kp:g} (q_d - q) - {kd:g} qdot to a set-point (peer; NOT the robust law of the robustarm "
+             "rows above; last column: max |M_mujoco - M_pinocchio| at q0)", seconds, mass_diff)]
+
+
+CAMPAIGN_SAMPLES = 10_000
+
+
+def campaign_rows(progress):
+    """The seed campaign through the driver and the engine alone in the same run; a UR5 circle campaign.
+
+    The engine alone is ``simulate_batch`` on the campaign's own samples (``sample_parameters`` with seed 0,
+    through ``pipeline.perturbed`` and ``lower``), CHUNK members a call, lowering outside the timing; the
+    driver row is ``run_campaign`` with the local executor writing everything ``robustarm campaign`` writes.
+    Its last column is the largest difference of the driver's max_error from the engine's (0: the same rows).
+    """
+    from robustarm.analysis.metrics import joint_metrics, run_figures
+    from robustarm.pipeline import perturbed
+    from robustarm.pipeline.engine import lower
+    from robustarm.report.campaign_figures import histogram_png
+    from robustarm.scenario import read_toml
+    from robustarm.simulate.compiled import status_names
+    from robustarm.studies.campaign import BATCHED_RTOL, BATCHED_ATOL, run_campaign, sample_parameters, split_scenario
+
+    path = ROOT / "scenarios" / "seed_two_link_campaign.toml"
+    scenario, spec = split_scenario(read_toml(path), str(path))
+    K = ra.design_scenario(scenario).K
+    params = sample_parameters(spec, CAMPAIGN_SAMPLES, 0)
+    keys = ("mass", "coriolis", "gravity", "q0_offset", "payload", "viscous", "coulomb", "noise_q")
+    batches = [lower([perturbed(scenario, **{k: float(params[k][j]) for k in keys}, noise_stream=j)
+                      for j in range(a, min(a + CHUNK, CAMPAIGN_SAMPLES))], K)
+               for a in range(0, CAMPAIGN_SAMPLES, CHUNK)]
+    kwargs = dict(method="dopri5", rtol=BATCHED_RTOL, atol=BATCHED_ATOL)
+    simulate_batch(batches[0].member(0), **kwargs)   # compile (or load the cache) outside the timing
+    progress(f"seed campaign of {CAMPAIGN_SAMPLES}: the engine alone")
+    start = time.perf_counter()
+    results = [simulate_batch(b, **kwargs) for b in batches]
+    engine = time.perf_counter() - start
+    max_error = np.concatenate([run_figures(joint_metrics(r.t, r.q_ref - r.q, r.tau, tau_command=r.tau_command,
+                                                          n_valid=r.n_valid, settle_time=b.settle),
+                                            status_names(r))["max_error"] for r, b in zip(results, batches)])
+    progress(f"seed campaign of {CAMPAIGN_SAMPLES}: the campaign driver")
+    with tempfile.TemporaryDirectory() as tmp:
+        start = time.perf_counter()
+        table = run_campaign(path, samples=CAMPAIGN_SAMPLES, seed=0, executor="local", out_dir=Path(tmp) / "seed",
+                             histograms=histogram_png).table
+        driver = time.perf_counter() - start
+    same = float(np.max(np.abs(table.column("max_error").to_numpy() - max_error)))
+    rows = [(f"seed campaign, {CAMPAIGN_SAMPLES} samples, Dormand-Prince: the engine alone (simulate_batch, "
+             f"{CHUNK} a call) — {engine:.2f} s", engine, None),
+            (f"seed campaign, {CAMPAIGN_SAMPLES} samples, Dormand-Prince: the campaign driver (run_campaign, local, "
+             f"chunks + samples.parquet + summary + histograms) — {driver:.2f} s, {driver / engine:.2f}x the engine "
+             "alone (last column: max |Δ max_error| from the engine's rows)", driver, same)]
+    progress(f"UR5 circle campaign of {CAMPAIGN_SAMPLES}")
+    data = read_toml(ROOT / "scenarios" / "ur5_circle.toml")
+    data.pop("compare", None)
+    data["simulation"]["engine"] = "dopri5"
+    data["campaign"] = {"mass": [0.0, 0.4], "coriolis": [-0.2, 0.2], "gravity": [-0.2, 0.2]}
+    with tempfile.TemporaryDirectory() as tmp:
+        start = time.perf_counter()
+        result = run_campaign(data, samples=CAMPAIGN_SAMPLES, seed=0, executor="local", out_dir=Path(tmp) / "ur5")
+        seconds = time.perf_counter() - start
+    rows.append((f"UR5 circle campaign (scenarios/ur5_circle.toml + the seed campaign's ranges), {CAMPAIGN_SAMPLES} "
+                 f"samples, Dormand-Prince, {os.cpu_count()} cores — {seconds:.1f} s, "
+                 f"{result.passed_fraction:.1%} passed", seconds, None))
+    return rows
+
+
+CASES = {"serial": serial_rows, "campaign": campaign_rows,
+         "mujoco": lambda progress: _ur5_mujoco_only(progress)}
+
+
+def _ur5_mujoco_only(progress):
+    from robustarm.scenario import parse_scenario, read_toml
+
+    data = read_toml(ROOT / "scenarios" / "ur5_circle.toml")
+    scenario = parse_scenario(data, source="ur5_circle.toml")
+    return mujoco_rows(progress, scenario.nominal, np.array(data["initial"]["q"], dtype=float))
+
+
 def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--only", help=f"comma-separated cases of {sorted(CASES)}: print them, write nothing")
+    args = parser.parse_args()
+
     def progress(text):
         print(f"bench: {text}", file=sys.stderr, flush=True)
 
+    if args.only:
+        unknown = sorted(set(args.only.split(",")) - set(CASES))
+        if unknown:
+            parser.error(f"--only: unknown cases {unknown}; expected some of {sorted(CASES)}")
+        for case in args.only.split(","):
+            for name, seconds, e in CASES[case](progress):
+                print(f"| {name} | {seconds * 1e3:.3f} | {'' if e is None else f'{e:.1e}'} |", flush=True)
+        return
     scenario = ra.load_scenario(ROOT / "scenarios" / "seed_two_link.toml")
-    rows = design_rows(scenario) + simulation_rows(scenario, progress) + serial_rows(progress)
+    rows = (design_rows(scenario) + simulation_rows(scenario, progress) + serial_rows(progress)
+            + campaign_rows(progress))
     from general_arms import general_rows  # bench/ is on sys.path when run as a script
 
     general = general_rows(progress)
