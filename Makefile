@@ -25,6 +25,7 @@ test: $(STAMP)
 	$(BIN)/python -m pytest -q
 
 bench: $(STAMP)
+	$(BIN)/python -m pip install --quiet -e '.[bench]' || echo "mujoco did not install: its peer row is skipped"
 	$(BIN)/python bench/run.py
 
 clean:
