@@ -28,6 +28,7 @@ prints only those cases (``serial``, ``campaign``, ``mujoco``) and writes nothin
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import datetime
 import json
 import os
@@ -233,15 +234,32 @@ def serial_rows(progress):
                                                      10), 2)
         rows.append((f"{name} 5 s robust loop: Pinocchio crba/computeCoriolisMatrix/gravity + NumPy RK4, dt 1e-3 "
                      "(peer)", seconds, None))
+        peer_seconds = seconds
+        # a campaign's members: the scenario's plant first, then SERIAL_BATCH - 1 others, on both cores
+        spread = np.linspace(-0.3, 0.5, SERIAL_BATCH - 1)
+        many = dataclasses.replace(batch, mass_error=np.r_[plant.mass_error, spread],
+                                   coriolis_error=np.r_[plant.coriolis_error, 0.5 * spread],
+                                   gravity_error=np.r_[plant.gravity_error, 0.5 * spread])
         for label, kwargs in (("RK4, dt 1e-3", dict(method="rk4", dt=1e-3)),
                               ("Dormand-Prince 5(4), rtol 1e-6", dict(method="dopri5", rtol=1e-6, atol=1e-8))):
             simulate_batch(batch, **kwargs)
             seconds, result = timed(lambda: simulate_batch(batch, **kwargs), 5)
             rows.append((f"{name} 5 s robust loop: robustarm batched engine, single, kind SERIAL: {label} "
-                         "(|Δq| vs the peer)", seconds, float(np.max(np.abs(result.q[0] - peer)))))
+                         f"({peer_seconds / seconds:.0f}x the peer; |Δq| vs the peer)", seconds,
+                         float(np.max(np.abs(result.q[0] - peer)))))
+            total, members = timed(lambda: simulate_batch(many, **kwargs), 2)
+            per = total / SERIAL_BATCH
+            rows.append((f"{name} 5 s robust loop: robustarm batched engine, per simulation in a batch of "
+                         f"{SERIAL_BATCH} (2 threads), kind SERIAL: {label} ({peer_seconds / per:.0f}x the peer; "
+                         f"{total:.2f} s in all; |Δq| of member 0, the scenario's plant, vs the single run)", per,
+                         float(np.max(np.abs(members.q[0] - result.q[0])))))
         if name == "UR5":
             rows += mujoco_rows(progress, scenario.nominal, q0)
     return rows
+
+
+SERIAL_BATCH = 64
+"""Members of the SERIAL batch rows: a campaign's chunk on the machine's 2 cores."""
 
 
 MUJOCO_GAINS = (200.0, 20.0)
@@ -251,8 +269,9 @@ MUJOCO_GAINS = (200.0, 20.0)
 def mujoco_rows(progress, arm, q0):
     """``mujoco.rollout`` of the UR5 (the same URDF) for 5 s at 1 ms, RK4, no contacts, under joint PD.
 
-    The compiled engine has the robust law only, so the laws differ: the row names both. Its last column is
-    the model check, the largest difference of MuJoCo's joint-space inertia matrix from Pinocchio's at q0.
+    Its last column is the model check, the largest difference of MuJoCo's joint-space inertia matrix from
+    Pinocchio's at q0; the robustarm row after it runs the same PD law (IndependentJointPid with ki = 0) on the
+    compiled engine, its last column the largest |q| difference from MuJoCo's run.
     """
     try:
         import mujoco  # noqa: F401
@@ -271,9 +290,22 @@ def mujoco_rows(progress, arm, q0):
     mujoco_peer.rollout(model, q0, q0 + 0.3, 5.0)   # the thread pool and first call outside the timing
     seconds, _ = timed(lambda: mujoco_peer.rollout(model, q0, q0 + 0.3, 5.0), 5)
     kp, kd = MUJOCO_GAINS
+    states = mujoco_peer.rollout(model, q0, q0 + 0.3, 5.0)
+    q_mujoco = states[0, 9::10, 1:1 + len(q0)]   # after steps 10, 20, ...: the engine's samples at 0.01, 0.02, ...
+    from robustarm.control import IndependentJointPid
+    from robustarm.simulate.compiled import BatchSpec
+
+    law = IndependentJointPid(kp=np.full(len(q0), kp), ki=0.0, kd=np.full(len(q0), kd))
+    batch = BatchSpec(nominal=arm, K=None, law=law, reference=ra.ConstantReference(q0 + 0.3), t_final=5.0, q0=q0,
+                      qdot0=np.zeros(len(q0)), output_dt=0.01)
+    simulate_batch(batch, method="rk4", dt=1e-3)
+    ours, result = timed(lambda: simulate_batch(batch, method="rk4", dt=1e-3), 5)
     return [(f"UR5 5 s: mujoco {mujoco.__version__} rollout.rollout, RK4 dt 1e-3, no contacts, joint PD "
-             f"tau = {kp:g} (q_d - q) - {kd:g} qdot to a set-point (peer; NOT the robust law of the robustarm "
-             "rows above; last column: max |M_mujoco - M_pinocchio| at q0)", seconds, mass_diff)]
+             f"tau = {kp:g} (q_d - q) - {kd:g} qdot to a set-point (peer; last column: max |M_mujoco - "
+             "M_pinocchio| at q0)", seconds, mass_diff),
+            (f"UR5 5 s: robustarm batched engine, single, kind SERIAL, RK4 dt 1e-3, the same joint PD "
+             f"(IndependentJointPid, ki = 0) and set-point ({seconds / ours:.1f}x mujoco; |Δq| vs mujoco)", ours,
+             float(np.max(np.abs(result.q[0, 1:] - q_mujoco))))]
 
 
 CAMPAIGN_SAMPLES = 10_000
