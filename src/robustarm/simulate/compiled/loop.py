@@ -244,7 +244,15 @@ def _adaptive_step(plant, law, reference, limit, cont, t, t_next, h, err_old, ta
     return (t_next if clipped else t + hh), h_new, err_old, 1, rhs
 
 
-@njit(cache=True)
+# No reference counting in here (numba's flag ``_nrt=False``, private but long-standing): the loop
+# allocates nothing and only borrows the caller's arrays (``_member`` owns them). With NRT on, every
+# tuple unpacking and every inlined helper's argument increfs and decrefs its arrays, and numba's
+# refcount pruning cannot remove them across the kind branches and loops of this one large function:
+# a few hundred atomic NRT_incref/NRT_decref per right-hand side, ~80% of the time under perf (~2.4 us
+# per evaluation whatever the arm). Without them: the seed arm on this loop 18x faster (dopri5), the
+# UR5 1.6x, bit for bit the same results. Scratch belongs in workspace(): an np.empty in here fails to
+# compile.
+@njit(cache=True, _nrt=False)
 def member_loop(plant, control, timing, outputs, ws):
     """Integrate one member from ``t = 0`` (state in ``ws[0][1]``) to the last output sample.
 
