@@ -229,13 +229,14 @@ def _composite_to_parent(X, i, Yc, par):
     d[0] += m
     for r in range(3):
         d[1 + r] += u[r] + m * t[r]
-    for r in range(3):
-        for c in range(3):
-            s = 0.0   # (R I R^T)_rc
-            for a in range(3):
-                ria = X[i, 3 * r + a]
-                for b in range(3):
-                    s += ria * y[4 + 3 * a + b] * X[i, 3 * c + b]
+    for c in range(3):
+        # column c of I R^T (27 products in all, then 27 for R (I R^T), instead of 162 for the double sum)
+        rc0, rc1, rc2 = X[i, 3 * c], X[i, 3 * c + 1], X[i, 3 * c + 2]
+        w0 = y[4] * rc0 + y[5] * rc1 + y[6] * rc2
+        w1 = y[7] * rc0 + y[8] * rc1 + y[9] * rc2
+        w2 = y[10] * rc0 + y[11] * rc1 + y[12] * rc2
+        for r in range(3):
+            s = X[i, 3 * r] * w0 + X[i, 3 * r + 1] * w1 + X[i, 3 * r + 2] * w2   # (R I R^T)_rc
             s += -m * t[r] * t[c] - u[r] * t[c] - t[r] * u[c]
             if r == c:
                 s += m * tt + 2.0 * ut
