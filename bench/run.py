@@ -28,7 +28,6 @@ prints only those cases (``serial``, ``campaign``, ``mujoco``) and writes nothin
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import datetime
 import json
 import os
@@ -237,9 +236,10 @@ def serial_rows(progress):
         peer_seconds = seconds
         # a campaign's members: the scenario's plant first, then SERIAL_BATCH - 1 others, on both cores
         spread = np.linspace(-0.3, 0.5, SERIAL_BATCH - 1)
-        many = dataclasses.replace(batch, mass_error=np.r_[plant.mass_error, spread],
-                                   coriolis_error=np.r_[plant.coriolis_error, 0.5 * spread],
-                                   gravity_error=np.r_[plant.gravity_error, 0.5 * spread])
+        many = BatchSpec(nominal=scenario.nominal, K=K, reference=scenario.reference, t_final=5.0, q0=q0,
+                         qdot0=np.zeros(len(q0)), mass_error=np.r_[plant.mass_error, spread],
+                         coriolis_error=np.r_[plant.coriolis_error, 0.5 * spread],
+                         gravity_error=np.r_[plant.gravity_error, 0.5 * spread], output_dt=0.01)
         for label, kwargs in (("RK4, dt 1e-3", dict(method="rk4", dt=1e-3)),
                               ("Dormand-Prince 5(4), rtol 1e-6", dict(method="dopri5", rtol=1e-6, atol=1e-8))):
             simulate_batch(batch, **kwargs)
