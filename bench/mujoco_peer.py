@@ -29,15 +29,20 @@ def mesh_free_urdf(path: str) -> str:
 
 
 def pd_model(path: str, kp: float, kd: float, *, timestep: float = 1e-3):
-    """The MuJoCo model of the URDF at ``path``, one PD actuator per hinge, RK4, no contacts."""
+    """The MuJoCo model of the URDF at ``path``, one PD actuator per hinge, RK4, no contacts, joint limits or
+    actuator-force clamps."""
     import mujoco
 
     spec = mujoco.MjSpec.from_string(mesh_free_urdf(path))
     spec.option.timestep = timestep
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_RK4
     spec.option.gravity = [0.0, 0.0, -9.81]
-    spec.option.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+    # no contacts and no joint-limit constraints: the engine's arm has neither
+    spec.option.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT) | int(mujoco.mjtDisableBit.mjDSBL_LIMIT)
     for joint in spec.joints:
+        # MuJoCo's URDF import turns each <limit effort> into a joint actuator-force clamp (150 / 28 N m on the
+        # UR5): the engine's law has no torque limit here, so neither may the peer's
+        joint.actfrclimited = mujoco.mjtLimited.mjLIMITED_FALSE
         act = spec.add_actuator()
         act.name, act.target, act.trntype = f"pd_{joint.name}", joint.name, mujoco.mjtTrn.mjTRN_JOINT
         act.gaintype, act.biastype = mujoco.mjtGain.mjGAIN_FIXED, mujoco.mjtBias.mjBIAS_AFFINE
