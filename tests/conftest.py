@@ -65,6 +65,13 @@ def seed_spec():
                               epsilon1=0.012, epsilon2=0.0015, r=0.6, Q=1.0)
 
 
+def write_scenario(tmp_path, text: str, name: str = "s.toml"):
+    """``text`` written to ``tmp_path / name``; the path."""
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
 def run_cli(capsys, *argv) -> tuple[int, str, str]:
     """``robustarm ARGV`` in-process: exit status, stdout, stderr."""
     from robustarm.cli import main

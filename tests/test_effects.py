@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import SCENARIOS
+from conftest import SCENARIOS, write_scenario
 from robustarm import ScenarioError, load_scenario, run_scenario
 from robustarm.studies.campaign import run_campaign
 
@@ -15,18 +15,13 @@ EFFECTS = ('t_final = 10.0\noutput_dt = 0.01\ntorque_limit = 1000.0          # N
            'the first instants')
 
 
-def _write(tmp_path, text, name="s.toml"):
-    path = tmp_path / name
-    path.write_text(text)
-    return path
-
 
 def test_effects_run_on_the_engine_and_change_the_result(tmp_path):
     base = run_scenario(load_scenario(SCENARIOS / "planar_three_link.toml"))
     text = PLANAR.replace("gravity = 0.2\n", "gravity = 0.2\npayload = 0.5\nviscous = 2.0\ncoulomb = [1.0, 1.0, 0.5]\n", 1)
     text = text.replace("t_final = 10.0\n", 't_final = 10.0\nengine = "rk4"\ndt = 2.5e-4\ncontrol_period = 1e-3\n'
                         "noise_q = 1e-5\nnoise_qdot = 1e-4\nnoise_seed = 5\n")
-    scenario = load_scenario(_write(tmp_path, text))
+    scenario = load_scenario(write_scenario(tmp_path, text))
     assert scenario.effects.active and scenario.effects.payload == 0.5
     first, second = run_scenario(scenario), run_scenario(scenario)
     assert first.result.ok
@@ -46,14 +41,14 @@ def test_the_reference_path_honours_every_effect_as_the_engine_does(tmp_path):
     text = SEED.replace("gravity = 0.2\n", "gravity = 0.2\nviscous = 40.0\ncoulomb = 20.0\n", 1)
     text = text.replace("t_final = 10.0\n", "t_final = 1.0\nrtol = 1e-10\natol = 1e-12\ncontrol_period = 2e-3\n"
                         "noise_q = 1e-4\nnoise_qdot = 1e-3\nnoise_seed = 3\n")
-    reference = run_scenario(load_scenario(_write(tmp_path, text)))
-    compiled = run_scenario(load_scenario(_write(tmp_path, text.replace("t_final = 1.0\n",
-                                                                        't_final = 1.0\nengine = "dopri5"\n'), "c.toml")))
+    reference = run_scenario(load_scenario(write_scenario(tmp_path, text)))
+    compiled_text = text.replace("t_final = 1.0\n", 't_final = 1.0\nengine = "dopri5"\n')
+    compiled = run_scenario(load_scenario(write_scenario(tmp_path, compiled_text, "c.toml")))
     assert reference.result.ok and compiled.result.ok
     np.testing.assert_allclose(reference.result.q, compiled.result.q, rtol=0, atol=1e-7)
     np.testing.assert_allclose(reference.result.tau, compiled.result.tau, rtol=1e-6, atol=1e-6)
-    frictionless = run_scenario(load_scenario(_write(tmp_path, text.replace("viscous = 40.0\ncoulomb = 20.0\n", ""),
-                                                     "f.toml")))
+    frictionless_text = text.replace("viscous = 40.0\ncoulomb = 20.0\n", "")
+    frictionless = run_scenario(load_scenario(write_scenario(tmp_path, frictionless_text, "f.toml")))
     assert np.max(np.abs(frictionless.result.q - reference.result.q)) > 1e-4
 
 
@@ -64,14 +59,14 @@ def test_the_reference_path_honours_every_effect_as_the_engine_does(tmp_path):
 ])
 def test_bad_effects(tmp_path, old, new, message):
     with pytest.raises(ScenarioError, match=message):
-        load_scenario(_write(tmp_path, SEED.replace(old, new, 1)))
+        load_scenario(write_scenario(tmp_path, SEED.replace(old, new, 1)))
 
 
 def test_campaign_samples_friction_and_payload(tmp_path):
     text = PLANAR.replace("t_final = 10.0\n", "t_final = 2.0\n") + (
         "\n[campaign]\nmass = [0.0, 0.3]\ncoriolis = [0.0, 0.0]\ngravity = [0.0, 0.2]\npayload = [0.0, 1.0]\n"
         "viscous = [0.0, 3.0]\ncoulomb = [0.0, 1.0]\npass_max_error_after_settle = 0.5\n")
-    result = run_campaign(_write(tmp_path, text), samples=6, seed=4, executor="serial", out_dir=tmp_path / "c")
+    result = run_campaign(write_scenario(tmp_path, text), samples=6, seed=4, executor="serial", out_dir=tmp_path / "c")
     table = result.table
     assert np.all((np.asarray(table["payload"]) >= 0) & (np.asarray(table["payload"]) <= 1.0))
     assert len(set(np.asarray(table["viscous"]).round(12))) == 6  # sampled, not fixed

@@ -7,7 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from conftest import SCENARIOS, run_cli
+from conftest import SCENARIOS, run_cli, write_scenario
 from robustarm import ScenarioError, load_scenario
 from robustarm.errors import InputError
 from robustarm.models import Payload, PinocchioArm, PlanarArm, ScaledArm
@@ -174,11 +174,6 @@ BODY_KEYS = ("payload = 2.0\npayload_com = [0.03, -0.02, 0.08]\n"
              "payload_inertia = [[0.012, 0.001, -0.002], [0.001, 0.020, 0.003], [-0.002, 0.003, 0.015]]\n")
 
 
-def _write(tmp_path, text, name="s.toml"):
-    path = tmp_path / name
-    path.write_text(text)
-    return path
-
 
 def _ur5_with_body():
     from robustarm.scenario import parse_scenario, read_toml
@@ -190,12 +185,12 @@ def _ur5_with_body():
 
 
 def test_a_scenario_states_the_payload_body(tmp_path):
-    scenario = load_scenario(_write(tmp_path, UR5.replace("gravity = 0.2\n", "gravity = 0.2\n" + BODY_KEYS, 1)))
+    scenario = load_scenario(write_scenario(tmp_path, UR5.replace("gravity = 0.2\n", "gravity = 0.2\n" + BODY_KEYS, 1)))
     assert scenario.plant.payload == BODY
     effects = scenario.effects
     assert (effects.payload, effects.payload_com, effects.payload_inertia) == (2.0, BODY.com, INERTIA)
     assert batch_from_scenario(scenario, K=np.zeros((6, 12))).payload_shape == BODY
-    diagonal = load_scenario(_write(tmp_path, UR5.replace(
+    diagonal = load_scenario(write_scenario(tmp_path, UR5.replace(
         "gravity = 0.2\n", "gravity = 0.2\npayload = 1.0\npayload_inertia = [0.01, 0.02, 0.02]\n", 1), "d.toml"))
     assert diagonal.plant.payload == Payload(1.0, inertia=[0.01, 0.02, 0.02])
 
@@ -212,7 +207,7 @@ def test_a_scenario_states_the_payload_body(tmp_path):
 ])
 def test_a_bad_payload_key_names_the_key_expected_and_received(tmp_path, keys, message):
     with pytest.raises(ScenarioError, match=message):
-        load_scenario(_write(tmp_path, UR5.replace("gravity = 0.2\n", "gravity = 0.2\n" + keys, 1)))
+        load_scenario(write_scenario(tmp_path, UR5.replace("gravity = 0.2\n", "gravity = 0.2\n" + keys, 1)))
 
 
 @pytest.mark.parametrize(("keys", "key"), [
@@ -220,7 +215,7 @@ def test_a_bad_payload_key_names_the_key_expected_and_received(tmp_path, keys, m
     ("payload = 0.5\npayload_inertia = [0.001, 0.001, 0.001]\n", "payload_inertia"),
 ])
 def test_a_planar_scenario_refuses_a_payload_shape_with_exit_2(capsys, tmp_path, keys, key):
-    path = _write(tmp_path, PLANAR.replace("gravity = 0.2\n", "gravity = 0.2\n" + keys, 1))
+    path = write_scenario(tmp_path, PLANAR.replace("gravity = 0.2\n", "gravity = 0.2\n" + keys, 1))
     code, out, err = run_cli(capsys, "design", path)
     assert code == 2 and err.count("\n") == 1 and "Traceback" not in err
     assert f"[plant.perturbation] {key}: the planar arm is a point-mass model" in err
@@ -234,4 +229,4 @@ def test_a_campaign_samples_the_payload_mass_not_its_body(tmp_path):
         "payload_com = [0.0, 0.0, 0.1]\n"
     with pytest.raises(ScenarioError, match=r"\[campaign\] payload_com: the payload's body is the scenario's "
                                             r"\[plant.perturbation\] payload_com"):
-        parse_campaign(read_toml(_write(tmp_path, text)))
+        parse_campaign(read_toml(write_scenario(tmp_path, text)))

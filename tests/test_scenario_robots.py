@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import EXACT, SCENARIOS, run_cli
+from conftest import EXACT, SCENARIOS, run_cli, write_scenario
 from robustarm import PlanarArm, ScaledArm, load_scenario
 from robustarm.kinematics import DhChain, DhLink
 from robustarm.scenario import ScenarioError
@@ -24,11 +24,6 @@ alpha1 = 0.1
 alpha2 = 2000.0
 """
 
-
-def _write(tmp_path, text: str, name: str = "s.toml"):
-    path = tmp_path / name
-    path.write_text(text)
-    return path
 
 
 def _two_link_dh(extra_link: str = "", *, joint_keys: str = "") -> str:
@@ -65,7 +60,7 @@ def test_puma_dh_scenario_builds_the_table_it_lists():
 
 def test_dh_scenario_of_the_planar_arm_has_the_planar_arms_dynamics(tmp_path):
     # Point masses at the DH frame origins (the link tips), gravity along -y: the foundation's planar arm.
-    s = load_scenario(_write(tmp_path, _two_link_dh()))
+    s = load_scenario(write_scenario(tmp_path, _two_link_dh()))
     planar = PlanarArm(masses=(2.0, 10.0), lengths=(1.0, 1.0))
     q = np.array([0.3, -0.8])
     np.testing.assert_allclose(s.nominal.mass_matrix(q), planar.mass_matrix(q), rtol=1e-12, atol=1e-12)
@@ -73,7 +68,7 @@ def test_dh_scenario_of_the_planar_arm_has_the_planar_arms_dynamics(tmp_path):
 
 
 def test_dh_scenario_runs_the_robust_design(capsys, tmp_path):
-    path = _write(tmp_path, _two_link_dh())
+    path = write_scenario(tmp_path, _two_link_dh())
     code, out, err = run_cli(capsys, "simulate", path, "--out", tmp_path / "sim")
     assert code == 0, err
     assert (tmp_path / "sim" / "arm.png").stat().st_size > 1000  # a drawing of the arm, issue 6 item 5
@@ -110,7 +105,7 @@ def test_malformed_dh_tables_name_the_key(tmp_path, edit, message):
     elif edit == "massless":
         text = text.replace("mass = 2.0", "mass = 0.0").replace("mass = 10.0", "mass = 0.0")
     with pytest.raises(ScenarioError) as info:
-        load_scenario(_write(tmp_path, text))
+        load_scenario(write_scenario(tmp_path, text))
     assert message in str(info.value) and str(tmp_path) in str(info.value)
 
 
@@ -131,9 +126,9 @@ t_final = 0.5
 def test_urdf_robot_by_name_and_by_path_are_the_same_arm(tmp_path):
     from robustarm.models.robots import robot_urdf_path
 
-    by_name = load_scenario(_write(tmp_path, _urdf_scenario('robot = "ur5"'), "a.toml")).nominal
+    by_name = load_scenario(write_scenario(tmp_path, _urdf_scenario('robot = "ur5"'), "a.toml")).nominal
     urdf = robot_urdf_path("ur5")
-    by_path = load_scenario(_write(tmp_path, _urdf_scenario(f'path = "{urdf}"'), "b.toml")).nominal
+    by_path = load_scenario(write_scenario(tmp_path, _urdf_scenario(f'path = "{urdf}"'), "b.toml")).nominal
     q = np.array([0.1, -1.0, 1.2, -1.5, -1.4, 0.3])
     assert by_name.n_joints == by_path.n_joints == 6
     np.testing.assert_array_equal(by_name.mass_matrix(q), by_path.mass_matrix(q))
@@ -145,7 +140,7 @@ def test_urdf_path_is_relative_to_the_scenario_file(tmp_path):
 
     (tmp_path / "robots").mkdir()
     (tmp_path / "robots" / "arm.urdf").write_text(open(robot_urdf_path("ur5")).read())
-    s = load_scenario(_write(tmp_path, _urdf_scenario('path = "robots/arm.urdf"')))
+    s = load_scenario(write_scenario(tmp_path, _urdf_scenario('path = "robots/arm.urdf"')))
     assert s.n_joints == 6
 
 
@@ -158,23 +153,23 @@ def test_urdf_path_is_relative_to_the_scenario_file(tmp_path):
 ])
 def test_bad_urdf_plants_name_the_key(tmp_path, plant, message):
     with pytest.raises(ScenarioError) as info:
-        load_scenario(_write(tmp_path, _urdf_scenario(plant)))
+        load_scenario(write_scenario(tmp_path, _urdf_scenario(plant)))
     assert message in str(info.value)
 
 
 def test_urdf_path_that_is_a_directory_names_the_key(capsys, tmp_path):
     (tmp_path / "robot.urdf").mkdir()
-    code, out, err = run_cli(capsys, "design", _write(tmp_path, _urdf_scenario('path = "robot.urdf"')))
+    code, out, err = run_cli(capsys, "design", write_scenario(tmp_path, _urdf_scenario('path = "robot.urdf"')))
     assert code == 2 and "[plant] path: expected a URDF file, got the directory" in err and err.count("\n") == 1
 
 
 def test_empty_locked_joints_unlocks_the_pandas_fingers(tmp_path):
     text = _urdf_scenario('robot = "panda"\nlocked_joints = []').replace(
         "value = [0.0, -1.2, 1.5, -1.9, -1.57, 0.0]", "value = [0.0, -0.5, 0.0, -2.0, 0.0, 1.5, 0.8, 0.02, 0.02]")
-    assert load_scenario(_write(tmp_path, text)).n_joints == 9
+    assert load_scenario(write_scenario(tmp_path, text)).n_joints == 9
     default = _urdf_scenario('robot = "panda"').replace(
         "value = [0.0, -1.2, 1.5, -1.9, -1.57, 0.0]", "value = [0.0, -0.5, 0.0, -2.0, 0.0, 1.5, 0.8]")
-    assert load_scenario(_write(tmp_path, default, "d.toml")).n_joints == 7
+    assert load_scenario(write_scenario(tmp_path, default, "d.toml")).n_joints == 7
 
 
 def test_results_record_what_the_arm_was_built_from(capsys, tmp_path):
@@ -184,7 +179,7 @@ def test_results_record_what_the_arm_was_built_from(capsys, tmp_path):
     from robustarm.models.robots import robot_urdf_path
 
     urdf = robot_urdf_path("ur5")
-    code, out, err = run_cli(capsys, "design", _write(tmp_path, _urdf_scenario(f'path = "{urdf}"')), "--json")
+    code, out, err = run_cli(capsys, "design", write_scenario(tmp_path, _urdf_scenario(f'path = "{urdf}"')), "--json")
     assert code == 0, err
     provenance = json.loads(out)["provenance"]
     assert provenance["settings"]["model"]["sha256"] == hashlib.sha256(open(urdf, "rb").read()).hexdigest()
@@ -206,18 +201,18 @@ def test_urdf_parser_messages_stay_off_the_terminal(capfd, tmp_path):
 
 def test_malformed_urdf_file_is_one_clear_cli_line(capsys, tmp_path):
     (tmp_path / "bad.urdf").write_text("<robot name='x'><link name='a'></robot")
-    path = _write(tmp_path, _urdf_scenario('path = "bad.urdf"'))
+    path = write_scenario(tmp_path, _urdf_scenario('path = "bad.urdf"'))
     code, out, err = run_cli(capsys, "design", path)
     assert code == 2 and err.count("\n") == 1 and "bad.urdf" in err and "Traceback" not in err
 
 
 def test_batched_engine_takes_a_pinocchio_arm_on_a_joint_reference(tmp_path):
     text = _urdf_scenario('robot = "ur5"').replace("t_final = 0.5", 't_final = 0.5\nengine = "rk4"')
-    assert load_scenario(_write(tmp_path, text)).engine == "rk4"
+    assert load_scenario(write_scenario(tmp_path, text)).engine == "rk4"
 
 
 def test_dh_chain_link_and_pinocchio_frames_agree_for_the_scenario_form(tmp_path):
-    s = load_scenario(_write(tmp_path, _two_link_dh()))
+    s = load_scenario(write_scenario(tmp_path, _two_link_dh()))
     chain = DhChain((DhLink(a=1.0, mass=2.0), DhLink(a=1.0, mass=10.0)))
     q = np.array([0.7, 1.1])
     np.testing.assert_allclose(s.nominal.link_frames(q), chain.link_frames(q), **EXACT)
@@ -226,14 +221,14 @@ def test_dh_chain_link_and_pinocchio_frames_agree_for_the_scenario_form(tmp_path
 def test_a_massless_tip_link_is_refused_at_load(tmp_path):
     text = _two_link_dh().replace("mass = 10.0", "mass = 0.0")
     with pytest.raises(ScenarioError, match=r"\[plant\] links: the mass matrix is singular .* \(joint 2 moves no mass"):
-        load_scenario(_write(tmp_path, text))
+        load_scenario(write_scenario(tmp_path, text))
 
 
 def test_campaign_on_a_dh_arm_takes_the_batched_engine(capsys, tmp_path):
     import json
 
-    path = _write(tmp_path, _two_link_dh() + "\n[campaign]\nmass = [0.0, 0.4]\ncoriolis = [-0.2, 0.2]\n"
-                                            "gravity = [-0.2, 0.2]\nviscous = [0.0, 1.0]\n")
+    path = write_scenario(tmp_path, _two_link_dh() + "\n[campaign]\nmass = [0.0, 0.4]\ncoriolis = [-0.2, 0.2]\n"
+                          "gravity = [-0.2, 0.2]\nviscous = [0.0, 1.0]\n")
     code, out, err = run_cli(capsys, "campaign", path, "--samples", "2", "--out", tmp_path / "c")
     assert code == 0, err
     assert json.loads((tmp_path / "c" / "campaign.json").read_text())["simulator"] == "batched"
@@ -244,16 +239,16 @@ def test_campaign_on_a_dh_arm_takes_the_batched_engine(capsys, tmp_path):
 
 
 def test_armature_keys_reach_the_mass_matrix(tmp_path):
-    s = load_scenario(_write(tmp_path, _two_link_dh(joint_keys="armature = 0.25")))
+    s = load_scenario(write_scenario(tmp_path, _two_link_dh(joint_keys="armature = 0.25")))
     q = np.array([0.3, -0.8])
     planar = PlanarArm(masses=(2.0, 10.0), lengths=(1.0, 1.0))
     np.testing.assert_allclose(s.nominal.mass_matrix(q), planar.mass_matrix(q) + 0.25 * np.eye(2), atol=1e-12)
-    ur5 = load_scenario(_write(tmp_path, _urdf_scenario('robot = "ur5"\narmature = 0.5'), "u.toml")).nominal
-    plain = load_scenario(_write(tmp_path, _urdf_scenario('robot = "ur5"'), "p.toml")).nominal
+    ur5 = load_scenario(write_scenario(tmp_path, _urdf_scenario('robot = "ur5"\narmature = 0.5'), "u.toml")).nominal
+    plain = load_scenario(write_scenario(tmp_path, _urdf_scenario('robot = "ur5"'), "p.toml")).nominal
     q6 = np.array([0.1, -1.0, 1.2, -1.5, -1.4, 0.3])
     np.testing.assert_allclose(ur5.mass_matrix(q6), plain.mass_matrix(q6) + 0.5 * np.eye(6), atol=1e-12)
     with pytest.raises(ScenarioError, match=r"\[plant\] armature: expected 6 entries \(one per joint\), got 2"):
-        load_scenario(_write(tmp_path, _urdf_scenario('robot = "ur5"\narmature = [0.1, 0.2]'), "b.toml"))
+        load_scenario(write_scenario(tmp_path, _urdf_scenario('robot = "ur5"\narmature = [0.1, 0.2]'), "b.toml"))
 
 
 def test_campaign_engine_choice_fails_before_writing_anything(capsys, tmp_path):
@@ -262,8 +257,8 @@ def test_campaign_engine_choice_fails_before_writing_anything(capsys, tmp_path):
     ranges = "\n[campaign]\nmass = [0.0, 0.4]\ncoriolis = [-0.2, 0.2]\ngravity = [-0.2, 0.2]\n"
     # A [true_plant] that is not the nominal arm scaled: the batched engine cannot, auto takes the SciPy path.
     seed = (SCENARIOS / "seed_two_link.toml").read_text().replace("t_final = 10.0", "t_final = 0.5")
-    mixed = _write(tmp_path, seed + '\n[true_plant]\nmodel = "planar"\nmasses = [3.0, 9.0]\nlengths = [1.0, 1.0]\n'
-                   + ranges, "mixed.toml")
+    mixed = write_scenario(tmp_path, seed + '\n[true_plant]\nmodel = "planar"\nmasses = [3.0, 9.0]\n'
+                           'lengths = [1.0, 1.0]\n' + ranges, "mixed.toml")
     code, out, err = run_cli(capsys, "campaign", mixed, "--samples", "2", "--out", tmp_path / "m")
     assert code == 0, err
     assert json.loads((tmp_path / "m" / "campaign.json").read_text())["simulator"] == "reference"
@@ -273,7 +268,7 @@ def test_campaign_engine_choice_fails_before_writing_anything(capsys, tmp_path):
     assert code == 2 and "--engine batched: the batched engine simulates the nominal arm scaled" in err
     assert err.count("\n") == 1 and not (tmp_path / "f").exists()
     # Friction ranges on a DH arm: both simulators honour every effect, so the campaign runs.
-    dh = _write(tmp_path, _two_link_dh() + ranges + "viscous = [0.0, 1.0]\n", "dh.toml")
+    dh = write_scenario(tmp_path, _two_link_dh() + ranges + "viscous = [0.0, 1.0]\n", "dh.toml")
     code, out, err = run_cli(capsys, "campaign", dh, "--samples", "2", "--out", tmp_path / "g")
     assert code == 0, err
 
@@ -288,7 +283,7 @@ def test_urdf_corner_cases(tmp_path):
         "<robot name='m'><link name='a'/><link name='b'/><joint name='j' type='revolute'><parent link='a'/>"
         "<child link='b'/><axis xyz='0 0 1'/><limit lower='-1' upper='1' effort='1' velocity='1'/></joint></robot>")
     with pytest.raises(ScenarioError, match=r"\[plant\] path: the mass matrix is singular .*joint 1 moves no mass"):
-        load_scenario(_write(tmp_path, _urdf_scenario('path = "massless.urdf"').replace(
+        load_scenario(write_scenario(tmp_path, _urdf_scenario('path = "massless.urdf"').replace(
             "value = [0.0, -1.2, 1.5, -1.9, -1.57, 0.0]", "value = [0.0]")))
     # A CRLF copy: the recorded digest is the file's bytes', not the decoded text's.
     crlf = tmp_path / "crlf.urdf"
@@ -309,7 +304,7 @@ def test_campaign_resume_refuses_an_edited_urdf(capsys, tmp_path):
     urdf.write_bytes(open(robot_urdf_path("ur5"), "rb").read())
     text = _urdf_scenario('path = "arm.urdf"').replace("t_final = 0.5", "t_final = 0.1") + (
         "\n[campaign]\nmass = [0.0, 0.4]\ncoriolis = [-0.2, 0.2]\ngravity = [-0.2, 0.2]\nchunk_size = 1\n")
-    path = _write(tmp_path, text)
+    path = write_scenario(tmp_path, text)
     code, out, err = run_cli(capsys, "campaign", path, "--samples", "1", "--out", tmp_path / "c")
     assert code == 0, err
     summary = json.loads((tmp_path / "c" / "summary.json").read_text())
