@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit, prange
 
+from ...control.computed_torque import ComputedTorqueLaw
 from ...errors import InputError, Status
 from ...models.payload import Payload
 from ...models.pinocchio_arm import PinocchioArm
@@ -32,7 +33,7 @@ from ...models.seed import SeedTwoLinkArm
 from ...references.joint import ConstantReference, CosineReference, QuinticReference
 from ...references.task_space import TaskSpaceReference
 from . import loop, models, references, serial
-from .lowering import ARMS, LAWS, law_group, model_group
+from .lowering import ARMS, check_law, law_group, model_group, writable
 from .laws import COMPUTED_TORQUE
 from .seed import seed_member_loop
 from .tableau import TABLEAUS
@@ -258,11 +259,7 @@ class BatchSpec:
             return
         if self.K is not None:
             raise InputError("K: expected None when a law is given (the law carries its gains), got an array")
-        if not isinstance(self.law, LAWS):
-            raise InputError(f"law: expected one of {', '.join(t.__name__ for t in LAWS)}, "
-                             f"got {type(self.law).__name__}")
-        if self.law.n_joints != n:
-            raise InputError(f"law: expected {n} joints (the nominal model's), got {self.law.n_joints}")
+        check_law(self.law, n)
 
     @property
     def n_joints(self) -> int:
@@ -271,8 +268,6 @@ class BatchSpec:
     @property
     def control_law(self):
         """The law the batch runs: ``law``, or computed torque on ``nominal`` with ``K``."""
-        from ...control.computed_torque import ComputedTorqueLaw
-
         return ComputedTorqueLaw(self.nominal, self.K) if self.law is None else self.law
 
     @property
@@ -344,11 +339,6 @@ def status_names(result: BatchResult) -> list[Status]:
 
 # --- building the kernel's argument groups -------------------------------------------
 
-def _writable(a, dtype=np.float64) -> np.ndarray:
-    """A C-contiguous writable copy: one compiled signature for every call."""
-    return np.array(a, dtype=dtype, order="C", copy=True)
-
-
 def _plants(batch: BatchSpec):
     """``(kind, params (batch, P), gravity, scale (batch, 3), viscous, coulomb)``: member b's plant is row b."""
     nominal = batch.nominal
@@ -359,7 +349,7 @@ def _plants(batch: BatchSpec):
     elif kind == models.SERIAL and np.any(batch.payload != 0):   # the body moved to the carrying joint's frame
         plant_params = serial.add_payload(plant_params, nominal, batch.payload_shape or Payload(), batch.payload)
     scale = np.stack([1.0 + batch.mass_error, 1.0 + batch.coriolis_error, 1.0 + batch.gravity_error], axis=1)
-    w = _writable
+    w = writable
     plants = (kind, w(plant_params), gravity, w(scale), w(batch.viscous), w(batch.coulomb))
     return plants, (kind, w(params), gravity)
 
@@ -378,7 +368,7 @@ def _reference(ref, n):
         table = np.hstack([ref.joint_path, ref.joint_rates, ref.joint_accelerations])
     else:
         group = (references.QUINTIC, ref.start, ref.goal, z, np.array([ref.duration, ref.t_start], dtype=float))
-    return (group[0],) + tuple(_writable(a) for a in group[1:] + (times, table))
+    return (group[0],) + tuple(writable(a) for a in group[1:] + (times, table))
 
 
 def _noise(batch: BatchSpec, n_ctrl: int):
@@ -494,17 +484,17 @@ def simulate_batch(batch: BatchSpec, *, method: str = "rk4", dt: float = 1e-3, r
     n_out, n, nb = len(t_out), batch.n_joints, batch.size
     plants, _ = _plants(batch)
     law, z0 = law_group(batch.control_law, n)
-    limit = np.full(n, np.inf) if batch.torque_limit is None else _writable(batch.torque_limit)
+    limit = np.full(n, np.inf) if batch.torque_limit is None else writable(batch.torque_limit)
     cp = batch.control_period
     n_ctrl = int(np.floor(t_out[-1] / cp + 1e-9)) + 1 if cp > 0 else 0
     nq, nqd, has_noise = _noise(batch, n_ctrl)
-    control = (law, _reference(batch.reference, n), limit, _writable(nq), _writable(nqd), has_noise)
+    control = (law, _reference(batch.reference, n), limit, writable(nq), writable(nqd), has_noise)
     tableau = tuple(TABLEAUS[method])   # a plain tuple: the parallel driver rebuilds it as one
     timing = (tableau, not fixed, float(dt), float(rtol), float(atol), step_control == "pi", int(n_out),
               float(batch.output_dt), float(cp), float(batch.divergence_bound), int(max_steps))
     outputs = tuple(np.zeros((nb, n_out, n)) for _ in range(5))
     stats = np.zeros((nb, 5), dtype=np.int64)
-    x0 = _writable(np.hstack([batch.q0, batch.qdot0, np.broadcast_to(z0, (nb, z0.size))]))
+    x0 = writable(np.hstack([batch.q0, batch.qdot0, np.broadcast_to(z0, (nb, z0.size))]))
     # the seed closed form is exact to 1e-12 of the generic loop and >10x faster (see .seed); fixed-step
     # dopri5 (an order check) takes the generic loop
     specialised = not (method == "dopri5" and step_control == "fixed") and _specialise

@@ -36,7 +36,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .models import SEED, arm_terms
+from .models import SEED, arm_terms, velocity_terms
 from .references import evaluate
 from .serial import polarisation_scale, slotine_li_terms, write_parameters
 
@@ -48,15 +48,15 @@ COMPUTED_TORQUE, PD_GRAVITY, INDEPENDENT_PID, SLIDING_MODE, ADAPTIVE = 0, 1, 2, 
 def law_workspace(law, n):
     """Scratch of :func:`command`.
 
-    ``(q_ref, qdot_ref, qddot_ref, v, qd_r, qdd_r, s, x, hx, zdot, phi, grad, p, X, mot, frc, tmp)``:
+    ``(q_ref, qdot_ref, qddot_ref, v, qd_r, qdd_r, s, x, hx, phi, grad, p, X, mot, frc, tmp)``:
     the last seven are the adaptive kind's (sized to its regressor; empty for the others).
     """
     structure, B = law[6], law[7]
     nphi = B.shape[0]
     m = n if nphi else 0
     return (np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n),
-            np.empty(n), np.zeros(law[8]), np.empty(nphi), np.empty(nphi), np.empty(structure.shape[0]),
-            np.empty((m, 12)), np.empty((m, 36)), np.empty((m, 6)), np.empty(6))
+            np.empty(n), np.empty(nphi), np.empty(nphi), np.empty(structure.shape[0]), np.empty((m, 12)),
+            np.empty((m, 36)), np.empty((m, 6)), np.empty(6))
 
 
 @njit(cache=True, inline="always")
@@ -84,11 +84,11 @@ def coriolis_inverse_dynamics(model, q, qd, v, a, out, x, hx, model_ws):
         if polar:
             for i in range(n):
                 x[i] = c * qd[i] + v[i] / c
-            arm_terms(model, q, x, model_ws)
+            velocity_terms(model, q, x, model_ws)
             for i in range(n):
                 hx[i] = model_ws[1][i]
                 x[i] = c * qd[i] - v[i] / c
-            arm_terms(model, q, x, model_ws)
+            velocity_terms(model, q, x, model_ws)
             for i in range(n):
                 out[i] = 0.25 * (hx[i] - model_ws[1][i])
     arm_terms(model, q, qd, model_ws)
@@ -177,8 +177,8 @@ def command(law, reference, t, q, qd, z, cmd, zdot, law_ws, model_ws):
 def _adaptive(law, q, qd, z, vref, aref, s, cmd, zdot, law_ws):
     """``cmd = Y(q, qd, qd_r, qdd_r) theta``, ``zdot = Gamma B^T (Y_phi^T s)`` with ``phi = B theta``."""
     gamma, structure, B = law[5], law[6], law[7]
-    phi, grad, p, X, mot, frc, tmp = law_ws[10], law_ws[11], law_ws[12], law_ws[13], law_ws[14], law_ws[15], \
-        law_ws[16]
+    phi, grad, p, X, mot, frc, tmp = law_ws[9], law_ws[10], law_ws[11], law_ws[12], law_ws[13], law_ws[14], \
+        law_ws[15]
     nphi, npar = B.shape[0], B.shape[1]
     for r in range(nphi):
         acc = 0.0

@@ -28,7 +28,7 @@ ARMS = (PlanarArm, SeedTwoLinkArm, PinocchioArm)
 """The nominal models it lowers."""
 
 
-def _writable(a) -> np.ndarray:
+def writable(a) -> np.ndarray:
     """A C-contiguous writable float64 copy: one compiled signature for every call."""
     return np.array(a, dtype=np.float64, order="C", copy=True)
 
@@ -37,10 +37,10 @@ def model_group(arm, name: str = "nominal"):
     """``(kind, params, gravity)`` of a PlanarArm, SeedTwoLinkArm or PinocchioArm (:mod:`.models`)."""
     if isinstance(arm, PinocchioArm):
         params, gravity = serial.lower_pinocchio(arm)
-        return models.SERIAL, _writable(params), gravity
+        return models.SERIAL, writable(params), gravity
     if isinstance(arm, PlanarArm):
         params = np.concatenate([np.asarray(arm.masses, float), np.asarray(arm.lengths, float)])
-        return models.PLANAR, _writable(params), float(arm.gravity_acceleration)
+        return models.PLANAR, writable(params), float(arm.gravity_acceleration)
     if isinstance(arm, SeedTwoLinkArm):
         return models.SEED, np.zeros(0), float(arm.gravity_acceleration)
     raise InputError(f"{name}: expected a PlanarArm, SeedTwoLinkArm or PinocchioArm, got {type(arm).__name__}")
@@ -61,13 +61,18 @@ def _regressor(model):
                      f"PlanarRegressor models, got {type(model).__name__}; use engine = 'reference'")
 
 
-def law_group(law, n: int):
-    """``(group, z0)``: the :mod:`.laws` group of ``law`` for ``n`` joints and its initial state."""
+def check_law(law, n: int) -> None:
+    """Refuse, naming ``law``, a law the compiled engine does not run or one for another number of joints."""
     if not isinstance(law, LAWS):
-        raise InputError(f"law: the compiled engine runs {', '.join(t.__name__ for t in LAWS)}; got "
-                         f"{type(law).__name__} (use engine = 'reference')")
+        raise InputError(f"law: expected one of {', '.join(t.__name__ for t in LAWS)} (the laws the compiled "
+                         f"engine runs; use engine = 'reference' for others), got {type(law).__name__}")
     if law.n_joints != n:
         raise InputError(f"law: expected {n} joints (the nominal model's), got {law.n_joints}")
+
+
+def law_group(law, n: int):
+    """``(group, z0)``: the :mod:`.laws` group of ``law`` (passed by :func:`check_law`) for ``n`` joints and its
+    initial state."""
     empty2, empty3 = np.zeros((0, 0)), np.zeros((0, n, n))
     K, mats, vecs, gamma = np.zeros((n, 2 * n)), empty3, np.zeros((0, n)), empty2
     structure, B = np.zeros(0), empty2
@@ -87,7 +92,7 @@ def law_group(law, n: int):
         structure, B = _regressor(law.regressor_model)
         if B.shape[1] != z0.size:
             raise InputError(f"law.theta0: expected {B.shape[1]} parameters (the regressor's), got {z0.size}")
-    w = _writable
+    w = writable
     group = (int(kind), w(K), (nominal[0], w(nominal[1]), float(nominal[2])), w(mats), w(vecs), w(gamma),
              w(structure), w(B), int(np.size(z0)))
     return group, w(np.asarray(z0, dtype=float).reshape(-1))

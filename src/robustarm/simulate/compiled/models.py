@@ -22,7 +22,7 @@ import numpy as np
 from numba import njit
 
 from ...models.manipulator import COULOMB_SMOOTHING
-from .serial import serial_terms
+from .serial import serial_terms, serial_velocity_terms
 
 PLANAR, SEED, SERIAL = 0, 1, 2
 """Model kinds."""
@@ -124,6 +124,18 @@ def arm_terms(model, q, qd, ws):
         serial_terms(p, q, qd, ws[0], ws[1], ws[2], ws[11], ws[12], ws[13], ws[14])
     else:
         _planar_terms(p, g, q, qd, ws[0], ws[1], ws[2], ws[3], ws[4], ws[5], ws[6], ws[9], ws[10])
+
+
+@njit(cache=True, inline="always")
+def velocity_terms(model, q, qd, ws):
+    """Fill ``ws``'s ``h = C(q, qd) qd`` (and, for some kinds, ``M`` and ``N``); a SERIAL model skips CRBA.
+
+    Afterwards ``ws``'s ``M`` need not be the model's at ``q``: call :func:`arm_terms` for all three.
+    """
+    if model[0] == SERIAL:
+        serial_velocity_terms(model[1], q, qd, ws[1], ws[2], ws[11], ws[12], ws[13])
+    else:
+        arm_terms(model, q, qd, ws)
 
 
 @njit(cache=True, inline="always")

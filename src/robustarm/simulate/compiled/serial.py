@@ -306,9 +306,15 @@ def _dot_axis(p, o, F):
 @njit(cache=True, inline="always")
 def serial_terms(p, q, qd, M, h, N, X, mot, frc, Yc):
     """``M(q)``, ``h = C(q, qd) qd`` and ``N(q)`` of SERIAL model ``p``; ``X``, ``mot``, ``frc``, ``Yc``: scratch."""
+    serial_velocity_terms(p, q, qd, h, N, X, mot, frc)
+    _crba(p, X, Yc, M)
+
+
+@njit(cache=True, inline="always")
+def serial_velocity_terms(p, q, qd, h, N, X, mot, frc):
+    """``h = C(q, qd) qd`` and ``N(q)`` only (no ``M``): the recursive passes of :func:`serial_terms`."""
     _forward(p, q, qd, X, mot, frc)
     _backward(p, X, frc, h, N)
-    _crba(p, X, Yc, M)
 
 
 # --- lowering a PinocchioArm --------------------------------------------------------
@@ -560,7 +566,8 @@ def slotine_li_terms(p, q, qd, v, a, s, want_grad, tau, grad, X, mot, frc, tmp):
 
 @njit(cache=True, inline="always")
 def write_parameters(structure, phi, p):
-    """``p`` = ``structure`` with each joint's mass, first moment, inertia and armature from ``phi`` (:data:`PHI` each)."""
+    """``p`` = ``structure`` with each joint's mass, first moment, inertia and armature from ``phi``
+    (:data:`PHI` each)."""
     for k in range(structure.shape[0]):
         p[k] = structure[k]
     n = phi.shape[0] // PHI
@@ -594,13 +601,8 @@ def lower_planar(masses, lengths, gravity):
         block[_P] = 0.0 if i == 0 else lengths[i - 1]
         block[_AXIS:_AXIS + 3] = (0.0, 0.0, 1.0)
     params[n * BLOCK:] = (0.0, -float(gravity), 0.0)
-    return add_point_mass_each(params, [(i, (lengths[i], 0.0, 0.0), masses[i]) for i in range(n)])
-
-
-def add_point_mass_each(params, points):
-    """``params`` with point masses ``(joint, point, mass)`` added (see :func:`add_point_mass`)."""
-    for joint, point, mass in points:
-        params = add_point_mass(params, joint, point, mass)
+    for i in range(n):
+        params = add_point_mass(params, i, (lengths[i], 0.0, 0.0), masses[i])
     return params
 
 
