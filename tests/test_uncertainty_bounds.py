@@ -25,7 +25,9 @@ from robustarm import (
     load_scenario,
     uncertainty_bounds,
 )
-from robustarm.analysis.uncertainty_bounds import ROUNDING, UNCERTIFIABLE, _Ball, _planar_terms, _Problem, _reference_terms, _seed_terms
+from robustarm.analysis.intervals import Ball
+from robustarm.analysis.arm_enclosures import planar_terms, seed_terms
+from robustarm.analysis.uncertainty_bounds import ROUNDING, UNCERTIFIABLE, _Problem, _reference_terms
 from robustarm.analysis.verification import _perturbation_terms
 from robustarm.errors import InputError, ScenarioError
 from robustarm.scenario.arm import BOUNDS_MARGIN
@@ -84,12 +86,7 @@ def test_a_dh_arm_with_a_mass_range_has_closed_forms():
     assert bounds.delta_w.lower <= bounds.delta_w.upper
 
 
-def test_a_dh_arm_refuses_ranges_it_cannot_bound_naming_the_key():
-    nominal = load_scenario(SCENARIOS / "puma560_dh.toml").nominal
-    with pytest.raises(InputError, match="^coriolis: .*planar or seed_two_link"):
-        UncertainArm(nominal, coriolis=(-0.1, 0.1))
-    with pytest.raises(InputError, match="^payload: "):
-        UncertainArm(nominal, payload=(0.0, 1.0))
+def test_per_link_masses_need_a_planar_arm():
     with pytest.raises(InputError, match="^masses: .*planar"):
         UncertainArm(SeedTwoLinkArm(), masses=((1.0, 2.0), (9.0, 11.0)))
 
@@ -100,9 +97,9 @@ def test_a_dh_arm_refuses_ranges_it_cannot_bound_naming_the_key():
 def test_ball_terms_at_a_point_are_the_arms_terms(rng):
     arm = PlanarArm((1.0, 2.0, 0.5), (1.0, 0.7, 0.4))
     q, qdot = rng.normal(size=(2, 6, 3))
-    M, C, N = _planar_terms(arm, _Ball(q), _Ball(qdot), _Ball(np.broadcast_to(np.array(arm.masses), (6, 3))))
+    M, C, N = planar_terms(arm, Ball(q), Ball(qdot), Ball(np.broadcast_to(np.array(arm.masses), (6, 3))))
     seed = SeedTwoLinkArm()
-    Ms, Cs, Ns = _seed_terms(seed, _Ball(q[:, :2]), _Ball(qdot[:, :2]))
+    Ms, Cs, Ns = seed_terms(seed, Ball(q[:, :2]), Ball(qdot[:, :2]))
     for i in range(6):
         np.testing.assert_allclose(M.c[i], arm.mass_matrix(q[i]), **EXACT)
         np.testing.assert_allclose(C.c[i], arm.coriolis(q[i], qdot[i]), rtol=1e-12, atol=1e-11)
@@ -116,8 +113,8 @@ def test_ball_terms_at_a_point_are_the_arms_terms(rng):
 @pytest.mark.parametrize("radius", [0.05, 0.5, 4.0])
 def test_ball_terms_contain_every_arm_in_the_box(rng, radius):
     centre, masses = rng.normal(size=(1, 3)), np.array([[1.0, 2.0, 0.5]])
-    M, C, N = _planar_terms(PlanarArm((1.0, 2.0, 0.5), (1.0, 0.7, 0.4)), _Ball(centre, radius),
-                            _Ball(centre, radius), _Ball(masses, 0.2))
+    M, C, N = planar_terms(PlanarArm((1.0, 2.0, 0.5), (1.0, 0.7, 0.4)), Ball(centre, radius),
+                            Ball(centre, radius), Ball(masses, 0.2))
     for _ in range(500):
         q, qdot = centre[0] + radius * rng.uniform(-1, 1, size=(2, 3))
         arm = PlanarArm(tuple(masses[0] + 0.2 * rng.uniform(-1, 1, 3)), (1.0, 0.7, 0.4))
@@ -130,10 +127,10 @@ def test_ball_terms_contain_every_arm_in_the_box(rng, radius):
 def test_reference_enclosures_are_the_reference_and_contain_it(rng, reference):
     t = np.linspace(0.0, 3.0, 13)
     exact = reference.evaluate(t)
-    for ball, value in zip(_reference_terms(reference, _Ball(t), 2), exact):
+    for ball, value in zip(_reference_terms(reference, Ball(t), 2), exact):
         np.testing.assert_allclose(ball.c, value, rtol=1e-12, atol=1e-12)
     centres, radius = rng.uniform(0.0, 3.0, 40), 0.2
-    balls = _reference_terms(reference, _Ball(centres, radius), 2)
+    balls = _reference_terms(reference, Ball(centres, radius), 2)
     for _ in range(50):
         inside = centres + radius * rng.uniform(-1, 1, 40)
         for ball, value in zip(balls, reference.evaluate(inside)):
@@ -181,15 +178,22 @@ def test_dense_sampling_of_a_planar_box_with_masses_and_payload_never_exceeds_th
     assert bounds.certifiable
 
 
-def test_an_unbounded_search_says_so_rather_than_a_false_number():
-    """Per-link masses on a moving reference: more dimensions than the budget closes (README "Limits"); the
-    upper bound is then inf with status max_evaluations, never a finite number below the truth."""
+def test_a_search_out_of_budget_says_so_and_keeps_a_sound_number():
+    """Per-link masses on a moving reference: more dimensions than the budget closes. The status says the budget
+    ran out; the upper bound stays above everything dense sampling finds. With one cell over the whole motion
+    the enclosure of M^-1 fails: the upper bound is inf, never a finite number below the truth."""
     family = UncertainArm(PlanarArm((2.0, 1.0), (0.8, 0.6)), **PLANAR_FAMILY)
     reference = QuinticReference((0.0, 1.0), (1.0, 1.5), 2.0)
     bounds = uncertainty_bounds(family, reference, 3.0, tube_q=0.05, tube_qdot=0.2, max_cells=2000, samples=100)
     assert bounds.status == "max_evaluations" and "budget ran out" in bounds.verdict
-    assert not np.isfinite(bounds.delta_f.upper) and 0 < bounds.delta_f.lower < 1
-    assert not bounds.certifiable and UNCERTIFIABLE not in bounds.verdict   # not proven impossible
+    sampled = _dense(_Problem(family, reference, 3.0, 0.05, 0.2), 400, np.random.default_rng(5)).max(axis=0)
+    for k, name in enumerate(("delta_f", "delta_e", "delta_w")):
+        pair = getattr(bounds, name)
+        assert sampled[k] <= pair.upper and pair.lower <= pair.upper, name
+    wide = UncertainArm(PlanarArm((2.0, 1.0), (0.8, 0.6)), masses=((1.0, 3.0), (0.5, 1.5)))
+    coarse = uncertainty_bounds(wide, reference, 3.0, tube_q=0.3, tube_qdot=0.2, max_cells=1, time_cells=1,
+                                samples=20)
+    assert coarse.delta_f.upper == np.inf and not coarse.certifiable and coarse.status == "max_evaluations"
 
 
 def test_a_constant_reference_with_no_tube_is_bounded_tightly():

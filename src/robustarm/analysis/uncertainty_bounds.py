@@ -59,6 +59,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 from scipy.optimize import minimize
@@ -66,9 +67,14 @@ from scipy.optimize import minimize
 from .. import _validate
 from ..errors import InputError, InputTypeError, Status
 from ..models.manipulator import COULOMB_SMOOTHING, ArmModel, ScaledArm, validate_arm
+from ..models.pinocchio_arm import PinocchioArm
 from ..models.planar import PlanarArm
 from ..models.seed import SeedTwoLinkArm
 from ..references.joint import ConstantReference, CosineReference, QuinticReference
+from ..references.task_space import TaskSpaceReference
+from ..simulate.compiled.serial import end_effector_point
+from .arm_enclosures import SerialTerms, planar_terms, seed_terms
+from .intervals import Ball, cos, matvec, monotone, sin
 from .perturbations import _finite
 from .verification import _perturbation_terms
 
@@ -142,15 +148,18 @@ class UncertainArm:
                 raise InputError(f"masses: expected {n} ranges [lo, hi] (one per link), got {self.masses!r}")
             object.__setattr__(self, "masses", tuple(_range(f"masses[{i}]", r, above=0.0)
                                                       for i, r in enumerate(self.masses)))
-        if self.payload != (0.0, 0.0) and not planar:
-            raise InputError(f"payload: a payload range needs a planar arm here (its point mass at the last tip), "
-                             f"not a {type(self.nominal).__name__}")
-        if not (planar or isinstance(self.nominal, SeedTwoLinkArm)):
-            for key in ("coriolis", "gravity", "viscous", "coulomb"):
+        serial = isinstance(self.nominal, PinocchioArm)
+        if not (planar or serial or isinstance(self.nominal, SeedTwoLinkArm)):
+            for key in ("coriolis", "gravity", "payload", "viscous", "coulomb"):
                 if getattr(self, key) != (0.0, 0.0):
-                    raise InputError(f"{key}: a sound bound over the state tube needs the closed-form terms of a "
-                                     f"planar or seed_two_link arm; a {type(self.nominal).__name__} takes only "
+                    raise InputError(f"{key}: a sound bound over the state tube needs the terms of a planar, "
+                                     f"seed_two_link, DH or URDF arm; a {type(self.nominal).__name__} takes only "
                                      "mass = [lo, hi] (F, E and w then have closed forms)")
+        if self.payload != (0.0, 0.0) and isinstance(self.nominal, SeedTwoLinkArm):
+            raise InputError("payload: the seed 2-link model has printed matrices, no tip to carry a payload; use "
+                             "a planar arm of its geometry")
+        if self.payload != (0.0, 0.0) and serial:
+            end_effector_point(self.nominal)   # refuses an end effector fixed to the base, naming payload
         ranges = [self.mass, self.coriolis, self.gravity, self.payload] + [self.viscous] * n + [self.coulomb] * n
         ranges += list(self.masses or ())
         object.__setattr__(self, "_lower", np.array([r[0] for r in ranges]))
@@ -176,6 +185,12 @@ class UncertainArm:
         return self._upper.copy()
 
     @property
+    def mass_only(self) -> bool:
+        """True when the relative mass is the only range: ``E = 0`` and ``w = m/(1+m) q''_d`` (closed forms)."""
+        return self.masses is None and all(getattr(self, k) == (0.0, 0.0)
+                                           for k in ("coriolis", "gravity", "payload", "viscous", "coulomb"))
+
+    @property
     def scaled_only(self) -> bool:
         """True when ``M = (1 + m) M0`` for every plant (no per-link mass, no payload): F has a closed form."""
         return self.masses is None and self.payload == (0.0, 0.0)
@@ -196,176 +211,120 @@ class UncertainArm:
         return out | {"masses": None if self.masses is None else [list(r) for r in self.masses]}
 
 
-# --- midpoint-radius interval arithmetic ------------------------------------------------
-
-
-class _Ball:
-    """Arrays of intervals ``[c - r, c + r]`` (``r >= 0``): every operation encloses its exact result."""
-
-    __slots__ = ("c", "r")
-    __array_ufunc__ = None  # an ndarray on the left defers to the ball's reflected operations
-
-    def __init__(self, c, r=None):
-        self.c = np.asarray(c, dtype=float)
-        self.r = np.zeros_like(self.c) if r is None else np.broadcast_to(np.asarray(r, dtype=float), self.c.shape)
-
-    def __add__(self, other):
-        other = _ball(other)
-        return _Ball(self.c + other.c, self.r + other.r)
-
-    __radd__ = __add__
-
-    def __sub__(self, other):
-        other = _ball(other)
-        return _Ball(self.c - other.c, self.r + other.r)
-
-    def __rsub__(self, other):
-        return _ball(other) - self
-
-    def __neg__(self):
-        return _Ball(-self.c, self.r)
-
-    def __mul__(self, other):
-        other = _ball(other)
-        return _Ball(self.c * other.c, np.abs(self.c) * other.r + self.r * np.abs(other.c) + self.r * other.r)
-
-    __rmul__ = __mul__
-
-    def __getitem__(self, key):
-        return _Ball(self.c[key], self.r[key])
-
-
-def _ball(x) -> _Ball:
-    return x if isinstance(x, _Ball) else _Ball(x)
-
-
-def _linear(spec: str, A: np.ndarray, x: _Ball) -> _Ball:
-    """``einsum(spec, A, x)`` for an exact array ``A``."""
-    return _Ball(np.einsum(spec, A, x.c), np.einsum(spec, np.abs(A), x.r))
-
-
-def _product(spec: str, a: _Ball, b: _Ball) -> _Ball:
-    """``einsum(spec, a, b)`` of two balls (each product enclosed, then summed)."""
-    return _Ball(np.einsum(spec, a.c, b.c), np.einsum(spec, np.abs(a.c), b.r) + np.einsum(spec, a.r, np.abs(b.c))
-                 + np.einsum(spec, a.r, b.r))
-
-
-def _cos(x: _Ball) -> _Ball:
-    # |cos(c + d) - cos c| <= |cos c| (1 - cos d) + |sin c| |sin d| for |d| <= r
-    r = np.minimum(x.r, np.pi)
-    c, s = np.cos(x.c), np.sin(x.c)
-    radius = np.abs(c) * (1.0 - np.cos(r)) + np.abs(s) * np.sin(np.minimum(r, np.pi / 2))
-    return _Ball(c, np.minimum(radius, 1.0 + np.abs(c)))
-
-
-def _sin(x: _Ball) -> _Ball:
-    return _cos(_Ball(x.c - np.pi / 2, x.r))
-
-
-def _monotone(f, x: _Ball, lo: float = -np.inf, hi: float = np.inf) -> _Ball:
-    """``f`` (non-decreasing) of ``x`` clipped to ``[lo, hi]``."""
-    a, b = f(np.clip(x.c - x.r, lo, hi)), f(np.clip(x.c + x.r, lo, hi))
-    return _Ball(0.5 * (a + b), 0.5 * (b - a))
-
-
-def _matvec(A: _Ball, x: _Ball) -> _Ball:
-    return _product("...ij,...j->...i", A, x)
-
-
-# --- the arms' terms over a cell ---------------------------------------------------------
-
-
-def _planar_terms(arm: PlanarArm, Q: _Ball, QD: _Ball, masses: _Ball) -> tuple[_Ball, _Ball, _Ball]:
-    """``M``, ``C``, ``N`` of ``arm``'s geometry with tip masses ``masses`` (linear in them), enclosed."""
-    n = arm.n_joints
-    lengths = np.asarray(arm.lengths)
-    lower = np.tril(np.ones((n, n)))
-    idx = np.arange(n)
-    mu = _linear("ak,...k->...a", lower.T, masses)                      # mu_a = sum_{k >= a} m_k
-    pick = (np.maximum.outer(idx, idx)[..., None] == idx).astype(float)  # (a, b, k): mu_max(a, b)
-    scale = _linear("abk,...k->...ab", pick * np.outer(lengths, lengths)[..., None], mu)
-    diff_map = (lower[:, None, :] - lower[None, :, :])                 # phi_a - phi_b = sum_k (U_ak - U_bk) q_k
-    diff = _linear("abk,...k->...ab", diff_map, Q)
-    w_cos, w_sin = scale * _cos(diff), scale * _sin(diff)
-    M = _linear("ai,...ab->...ib", lower, w_cos)
-    M = _linear("bj,...ib->...ij", lower, M)
-    dM = []
-    for joint in range(n):
-        d = lower[:, joint]
-        g = d[:, None] - d[None, :]
-        inner = _Ball(-w_sin.c * g, w_sin.r * np.abs(g))
-        dM.append(_linear("bj,...ib->...ij", lower, _linear("ai,...ab->...ib", lower, inner)))
-    dm = _Ball(np.stack([x.c for x in dM], axis=-3), np.stack([x.r for x in dM], axis=-3))  # (..., l, i, j)
-    # C_kj = 1/2 sum_i (dM[i]_kj + dM[j]_ki - dM[k]_ij) qdot_i
-    t1 = _Ball(np.swapaxes(dm.c, -3, -2), np.swapaxes(dm.r, -3, -2))          # [k, i, j] = dM[i]_kj
-    t2 = _Ball(np.moveaxis(dm.c, -3, -1), np.moveaxis(dm.r, -3, -1))           # [k, i, j] = dM[j]_ki
-    t3 = dm                                                                     # [k, i, j] = dM[k]_ij
-    christoffel = _Ball(0.5 * (t1.c + t2.c - t3.c), 0.5 * (t1.r + t2.r + t3.r))
-    C = _product("...kij,...i->...kj", christoffel, QD)
-    phi = _linear("ak,...k->...a", lower, Q)
-    link = _linear("a,...a->...a", lengths, mu) * _cos(phi)
-    N = _linear("ai,...a->...i", lower * arm.gravity_acceleration, link)
-    return M, C, N
-
-
-def _seed_terms(arm: SeedTwoLinkArm, Q: _Ball, QD: _Ball) -> tuple[_Ball, _Ball, _Ball]:
-    c2, s2 = _cos(Q[..., 1]), _sin(Q[..., 1])
-    one = np.ones_like(c2.c)
-    rows = [[22.0 * one + 20.0 * c2, 10.0 * one + 10.0 * c2], [10.0 * one + 10.0 * c2, _Ball(10.0 * one)]]
-    M = _Ball(np.stack([np.stack([rows[i][j].c for j in range(2)], -1) for i in range(2)], -2),
-              np.stack([np.stack([rows[i][j].r for j in range(2)], -1) for i in range(2)], -2))
-    v = -10.0 * (s2 * QD[..., 1])
-    C = _Ball(v.c[..., None, None] * np.array([[2.0, 1.0], [1.0, 0.0]]),
-              v.r[..., None, None] * np.array([[2.0, 1.0], [1.0, 0.0]]))
-    c1, c12 = _cos(Q[..., 0]), _cos(Q[..., 0] + Q[..., 1])
-    g = arm.gravity_acceleration
-    n1, n2 = g * (12.0 * c1 + 10.0 * c12), g * (10.0 * c12)
-    N = _Ball(np.stack([n1.c, n2.c], -1), np.stack([n1.r, n2.r], -1))
-    return M, C, N
-
-
-def _reference_terms(reference, T: _Ball, n: int) -> tuple[_Ball, _Ball, _Ball]:
+def _reference_terms(reference, T: Ball, n: int) -> tuple[Ball, Ball, Ball]:
     """``q_d``, ``q'_d``, ``q''_d`` over the time balls ``T`` (shape (K,)), enclosed: shapes (K, n)."""
     if isinstance(reference, CosineReference):
         a, w, o = (np.asarray(v) for v in (reference.amplitude, reference.omega, reference.offset))
-        phase = _Ball(T.c[:, None] * w, T.r[:, None] * np.abs(w))
-        cos, sin = _cos(phase), _sin(phase)
-        return cos * a + o, sin * (-a * w), cos * (-a * w**2)
+        phase = Ball(T.c[:, None] * w, T.r[:, None] * np.abs(w))
+        c, s = cos(phase), sin(phase)
+        return c * a + o, s * (-a * w), c * (-a * w**2)
     if isinstance(reference, ConstantReference):
         q = np.broadcast_to(np.asarray(reference.value), (T.c.shape[0], n))
-        return _Ball(q), _Ball(np.zeros_like(q)), _Ball(np.zeros_like(q))
+        return Ball(q), Ball(np.zeros_like(q)), Ball(np.zeros_like(q))
     if isinstance(reference, QuinticReference):
-        tau = _monotone(lambda x: x, _Ball((T.c - reference.t_start) / reference.duration,
+        tau = monotone(lambda x: x, Ball((T.c - reference.t_start) / reference.duration,
                                             T.r / reference.duration), 0.0, 1.0)
         d = reference.duration
         span = np.asarray(reference.goal) - np.asarray(reference.start)
         # s' and s'' vanish at tau = 0 and 1, so the clipped polynomials are the law's derivatives exactly
         one = 1.0
-        s = tau * tau * tau * (10.0 - 15.0 * tau + 6.0 * tau * tau)
+        # s is non-decreasing on [0, 1] (s' >= 0): its range over tau's ball is its values at the ends, exactly
+        s = monotone(lambda x: x**3 * (10.0 - 15.0 * x + 6.0 * x * x), tau, 0.0, 1.0)
         ds = 30.0 / d * (tau * tau * (one - tau) * (one - tau))
         dds = 60.0 / d**2 * (tau * (one - tau) * (one - 2.0 * tau))
-        col = (lambda b: _Ball(b.c[:, None], b.r[:, None]))
+        col = (lambda b: Ball(b.c[:, None], b.r[:, None]))
         return col(s) * span + np.asarray(reference.start), col(ds) * span, col(dds) * span
+    if isinstance(reference, TaskSpaceReference):
+        return _piecewise(reference).enclose(T)
     raise InputError(f"reference: the state tube needs a joint reference of closed form (cosine, constant, "
-                     f"quintic), not a {type(reference).__name__}")
+                     f"quintic) or a task-space path's, not a {type(reference).__name__}")
 
 
-def _inverse_bound(M: _Ball, X: _Ball) -> tuple[np.ndarray, np.ndarray]:
+PIECE_SPLITS = 4
+"""Sub-intervals per polynomial piece of a task-space reference when enclosing it."""
+
+
+class _Piecewise:
+    """Enclosures of a task-space reference's piecewise quintics over any time ball.
+
+    Each piece's ``q``, ``q'``, ``q''`` is enclosed over :data:`PIECE_SPLITS` sub-intervals by Horner's rule in
+    ball arithmetic (sound); a time ball's enclosure is the hull of the pieces it meets (a sparse table of their
+    minima and maxima answers each range in two lookups), and of the held end values where it leaves
+    ``[t_start, t_end]``.
+    """
+
+    def __init__(self, reference: TaskSpaceReference):
+        polys = reference.polynomials
+        x = np.asarray(polys[0].x, dtype=float)
+        h = np.diff(x)
+        lo, hi = [], []
+        for poly in polys:
+            c = np.asarray(poly.c, dtype=float)          # (degree + 1, pieces, n), powers of t - x_p
+            piece_lo, piece_hi = np.full(c.shape[1:], np.inf), np.full(c.shape[1:], -np.inf)
+            for part in range(PIECE_SPLITS):
+                u = Ball((part + 0.5) * h / PIECE_SPLITS, 0.5 * h / PIECE_SPLITS)
+                u = Ball(u.c[:, None], u.r[:, None])
+                acc = Ball(c[0])
+                for coefficient in c[1:]:
+                    acc = acc * u + coefficient
+                piece_lo, piece_hi = np.minimum(piece_lo, acc.c - acc.r), np.maximum(piece_hi, acc.c + acc.r)
+            lo.append(piece_lo)
+            hi.append(piece_hi)
+        self.x = x
+        self.lo, self.hi = [np.stack(lo, 1)], [np.stack(hi, 1)]    # (pieces, 3, n)
+        width = 1
+        while 2 * width <= len(h):
+            self.lo.append(np.minimum(self.lo[-1][:-width], self.lo[-1][width:]))
+            self.hi.append(np.maximum(self.hi[-1][:-width], self.hi[-1][width:]))
+            width *= 2
+        start, end = reference.joint_path[0], reference.joint_path[-1]
+        zero = np.zeros_like(start)
+        self.before, self.after = np.stack([start, zero, zero]), np.stack([end, zero, zero])
+
+    def enclose(self, T: Ball) -> tuple[Ball, Ball, Ball]:
+        t_lo, t_hi = T.c - T.r, T.c + T.r
+        pieces = len(self.x) - 1
+        first = np.clip(np.searchsorted(self.x, t_lo, side="right") - 1, 0, pieces - 1)
+        last = np.clip(np.searchsorted(self.x, t_hi, side="left") - 1, first, pieces - 1)
+        level = np.floor(np.log2(last - first + 1)).astype(int)
+        lo = np.empty((len(T.c),) + self.lo[0].shape[1:])
+        hi = np.empty_like(lo)
+        for k in np.unique(level):
+            rows = level == k
+            a, b = first[rows], last[rows] - 2**k + 1
+            lo[rows] = np.minimum(self.lo[k][a], self.lo[k][b])
+            hi[rows] = np.maximum(self.hi[k][a], self.hi[k][b])
+        for outside, held in ((t_lo < self.x[0], self.before), (t_hi > self.x[-1], self.after)):
+            lo[outside] = np.minimum(lo[outside], held)
+            hi[outside] = np.maximum(hi[outside], held)
+        inside = (t_hi >= self.x[0]) & (t_lo <= self.x[-1])
+        lo[~inside], hi[~inside] = (np.where(t_lo[~inside, None, None] > self.x[-1], self.after, self.before),) * 2
+        return tuple(Ball(0.5 * (lo[:, j] + hi[:, j]), 0.5 * (hi[:, j] - lo[:, j])) for j in range(3))
+
+
+@lru_cache(maxsize=8)
+def _piecewise(reference: TaskSpaceReference) -> _Piecewise:
+    return _Piecewise(reference)
+
+
+def _inverse_bound(M: Ball, X: Ball) -> tuple[np.ndarray, np.ndarray]:
     """An upper bound of ``||M^-1 X||_2`` for every ``M``, ``X`` in the balls, and ``1 - rho`` (> 0: M regular).
 
-    With ``Y = Mc^-1 Xc``, ``M^-1 X - Y = (I + Mc^-1 dM)^-1 Mc^-1 (dX - dM Y)``, so (2-norms, ``|.|``
-    entrywise, the 2-norm being monotone on non-negative matrices)
+    With ``Y = Mc^-1 Xc``, ``M^-1 X - Y = (I + Mc^-1 dM)^-1 Mc^-1 (dX - dM Y)``. With ``G = |Mc^-1| R_M``
+    (entrywise) of spectral radius ``rho < 1`` the Neumann series bounds it entrywise (every term non-negative):
 
-        ||M^-1 X|| <= ||Y|| + || |Mc^-1| (R_X + R_M |Y|) || / (1 - rho),   rho = || |Mc^-1| R_M || < 1;
+        |M^-1 X - Y| <= Z = (I - G)^-1 |Mc^-1| (R_X + R_M |Y|),   so   ||M^-1 X|| <= ||Y|| + ||Z||
 
-    the Weyl form ``||Y|| + (||R_X|| + ||R_M|| ||Y||) / (lambda_min(Mc) - ||R_M||)`` (symmetric ``M``) is also
-    sound, and the smaller of the two is returned. ``inf`` where neither applies.
+    (the 2-norm is monotone on non-negative matrices); the Weyl form
+    ``||Y|| + (||R_X|| + ||R_M|| ||Y||) / (lambda_min(Mc) - ||R_M||)`` (symmetric ``M``) is also sound, and the
+    smaller of the two is returned. ``inf`` where neither applies.
     """
     Mc = 0.5 * (M.c + np.swapaxes(M.c, -1, -2))
     Rm = 0.5 * (M.r + np.swapaxes(M.r, -1, -2))
     eig = np.linalg.eigvalsh(Mc)
     regular = np.abs(eig).min(axis=-1) > 1e-12 * np.abs(eig).max(axis=-1)
-    safe = np.where(regular[..., None, None], Mc, np.eye(Mc.shape[-1]))
+    eye = np.eye(Mc.shape[-1])
+    safe = np.where(regular[..., None, None], Mc, eye)
     inv = np.linalg.inv(safe)
     vector = X.c.ndim == Mc.ndim - 1
     Xc = X.c[..., None] if vector else X.c
@@ -373,12 +332,14 @@ def _inverse_bound(M: _Ball, X: _Ball) -> tuple[np.ndarray, np.ndarray]:
     Y = inv @ Xc
     norm = (lambda A: np.linalg.norm(A[..., 0], axis=-1)) if vector else (lambda A: np.linalg.norm(A, 2, axis=(-2, -1)))
     y = norm(Y)
-    rho = np.linalg.norm(np.abs(inv) @ Rm, 2, axis=(-2, -1))
-    z = norm(np.abs(inv) @ (Xr + Rm @ np.abs(Y)))
+    G = np.abs(inv) @ Rm
+    rho = np.max(np.abs(np.linalg.eigvals(G)), axis=-1)
+    neumann = regular & (rho < 1.0)
+    Z = np.abs(np.linalg.solve(np.where(neumann[..., None, None], eye - G, eye), np.abs(inv) @ (Xr + Rm @ np.abs(Y))))
     r_m = np.linalg.norm(Rm, 2, axis=(-2, -1))
     lam = eig[..., 0] - r_m
     with np.errstate(divide="ignore", invalid="ignore"):
-        first = np.where(regular & (rho < 1.0), y + z / (1.0 - rho), np.inf)
+        first = np.where(neumann, y + norm(Z), np.inf)
         weyl = np.where(lam > 0, y + (norm(Xr) + r_m * y) / lam, np.inf)
     return np.minimum(first, weyl) * (1.0 + ROUNDING), np.where(regular, 1.0 - rho, -np.inf)
 
@@ -405,6 +366,12 @@ class _Problem:
     t_final: float
     tube_q: float
     tube_qdot: float
+    serial: SerialTerms | None = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        nominal = self.family.nominal
+        chain = isinstance(nominal, PinocchioArm) and not self.family.mass_only   # mass only: closed forms
+        object.__setattr__(self, "serial", SerialTerms(nominal) if chain else None)
 
     @property
     def n(self) -> int:
@@ -414,7 +381,7 @@ class _Problem:
     def wraps(self) -> bool:
         """True when the tube holds every angle of every joint (``2 tube_q >= 2 pi``): the terms of a planar or
         seed arm are 2 pi-periodic in each angle, so the cells' angles are absolute, in [-pi, pi], whatever t."""
-        return self.tube_q >= np.pi
+        return self.tube_q >= np.pi and (self.serial is None or self.serial.all_revolute)
 
     @property
     def root(self) -> tuple[np.ndarray, np.ndarray]:
@@ -429,7 +396,7 @@ class _Problem:
         the regularity margin ``1 - rho`` of the loaded arm's ``M / (1 + m)`` there, shape (K, 4); the columns
         not in ``which`` are left 0 (not computed)."""
         n, fam = self.n, self.family
-        z = _Ball(0.5 * (lo + hi), 0.5 * (hi - lo))
+        z = Ball(0.5 * (lo + hi), 0.5 * (hi - lo))
         T = z[:, 0]
         q_d, qd_d, qdd_d = _reference_terms(self.reference, T, n)
         Q = z[:, 1:1 + n] if self.wraps else q_d + z[:, 1:1 + n]
@@ -439,18 +406,26 @@ class _Problem:
         viscous, coulomb = p[:, 4:4 + n], p[:, 4 + n:4 + 2 * n]
         nominal = fam.nominal
         if isinstance(nominal, SeedTwoLinkArm):
-            M0, C0, N0 = _seed_terms(nominal, Q, QD)
+            M0, C0, N0 = seed_terms(nominal, Q, QD)
             dML = dCL = dNL = None
+        elif self.serial is not None:
+            loaded = fam.payload != (0.0, 0.0)
+            terms = self.serial.terms(Q, QD, payload=loaded)
+            M0, C0, N0 = terms[0]
+            dML = dCL = dNL = None
+            if loaded:   # the terms are linear in the payload's mass: 1 kg's alone, times the mass
+                dML, dCL, dNL = (x * Ball(payload.c.reshape((-1,) + (1,) * (x.c.ndim - 1)),
+                                          payload.r.reshape((-1,) + (1,) * (x.c.ndim - 1))) for x in terms[1])
         else:
             theta0 = np.broadcast_to(np.asarray(nominal.masses), (lo.shape[0], n))
-            M0, C0, N0 = _planar_terms(nominal, Q, QD, _Ball(theta0))
-            delta = (p[:, 4 + 2 * n:] - theta0) if fam.masses is not None else _Ball(np.zeros((lo.shape[0], n)))
+            M0, C0, N0 = planar_terms(nominal, Q, QD, Ball(theta0))
+            delta = (p[:, 4 + 2 * n:] - theta0) if fam.masses is not None else Ball(np.zeros((lo.shape[0], n)))
             last = np.zeros(n)
             last[-1] = 1.0
-            delta = delta + _Ball(payload.c[:, None] * last, payload.r[:, None] * last)
-            dML, dCL, dNL = _planar_terms(nominal, Q, QD, delta)
+            delta = delta + Ball(payload.c[:, None] * last, payload.r[:, None] * last)
+            dML, dCL, dNL = planar_terms(nominal, Q, QD, delta)
         ML = M0 if dML is None else M0 + dML          # M = (1 + m) ML
-        friction = viscous * QD + coulomb * _monotone(np.tanh, _Ball(QD.c / COULOMB_SMOOTHING,
+        friction = viscous * QD + coulomb * monotone(np.tanh, Ball(QD.c / COULOMB_SMOOTHING,
                                                                       QD.r / COULOMB_SMOOTHING))
         out = np.zeros((lo.shape[0], 3))
         # ||F||, ||E||, ||w|| are, at a fixed state and loaded arm, convex in each of m (through 1/(1+m)), c, g
@@ -459,7 +434,7 @@ class _Problem:
             DM = m * M0 if dML is None else (1.0 + m) * dML + m * M0
             DC = c * C0 if dCL is None else (1.0 + c) * dCL + c * C0
             DN = g * N0 if dNL is None else (1.0 + g) * dNL + g * N0
-            x_w = (DN + friction + _matvec(DM, qdd_d) + _matvec(DC, qd_d)) if 2 in which else None
+            x_w = (DN + friction + matvec(DM, qdd_d) + matvec(DC, qd_d)) if 2 in which else None
             bounds = np.zeros_like(out)
             for k in which:
                 bounds[:, k], margin = _inverse_bound(ML, (DM, DC, x_w)[k])
@@ -622,8 +597,11 @@ def _branch_and_bound(problem: _Problem, k: int, *, time_cells: int, batch: int,
     free = np.flatnonzero(root_hi > root_lo)
     first = 1 + 2 * problem.n                      # the parameters' first index
     free = free[(free < first) | (free >= first + VERTEX_PARAMETERS)]
-    if k < 2:  # friction enters w only: F and E need not split its sides
-        free = free[(free < first + 4) | (free >= first + 4 + 2 * problem.n)]
+    # friction enters w only, each joint's coefficient times a function of its own rate (the box of friction
+    # torques is enclosed as it is): its sides are not split; F does not depend on the rates at all
+    free = free[(free < first + 4) | (free >= first + 4 + 2 * problem.n)]
+    if k == 0:
+        free = free[(free < 1 + problem.n) | (free >= first)]
     edges = np.linspace(root_lo[0], root_hi[0], time_cells + 1)
     lo = np.repeat(root_lo[None], time_cells, axis=0)
     hi = np.repeat(root_hi[None], time_cells, axis=0)
@@ -660,8 +638,8 @@ def _branch_and_bound(problem: _Problem, k: int, *, time_cells: int, batch: int,
 
 
 def uncertainty_bounds(family: UncertainArm, reference, t_final: float, *, tube_q: float, tube_qdot: float,
-                       samples: int = 400, seed: int = 0, rtol: float = 0.02, max_cells: int = 40000,
-                       time_cells: int = 8, batch: int = 32,
+                       samples: int = 400, seed: int = 0, rtol: float = 0.02, max_cells: int | None = None,
+                       time_cells: int | None = None, batch: int = 32,
                        progress: Callable[[str], None] | None = None) -> UncertaintyBounds:
     """Sound and searched bounds on ``||F||``, ``||E||``, ``||w||`` of eq. (4.6) over a box of plants and a tube.
 
@@ -670,7 +648,8 @@ def uncertainty_bounds(family: UncertainArm, reference, t_final: float, *, tube_
     family : UncertainArm
         The box of plants.
     reference : Reference
-        The motion (a cosine, constant or quintic joint reference).
+        The motion: a cosine, constant or quintic joint reference, or a task-space path's
+        (:class:`~robustarm.references.TaskSpaceReference`, enclosed piece by piece).
     t_final : float
         s, > 0: the tube covers ``0 <= t <= t_final``.
     tube_q, tube_qdot : float
@@ -679,10 +658,16 @@ def uncertainty_bounds(family: UncertainArm, reference, t_final: float, *, tube_
         Random points of the box for the lower bound.
     rtol : float
         The branch and bound stops when ``upper <= lower (1 + rtol)``.
-    max_cells : int
-        Cell enclosures per quantity before it stops with the gap it has (status ``max_evaluations``).
-    time_cells, batch : int
-        Initial cells along time; cells split per round.
+    max_cells : int or None
+        Cell enclosures per quantity before it stops with the gap it has (status ``max_evaluations``); None:
+        :data:`MAX_CELLS` for a planar or seed arm, :data:`SERIAL_MAX_CELLS` for a DH/URDF arm.
+    time_cells : int or None
+        Initial cells along time. None: :data:`TIME_CELLS` for a planar or seed arm (closed-form enclosures,
+        cheap to split); for a DH/URDF arm as many as keep the reference's motion per cell within the tube's
+        width (at least :data:`TUBE_FLOOR` rad), at most a quarter of ``max_cells``: a chain's enclosure is
+        finite only over small boxes, and splitting time first is what makes them small.
+    batch : int
+        Cells split per round.
     progress : callable(str) or None
 
     Returns
@@ -699,15 +684,20 @@ def uncertainty_bounds(family: UncertainArm, reference, t_final: float, *, tube_
     tube_qdot = _validate.positive_number("state_tube", tube_qdot, allow_zero=True)
     samples = _validate.integer("samples", samples, 1, 100000)
     rtol = _validate.positive_number("rtol", rtol)
+    if max_cells is None:
+        max_cells = SERIAL_MAX_CELLS if isinstance(family.nominal, PinocchioArm) else MAX_CELLS
     max_cells = _validate.integer("max_cells", max_cells, 1)
-    time_cells = _validate.integer("time_cells", time_cells, 1, 100000)
+    if time_cells is not None:
+        time_cells = _validate.integer("time_cells", time_cells, 1, 100000)
     batch = _validate.integer("batch", batch, 1)
     if progress is not None and not callable(progress):
         raise InputTypeError(f"progress: expected a callable taking a str, or None, got {progress!r}")
     problem = _Problem(family, reference, t_final, tube_q, tube_qdot)
-    interval = isinstance(family.nominal, (PlanarArm, SeedTwoLinkArm))
+    interval = isinstance(family.nominal, (PlanarArm, SeedTwoLinkArm, PinocchioArm))
     if interval:
-        _reference_terms(reference, _Ball(np.zeros(1)), n)  # refuses a reference with no enclosure, up front
+        _reference_terms(reference, Ball(np.zeros(1)), n)  # refuses a reference with no enclosure, up front
+    if time_cells is None:
+        time_cells = _time_cells(problem, max_cells) if problem.serial is not None else TIME_CELLS
     lo, hi = problem.root
     rng = np.random.default_rng(seed)
     points = lo + (hi - lo) * rng.random((samples, len(lo)))
@@ -729,7 +719,8 @@ def uncertainty_bounds(family: UncertainArm, reference, t_final: float, *, tube_
                                     "closed form max(|a|/(1+a), |b|/(1+b))")
             worst[name] = _worst(problem, z, pairs[name].lower)
             continue
-        if not interval:  # a DH/URDF arm, mass range only: E = 0, w = m/(1+m) q''_d
+        if family.mass_only and not isinstance(family.nominal, (PlanarArm, SeedTwoLinkArm)):
+            # any other arm with the relative mass its only range: E = 0, w = m/(1+m) q''_d
             upper, lower, z, method = _pinocchio_closed_form(problem, k, closed_f, points, values)
             pairs[name] = BoundPair(upper, lower, method)
             worst[name] = _worst(problem, z, lower)
@@ -755,13 +746,38 @@ def uncertainty_bounds(family: UncertainArm, reference, t_final: float, *, tube_
                              cells=cells, status=status, certifiable=certifiable, verdict=verdict)
 
 
+TIME_CELLS = 8
+"""Initial cells along time for a planar or seed arm."""
+
+MAX_CELLS = 40000
+"""Default cell budget per bound of a planar or seed arm."""
+
+SERIAL_MAX_CELLS = 4000
+"""Default cell budget per bound of a DH/URDF arm (a cell of a 6-joint chain costs about 2-5 ms)."""
+
+TUBE_FLOOR = 0.01
+"""rad: the smallest reference motion per initial time cell of a DH/URDF arm."""
+
+
+def _time_cells(problem: _Problem, max_cells: int) -> int:
+    """Initial time cells of a DH/URDF arm: the reference moves at most ``max(tube_q, TUBE_FLOOR)`` in each."""
+    if problem.wraps:
+        return TIME_CELLS
+    edges = np.linspace(0.0, problem.t_final, 4097)
+    _, qd, _ = _reference_terms(problem.reference, Ball(0.5 * (edges[1:] + edges[:-1]),
+                                                        0.5 * (edges[1:] - edges[:-1])), problem.n)
+    sweep = float(np.sum(np.max(np.abs(qd.c) + qd.r, axis=1) * np.diff(edges)))   # >= the largest joint motion
+    wanted = int(np.ceil(sweep / max(problem.tube_q, TUBE_FLOOR)))
+    return int(np.clip(wanted, TIME_CELLS, max(TIME_CELLS, max_cells // 4)))
+
+
 def _pinocchio_closed_form(problem: _Problem, k: int, closed_f: float, points, values):
     """``E = 0`` and ``||w|| = |m|/(1+m) ||q''_d(t)||`` when only the relative mass is uncertain."""
     if k == 1:
         return 0.0, 0.0, points[0], "closed form (E = 0: C = C0)"
     T = problem.t_final
     edges = np.linspace(0.0, T, 4097)
-    _, _, qdd = _reference_terms(problem.reference, _Ball(0.5 * (edges[1:] + edges[:-1]),
+    _, _, qdd = _reference_terms(problem.reference, Ball(0.5 * (edges[1:] + edges[:-1]),
                                                           0.5 * (edges[1:] - edges[:-1])), problem.n)
     peak = float(np.max(np.linalg.norm(np.abs(qdd.c) + qdd.r, axis=1)))
     i = int(np.argmax(values[:, 2]))

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from ..analysis.uncertainty_bounds import UncertaintyBounds, uncertainty_bounds
+from ..analysis.uncertainty_bounds import UncertaintyBounds
 from ..analysis.verification import certificate_failures
 from ..design.pole_clustering import PoleClusteringDesign
 from ..errors import InputError
@@ -26,9 +26,7 @@ def scenario_bounds(scenario: Scenario, *, progress: Callable[[str], None] | Non
     if scenario.uncertainty is None:
         raise InputError("[uncertainty]: expected a table of the plants' ranges (mass, coriolis, gravity, masses, "
                          "payload, viscous, coulomb, state_tube), got none")
-    u = scenario.uncertainty
-    return uncertainty_bounds(u.family, scenario.reference, scenario.options.t_final, tube_q=u.tube_q,
-                              tube_qdot=u.tube_qdot, progress=progress)
+    return scenario.uncertainty.bounds(scenario.reference, scenario.options.t_final, progress=progress)
 
 
 def bounds_design_summary(scenario: Scenario, design: PoleClusteringDesign) -> dict:

@@ -212,6 +212,12 @@ class TaskSpaceReference:
         return len(self.q0)
 
     @property
+    def polynomials(self) -> tuple[PPoly, PPoly, PPoly]:
+        """``q(t)``, ``q'(t)``, ``q''(t)`` on ``[t_start, t_end]``: the piecewise quintics :meth:`evaluate` uses
+        (outside that interval it holds the end samples with zero rates)."""
+        return self._polys
+
+    @property
     def t_start(self) -> float:
         return float(self.times[0])
 

@@ -24,7 +24,7 @@ from .compare import CompareSettings, parse_compare
 from .task import TASK_TYPES, task_reference
 from ._tables import NUMBER, ScenarioError, Table, vector
 from .uncertainty import UncertaintySettings, parse_uncertainty
-from ..analysis.uncertainty_bounds import UNCERTIFIABLE, UncertaintyBounds, uncertainty_bounds
+from ..analysis.uncertainty_bounds import UNCERTIFIABLE, UncertaintyBounds
 
 
 ENGINES = ("reference", "rk4", "dopri5")
@@ -221,8 +221,7 @@ def _spec_from_uncertainty(table: Table, n: int, uncertainty: UncertaintySetting
     if not (np.isfinite(margin) and margin >= 1):
         raise table.error(f"expected a number >= 1 (the factor on the sound upper bounds), got {margin!r}",
                           "bounds_margin")
-    bounds = table.build(uncertainty_bounds, family=uncertainty.family, reference=reference, t_final=t_final,
-                         tube_q=uncertainty.tube_q, tube_qdot=uncertainty.tube_qdot)
+    bounds = table.build(uncertainty.bounds, reference=reference, t_final=t_final)
     delta_f = float(margin) * bounds.delta_f.upper
     if delta_f >= 1.0:
         raise table.error(f"delta_f from [uncertainty] is {bounds.delta_f.upper:.6g} (x bounds_margin "

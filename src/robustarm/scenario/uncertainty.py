@@ -7,7 +7,10 @@ Keys (every one optional):
 * ``payload = [lo, hi]`` — kg, a point mass at the last tip (planar arms);
 * ``viscous = [lo, hi]`` (N m s/rad), ``coulomb = [lo, hi]`` (N m) — each joint's coefficient, >= 0;
 * ``state_tube = [rad, rad/s]`` — how far each joint's angle and rate may be from the reference's; default
-  the size of the initial error (the largest entry of ``|q0 - q_d(0)|`` and ``|qdot0 - qdot_d(0)|``, both).
+  the size of the initial error (the largest entry of ``|q0 - q_d(0)|`` and ``|qdot0 - qdot_d(0)|``, both);
+* ``max_cells`` — the branch and bound's budget per bound (cells enclosed); default 40000 for a planar or
+  seed arm, 4000 for a DH/URDF arm (each of whose cells costs about a hundred times more). A smaller budget
+  gives looser upper bounds, never unsound ones.
 
 A key an arm kind cannot honour is refused naming it (from
 :class:`~robustarm.analysis.uncertainty_bounds.UncertainArm`).
@@ -19,8 +22,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..analysis.uncertainty_bounds import UncertainArm
+from ..analysis.uncertainty_bounds import UncertainArm, UncertaintyBounds, uncertainty_bounds
 from ..models.manipulator import ArmModel
+from ..limits import CAMPAIGN_SAMPLES
 from ._tables import NUMBER, Table
 
 RANGES = ("mass", "coriolis", "gravity", "payload", "viscous", "coulomb")
@@ -33,9 +37,15 @@ class UncertaintySettings:
     family: UncertainArm
     tube_q: float
     tube_qdot: float
+    max_cells: int | None = None
 
     def as_dict(self) -> dict:
-        return self.family.as_dict() | {"state_tube": [self.tube_q, self.tube_qdot]}
+        return self.family.as_dict() | {"state_tube": [self.tube_q, self.tube_qdot], "max_cells": self.max_cells}
+
+    def bounds(self, reference, t_final: float, progress=None) -> UncertaintyBounds:
+        """The perturbation bounds of this box over ``reference``'s tube up to ``t_final``."""
+        return uncertainty_bounds(self.family, reference, t_final, tube_q=self.tube_q, tube_qdot=self.tube_qdot,
+                                  max_cells=self.max_cells, progress=progress)
 
 
 def _pair(table: Table, key: str, value) -> list[float]:
@@ -59,6 +69,10 @@ def parse_uncertainty(table: Table, nominal: ArmModel, error_q: float, error_qdo
     tube = _pair(table, "state_tube", tube)
     if min(tube) < 0:
         raise table.error(f"expected two numbers >= 0 (rad, rad/s), got {tube!r}", "state_tube")
+    max_cells = table.get("max_cells", None, kind=int)
+    if max_cells is not None and not 1 <= max_cells <= CAMPAIGN_SAMPLES:
+        raise table.error(f"expected an integer in [1, {CAMPAIGN_SAMPLES}] (cells per bound), got {max_cells!r}",
+                          "max_cells")
     family = table.build(UncertainArm, nominal=nominal, masses=masses, **ranges)
     table.finish()
-    return UncertaintySettings(family, *tube)
+    return UncertaintySettings(family, *tube, max_cells=max_cells)

@@ -1,0 +1,287 @@
+"""An arm's ``M(q)``, ``C(q, qdot)``, ``N(q)`` over a cell of joint coordinates and rates, enclosed.
+
+Three arm kinds have a sound enclosure (every ``q``, ``qdot`` of the cell's
+balls gives terms inside the returned balls; see :mod:`.intervals`):
+
+* :func:`planar_terms` -- a planar arm's closed-form trigonometry, linear in the tip masses;
+* :func:`seed_terms` -- the dissertation's printed 2-link matrices (eq. 4.21);
+* :class:`SerialTerms` -- any chain of revolute and prismatic joints (a DH or
+  URDF :class:`~robustarm.models.PinocchioArm`), from the arrays the compiled
+  engine runs (:func:`~robustarm.simulate.compiled.serial.lower_pinocchio`).
+  The world pose of every joint frame is a second-order :class:`~.intervals.Jet`
+  of ``q`` (Rodrigues' rotation per joint, composed down the chain); each
+  body's Jacobian columns, ``z_j x (p_i - p_j)`` and ``z_j`` for a revolute
+  ``j``, give the kinetic-energy form of ``M``
+
+      M_jk = sum_i m_i a_ij . a_ik + a_ij . (b_ik x R_i h_i) + a_ik . (b_ij x R_i h_i) + b_ij^T R_i I_i R_i^T b_ik
+
+  (``a``, ``b`` the linear and angular columns, ``h = m c`` the first moment and
+  ``I`` the inertia about the joint frame's origin, as the SERIAL block stores
+  them), plus the armature on the diagonal; ``N = dV/dq`` with the potential
+  ``V = -sum_i g . (m_i p_i + R_i h_i)``; and ``C`` the Christoffel matrix of
+  ``dM/dq`` (:func:`christoffel_coriolis`) -- Pinocchio's
+  ``computeCoriolisMatrix`` (see :mod:`robustarm.models.pinocchio_arm`).
+  Over a cell, each of ``M``, ``dM/dq`` and ``N`` is the intersection of its
+  direct enclosure and its mean-value form around the cell's centre
+  (``f(q_c)`` from a jet at the point, plus the enclosed next derivative times
+  the cell's radius), so the enclosure's excess shrinks with the square of the
+  cell's size rather than linearly.
+
+``C`` is linear in ``qdot``: it is enclosed as the product of the enclosed
+Christoffel symbols and the rate ball.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..models.planar import PlanarArm
+from ..models.seed import SeedTwoLinkArm
+from ..simulate.compiled import serial
+from .intervals import Ball, Jet, bilinear, cos, cross, intersect, jet_cos, jet_sin, left, linear, matmul, product, right, sin
+
+__all__ = ["SerialTerms", "christoffel_coriolis", "planar_terms", "seed_terms"]
+
+CHUNK = 48
+"""Cells per jet evaluation of a serial arm (bounds the working memory: about n^4 CHUNK floats per array)."""
+
+def christoffel_coriolis(dm: Ball, QD: Ball) -> Ball:
+    """The Christoffel Coriolis matrix ``C_kj = 1/2 sum_i (dM_kj/dq_i + dM_ki/dq_j - dM_ij/dq_k) qdot_i`` from
+    enclosures ``dm[..., l, i, j]`` of ``dM_ij/dq_l`` and ``QD`` of ``qdot`` (shape (..., n))."""
+    t1 = Ball(np.swapaxes(dm.c, -3, -2), np.swapaxes(dm.r, -3, -2))          # [k, i, j] = dM[i]_kj
+    t2 = Ball(np.moveaxis(dm.c, -3, -1), np.moveaxis(dm.r, -3, -1))           # [k, i, j] = dM[j]_ki
+    t3 = dm                                                                     # [k, i, j] = dM[k]_ij
+    christoffel = Ball(0.5 * (t1.c + t2.c - t3.c), 0.5 * (t1.r + t2.r + t3.r))
+    return product("...kij,...i->...kj", christoffel, QD)
+
+
+
+
+
+def planar_terms(arm: PlanarArm, Q: Ball, QD: Ball, masses: Ball) -> tuple[Ball, Ball, Ball]:
+    """``M``, ``C``, ``N`` of ``arm``'s geometry with tip masses ``masses`` (linear in them), enclosed."""
+    n = arm.n_joints
+    lengths = np.asarray(arm.lengths)
+    lower = np.tril(np.ones((n, n)))
+    idx = np.arange(n)
+    mu = linear("ak,...k->...a", lower.T, masses)                      # mu_a = sum_{k >= a} m_k
+    pick = (np.maximum.outer(idx, idx)[..., None] == idx).astype(float)  # (a, b, k): mu_max(a, b)
+    scale = linear("abk,...k->...ab", pick * np.outer(lengths, lengths)[..., None], mu)
+    diff_map = (lower[:, None, :] - lower[None, :, :])                 # phi_a - phi_b = sum_k (U_ak - U_bk) q_k
+    diff = linear("abk,...k->...ab", diff_map, Q)
+    w_cos, w_sin = scale * cos(diff), scale * sin(diff)
+    M = linear("ai,...ab->...ib", lower, w_cos)
+    M = linear("bj,...ib->...ij", lower, M)
+    dM = []
+    for joint in range(n):
+        d = lower[:, joint]
+        g = d[:, None] - d[None, :]
+        inner = Ball(-w_sin.c * g, w_sin.r * np.abs(g))
+        dM.append(linear("bj,...ib->...ij", lower, linear("ai,...ab->...ib", lower, inner)))
+    dm = Ball(np.stack([x.c for x in dM], axis=-3), np.stack([x.r for x in dM], axis=-3))  # (..., l, i, j)
+    C = christoffel_coriolis(dm, QD)
+    phi = linear("ak,...k->...a", lower, Q)
+    link = linear("a,...a->...a", lengths, mu) * cos(phi)
+    N = linear("ai,...a->...i", lower * arm.gravity_acceleration, link)
+    return M, C, N
+
+
+def seed_terms(arm: SeedTwoLinkArm, Q: Ball, QD: Ball) -> tuple[Ball, Ball, Ball]:
+    c2, s2 = cos(Q[..., 1]), sin(Q[..., 1])
+    one = np.ones_like(c2.c)
+    rows = [[22.0 * one + 20.0 * c2, 10.0 * one + 10.0 * c2], [10.0 * one + 10.0 * c2, Ball(10.0 * one)]]
+    M = Ball(np.stack([np.stack([rows[i][j].c for j in range(2)], -1) for i in range(2)], -2),
+              np.stack([np.stack([rows[i][j].r for j in range(2)], -1) for i in range(2)], -2))
+    v = -10.0 * (s2 * QD[..., 1])
+    C = Ball(v.c[..., None, None] * np.array([[2.0, 1.0], [1.0, 0.0]]),
+              v.r[..., None, None] * np.array([[2.0, 1.0], [1.0, 0.0]]))
+    c1, c12 = cos(Q[..., 0]), cos(Q[..., 0] + Q[..., 1])
+    g = arm.gravity_acceleration
+    n1, n2 = g * (12.0 * c1 + 10.0 * c12), g * (10.0 * c12)
+    N = Ball(np.stack([n1.c, n2.c], -1), np.stack([n1.r, n2.r], -1))
+    return M, C, N
+
+
+# --- serial chains (DH, URDF) ----------------------------------------------------------------------
+
+
+def _dot(x: Ball, y: Ball) -> Ball:
+    """``sum_{i, a} x[..., i, j, a] y[..., i, k, a]``, shape (..., j, k)."""
+    X = x.moveaxis(-3, -2)
+    Y = y.moveaxis(-2, -1)
+    return matmul(X.reshape(X.shape[:-2] + (-1,)), Y.reshape(Y.shape[:-3] + (-1, Y.shape[-1])))
+
+
+def _matvec(x: Ball, y: Ball) -> Ball:
+    return matmul(x, y[..., None])[..., 0]
+
+
+def _times(A: np.ndarray):
+    """Entrywise product with an exact array ``A`` (broadcast)."""
+    return lambda x: Ball(x.c * A, x.r * np.abs(A))
+
+
+def _stack(jets: list[Jet], axis: int) -> Jet:
+    """Jets of equal shape S stacked along a new axis at ``axis`` of S."""
+    def cat(balls, at):
+        return Ball(np.stack([b.c for b in balls], at), np.stack([np.asarray(b.r) for b in balls], at))
+    return Jet(cat([j.v for j in jets], axis), cat([j.g for j in jets], axis + 1), cat([j.h for j in jets], axis + 2))
+
+
+def _trailing(k: int):
+    """A ball with ``k`` trailing axes of length 1 (to scale matrices and vectors by a scalar per cell)."""
+    return lambda b: Ball(b.c.reshape(b.shape + (1,) * k), b.r.reshape(b.shape + (1,) * k))
+
+
+class SerialTerms:
+    """Enclosures of a :class:`~robustarm.models.PinocchioArm`'s ``M``, ``C``, ``N`` over cells (module docstring).
+
+    Parameters
+    ----------
+    arm : PinocchioArm
+        Any chain or tree of 1-dof revolute and prismatic joints.
+    """
+
+    def __init__(self, arm):
+        params, _ = serial.lower_pinocchio(arm)
+        n = (len(params) - 3) // serial.BLOCK
+        blocks = params[:n * serial.BLOCK].reshape(n, serial.BLOCK)
+        self.n = n
+        self._arm = arm
+        self._revolute = blocks[:, serial._TYPE] == serial.REVOLUTE
+        self._parent = blocks[:, serial._PARENT].astype(int)
+        self._R = blocks[:, serial._R:serial._R + 9].reshape(n, 3, 3)
+        self._p = blocks[:, serial._P:serial._P + 3]
+        self._axis = blocks[:, serial._AXIS:serial._AXIS + 3]
+        self._gravity = params[n * serial.BLOCK:]
+        ancestors = np.eye(n)
+        for i in range(n):
+            if self._parent[i] >= 0:
+                ancestors[i] = np.maximum(ancestors[i], ancestors[self._parent[i]])
+        moves = ancestors[..., None]                     # [i, j] = 1: joint j moves body i
+        self._linear_mask = moves * self._revolute[None, :, None]
+        self._slide_mask = moves * ~self._revolute[None, :, None]
+        self._nominal = self._bodies(blocks)
+        self._payload = self._loaded = None
+
+    @property
+    def all_revolute(self) -> bool:
+        """Every joint revolute: the terms are 2 pi-periodic in every coordinate."""
+        return bool(self._revolute.all())
+
+    @staticmethod
+    def _bodies(blocks: np.ndarray) -> tuple[np.ndarray, ...]:
+        return (blocks[:, serial._MASS], blocks[:, serial._FIRST:serial._FIRST + 3],
+                blocks[:, serial._INERTIA:serial._INERTIA + 9].reshape(-1, 3, 3), blocks[:, serial._ARMATURE])
+
+    def _unit_payload(self) -> tuple[np.ndarray, ...]:
+        """1 kg at the end-effector frame's origin, alone (no armature): the terms are linear in its mass."""
+        if self._payload is None:
+            joint, point = serial.end_effector_point(self._arm)
+            unit = serial.add_point_mass(np.zeros(self.n * serial.BLOCK + 3), joint, point, 1.0)
+            self._payload = self._bodies(unit[:self.n * serial.BLOCK].reshape(self.n, serial.BLOCK))
+        return self._payload
+
+    def _kinematics(self, Q: Ball) -> tuple[Jet, Jet, Jet]:
+        """World rotation (K, n, 3, 3), origin (K, n, 3) and joint axis (K, n, 3) of every joint frame, as jets."""
+        n, K = self.n, Q.shape[0]
+        rotations, origins, axes = [], [], []
+        for i in range(n):
+            qi = Jet.variable(Q[:, i], i, n)
+            Rf, pf, axis = self._R[i], self._p[i], self._axis[i]
+            parent = self._parent[i]
+            if self._revolute[i]:
+                skew = np.cross(axis, np.eye(3)).T          # skew @ v = axis x v
+                s, v = jet_sin(qi).map(_trailing(2)), (1.0 - jet_cos(qi)).map(_trailing(2))
+                turn = s.map(_times(skew)) + v.map(_times(skew @ skew)) + np.eye(3)
+                local = turn.map(lambda b, Rf=Rf: left(Rf, b))
+                if parent < 0:
+                    p = Jet.constant(Ball(np.broadcast_to(pf, (K, 3))), n)
+                else:
+                    p = origins[parent] + rotations[parent].map(lambda b, pf=pf: right(b, pf))
+            else:
+                local = Jet.constant(Ball(np.broadcast_to(Rf, (K, 3, 3))), n)
+                shift = qi.map(_trailing(1)).map(_times(Rf @ axis)) + pf
+                p = shift if parent < 0 else origins[parent] + bilinear(_matvec, rotations[parent], shift)
+            R = local if parent < 0 else bilinear(matmul, rotations[parent], local)
+            rotations.append(R)
+            origins.append(p)
+            axes.append(R.map(lambda b, axis=axis: right(b, axis)))
+        return _stack(rotations, 1), _stack(origins, 1), _stack(axes, 1)
+
+    def _energy(self, kinematics, bodies) -> tuple[Jet, Jet]:
+        """``M`` (K, n, n) and the potential ``V`` (K,) of ``bodies`` on the posed chain, as jets."""
+        R, P, Z = kinematics
+        m, first, inertia, armature = bodies
+        Zj = Z[:, None]                                                       # (K, 1, j, 3)
+        a = (bilinear(cross, Zj, P[:, :, None] - P[:, None, :]).map(_times(self._linear_mask))
+             + Zj.map(_times(self._slide_mask)))                               # (K, i, j, 3) linear columns
+        b = Zj.map(_times(self._linear_mask))                                 # angular columns
+        h = R.map(lambda x: Ball((x.c * first[:, None, :]).sum(-1), (x.r * np.abs(first)[:, None, :]).sum(-1)))
+        RI = R.map(lambda x: Ball(x.c @ inertia, x.r @ np.abs(inertia)))      # R_i I_i
+        Iw = bilinear(lambda x, y: matmul(x, y.mT), RI, R)                    # R_i I_i R_i^T
+        coupling = bilinear(_dot, a, bilinear(cross, b, h[:, :, None]))
+        M = (bilinear(_dot, a.map(_times(m[:, None, None])), a) + coupling + coupling.map(lambda x: x.mT)
+             + bilinear(_dot, b, bilinear(lambda x, y: matmul(y, x.mT), Iw, b)) + np.diag(armature))
+        g = self._gravity
+        weight = -np.outer(m, g)
+        V = (P.map(lambda x: Ball((x.c * weight).sum((-2, -1)), (x.r * np.abs(weight)).sum((-2, -1))))
+             + h.map(lambda x: Ball((x.c * -g).sum((-2, -1)), (x.r * np.abs(g)).sum((-2, -1)))))
+        return M, V
+
+    def _centres(self, q: np.ndarray, payload: bool) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+        """Exact ``M`` (K, n, n), ``dM/dq`` (n, K, n, n) and ``N`` (K, n) at the points ``q`` (K, n), by Pinocchio:
+        ``Gamma_i = C(q, e_i)`` (``Gamma_kij``, the Christoffel symbols) and ``dM_kj/dq_i = Gamma_kij + Gamma_jik``;
+        with ``payload``, then the same for 1 kg at the end effector alone (the loaded arm's minus the arm's)."""
+        if payload and self._loaded is None:
+            self._loaded = self._arm.with_payload(1.0)
+        arms = [self._arm] + ([self._loaded] if payload else [])
+        n, K = self.n, len(q)
+        out = []
+        eye = np.eye(n)
+        for arm in arms:
+            M, N = np.empty((K, n, n)), np.empty((K, n))
+            gamma = np.empty((K, n, n, n))                       # [cell, i, k, j] = Gamma_kij
+            for c in range(K):
+                point = np.ascontiguousarray(q[c])
+                M[c], N[c] = arm.mass_matrix(point), arm.gravity(point)
+                for i in range(n):
+                    gamma[c, i] = arm.coriolis(point, eye[i])
+            dM = gamma + np.swapaxes(gamma, -1, -2)              # [cell, i, k, j]: Gamma_kij + Gamma_jik
+            out.append((M, np.moveaxis(dM, 1, 0), N))
+        if payload:
+            out[1] = tuple(x - y for x, y in zip(out[1], out[0]))
+        return out
+
+    def terms(self, Q: Ball, QD: Ball, payload: bool = False) -> list[tuple[Ball, Ball, Ball]]:
+        """``[(M, C, N)]`` over the cells' balls ``Q``, ``QD`` (shape (K, n)) for the arm's own bodies and, with
+        ``payload``, then for 1 kg at its end-effector frame alone (the loaded arm's terms add it times the
+        payload's mass).
+
+        Each of ``M``, ``dM/dq`` and ``N`` is the intersection of its direct enclosure (the jet's value over the
+        ball) and its Taylor forms about the centre ``q_c`` (exact there, :meth:`_centres`):
+        ``M in M(q_c) + sum_l dM_l(q_c) d_l + 1/2 sum_lm [d2M_lm](Q) d_l d_m``, ``M in M(q_c) + sum_l [dM_l](Q) d_l``,
+        ``dM_l in dM_l(q_c) + sum_m [d2M_lm](Q) d_m`` and ``N_l in N_l(q_c) + sum_m [d2V_lm](Q) d_m``.
+        """
+        sets = [self._nominal] + ([self._unit_payload()] if payload else [])
+        parts = [[] for _ in sets]
+        for start in range(0, Q.shape[0], CHUNK):
+            rows = slice(start, start + CHUNK)
+            q, qd = Q[rows], QD[rows]
+            over = self._kinematics(q)
+            centres = self._centres(q.c, payload)
+            step = Ball(np.zeros_like(q.c.T), q.r.T)            # q - q_c, (n, K)
+            r = q.r.T
+            square = Ball(0.5 * np.eye(self.n)[..., None] * r[:, None] * r[None, :],   # d_l d_m: d_l^2 in [0, r_l^2]
+                          np.where(np.eye(self.n, dtype=bool)[..., None], 0.5, 1.0) * r[:, None] * r[None, :])
+            for k, bodies in enumerate(sets):
+                Mb, Vb = self._energy(over, bodies)
+                Mc, dMc, Nc = centres[k]
+                first = Ball(np.zeros_like(Mc), (np.abs(dMc) * r[..., None, None]).sum(0))
+                taylor = Mc + first + (Mb.h * square[..., None, None]).sum((0, 1)) * 0.5
+                M = intersect(intersect(Mb.v, Mc + (Mb.g * step[..., None, None]).sum(0)), taylor)
+                dM = intersect(Mb.g, dMc + (Mb.h * step[None, :, :, None, None]).sum(1))
+                N = intersect(Vb.g, Nc.T + (Vb.h * step[None]).sum(1)).moveaxis(0, -1)
+                parts[k].append((M, christoffel_coriolis(dM.moveaxis(0, 1), qd), N))
+        return [tuple(Ball(np.concatenate([p[i].c for p in part]), np.concatenate([p[i].r for p in part]))
+                      for i in range(3)) for part in parts]
