@@ -143,3 +143,27 @@ def test_a_chain_takes_every_range_and_a_seed_arm_no_payload():
         UncertainArm(SeedTwoLinkArm(), payload=(0.0, 1.0))
     with pytest.raises(InputError, match="^masses: .*planar"):
         UncertainArm(nominal, masses=((1.0, 2.0),) * 6)
+
+
+def test_bounds_of_the_ur5_scenario_from_the_cli(capsys, tmp_path):
+    """``robustarm bounds --json`` on the UR5 circle's [uncertainty] (every range, a Cartesian path), on a small
+    budget: finite sound upper bounds above what the search found, its worst state a 6-joint one in the tube."""
+    import json
+    import re
+
+    from conftest import run_cli, write_scenario
+
+    text = (SCENARIOS / "ur5_circle_uncertainty.toml").read_text()
+    text = text.replace("max_cells = 1500", "max_cells = 300")
+    text = re.sub(r'(?m)^bounds = "from_uncertainty".*$', "delta_f = 0.5\ndelta_e = 40.0", text)
+    text = re.sub(r"(?m)^bounds_margin = .*\n", "", text)
+    code, out, err = run_cli(capsys, "bounds", write_scenario(tmp_path, text), "--json")
+    assert code == 0, err
+    data = json.loads(out)
+    for key in ("delta_f", "delta_e", "delta_w"):
+        assert 0 < data[key]["lower"] <= data[key]["upper"] < np.inf, key
+        worst = data["worst"][key]
+        assert len(worst["q"]) == 6 and 0.0 <= worst["t"] <= 5.0
+        assert set(worst["parameters"]) >= {"mass", "payload", "viscous[5]", "coulomb[5]"}
+    assert data["uncertainty"]["payload"] == [0.0, 0.25] and data["state_tube"] == [0.02, 0.1]
+    assert data["status"] == "max_evaluations" and "budget ran out" in data["verdict"]

@@ -329,28 +329,46 @@ def test_design_from_uncertainty_says_whether_a_certified_design_exists(capsys):
 # --- §5: a campaign over the same box confirms the guarantee on every sample -------------------------
 
 
-def test_a_campaign_over_the_box_stays_in_the_tube_and_inside_the_derived_bounds():
-    """Plants of the box (the dissertation's corner among them) under the design from their bounds: each run
-    stays in the tube the bounds assumed, and the plant's own E(t), F(t) stay inside delta_e, delta_f along it
-    (``plant_bound_use``), so the design's guarantee covers every sample."""
-    from robustarm.analysis.verification import plant_bound_use
-    from robustarm.pipeline.arm import perturbed, run_scenario
+def test_a_campaign_over_the_box_confirms_the_guarantee_on_every_sample(tmp_path):
+    """A campaign over the [uncertainty] box itself (mass, Coriolis and gravity errors drawn in it, on the compiled
+    engine) under the design from its bounds: every sample succeeds and stays in the tube the bounds assumed
+    (|q - q_d| by the campaign's own max_error; |q' - q'_d| along the same members' trajectories), and each
+    plant's own E(t), F(t), w(t) stay inside delta_e, delta_f and the derived delta_w (``plant_bound_use``), so
+    the design's guarantee covers every sample."""
+    import pyarrow.parquet as pq
+    import tomllib
+    from types import SimpleNamespace
 
-    s = load_scenario(SCENARIOS / "seed_two_link_uncertainty.toml")
+    from robustarm.analysis.verification import plant_bound_use
+    from robustarm.pipeline.engine import lower
+    from robustarm.scenario.campaign import parse_campaign
+    from robustarm.simulate.compiled import simulate_batch
+    from robustarm.studies.campaign import _samples, run_campaign, sample_parameters
+
+    path = SCENARIOS / "seed_two_link_uncertainty.toml"
+    data = tomllib.loads(path.read_text())
+    s = load_scenario(path)
+    family, u = s.uncertainty.family, s.uncertainty
+    data["campaign"] = {"mass": list(family.mass), "coriolis": list(family.coriolis), "gravity": list(family.gravity),
+                        "chunk_size": 64, "pass_max_error_after_settle": 1.0}
+    samples = 64
+    result = run_campaign(data, samples=samples, seed=3, executor="serial", out_dir=tmp_path / "campaign",
+                          simulator="batched")
+    table = pq.read_table(tmp_path / "campaign" / "samples.parquet").to_pydict()
+    assert len(table["status"]) == samples and set(table["status"]) == {"success"}
+    for key, r in (("mass", family.mass), ("coriolis", family.coriolis), ("gravity", family.gravity)):
+        assert min(table[key]) >= r[0] and max(table[key]) <= r[1]                 # the samples are the box's
+    assert max(table["max_error"]) <= u.tube_q and result.passed_fraction == 1.0
     design = design_pole_clustering(s.spec)
-    family, rng = s.uncertainty.family, np.random.default_rng(13)
-    samples = [(0.4, 0.2, 0.2), (0.0, -0.2, -0.2)] + [tuple(rng.uniform(*r) for r in (family.mass, family.coriolis,
-                                                                                       family.gravity))
-                                                      for _ in range(2)]
-    for mass, coriolis, gravity in samples:
-        p = perturbed(s, mass=mass, coriolis=coriolis, gravity=gravity)
-        result = run_scenario(p, design).result
-        assert result.ok
-        q_d, qd_d, _ = s.reference.evaluate(result.t)
-        assert np.abs(result.q - q_d).max() <= s.uncertainty.tube_q
-        assert np.abs(result.qdot - qd_d).max() <= s.uncertainty.tube_qdot
-        use = plant_bound_use(p.plant, p.nominal, result, p.reference, p.spec)
-        assert use.inside_bounds, (mass, coriolis, gravity, use.verdict)
+    members = _samples(s, sample_parameters(parse_campaign(data), samples, 3))
+    runs = simulate_batch(lower(members, design.K), method="dopri5", rtol=1e-8, atol=1e-10)
+    q_d, qd_d, _ = s.reference.evaluate(runs.t)
+    assert np.abs(runs.q - q_d).max() <= u.tube_q and np.abs(runs.qdot - qd_d).max() <= u.tube_qdot
+    for b, member in enumerate(members):
+        run = SimpleNamespace(t=runs.t, q=runs.q[b], qdot=runs.qdot[b], q_ref=runs.q_ref[b])
+        use = plant_bound_use(member.plant, member.nominal, run, member.reference, member.spec,
+                              delta_w=s.bounds.delta_w.upper)
+        assert use.inside_bounds, (b, use.verdict)
 
 
 def test_optimize_from_uncertainty_reports_the_bounds_it_designed_for(capsys):
