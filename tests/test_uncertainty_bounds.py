@@ -380,3 +380,13 @@ def test_optimize_from_uncertainty_reports_the_bounds_it_designed_for(capsys):
     assert block["certified"] is data["certificate"]["holds"] is True
     assert data["spec"]["delta_e"] == pytest.approx(block["delta_e"], rel=1e-12)
     assert block["delta_e"] == pytest.approx(1.05 * block["bounds"]["delta_e"]["upper"], rel=1e-12)
+
+
+def test_verify_checks_w_against_the_derived_bound_of_a_from_uncertainty_design():
+    from robustarm.studies.verify import verify_scenario
+
+    s = load_scenario(SCENARIOS / "seed_two_link_uncertainty.toml")
+    checked = verify_scenario(s, samples=20)
+    use = checked.bound_use
+    assert use.delta_w == s.bounds.delta_w.upper and use.max_w_ratio is not None
+    assert use.max_w_norm <= use.delta_w and use.inside_bounds

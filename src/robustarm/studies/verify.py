@@ -11,6 +11,8 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import numpy as np
+
 from ..analysis.margin import GuaranteedMargin, guaranteed_margin
 from ..analysis.verification import PlantBoundUse, VerificationResult, plant_bound_use, verify_design
 from ..design.pole_clustering import PoleClusteringDesign
@@ -52,7 +54,8 @@ def verify_scenario(scenario: Scenario, *, samples: int = 1000, seed: int = 0, d
     samples, seed : int
         Random admissible perturbations and their seed.
     delta_w : float, optional
-        A bound on ``||w||`` (rad/s^2) to check the real plant against.
+        A bound on ``||w||`` (rad/s^2) to check the real plant against; by default, for a scenario designed
+        ``from_uncertainty``, the sound upper bound its ``[uncertainty]`` gives (when finite).
     design : PoleClusteringDesign, optional
         The design (computed from the scenario when absent).
     progress : callable(str), optional
@@ -63,6 +66,9 @@ def verify_scenario(scenario: Scenario, *, samples: int = 1000, seed: int = 0, d
         progress("verify: bracketing the guaranteed margin")
     margin = guaranteed_margin(design, seed=seed)
     run = run_scenario(scenario, design)
+    derived = scenario.bounds.delta_w.upper if scenario.bounds is not None else None
+    if delta_w is None and derived is not None and np.isfinite(derived) and derived > 0:
+        delta_w = derived
     use = plant_bound_use(scenario.plant, scenario.nominal, run.result, scenario.reference, scenario.spec,
                           delta_w=delta_w)
     return ScenarioVerification(design=design, check=check, run=run, bound_use=use, margin=margin)
