@@ -23,13 +23,17 @@ Each bound is a pair. ``upper`` is sound (every plant and state satisfies it):
   DH/URDF arm whose only range is ``mass``, ``E = 0`` and ``w = m/(1+m) q''_d``;
 * otherwise a branch and bound over the box of time, state offsets and
   parameters: each cell is enclosed in midpoint-radius interval arithmetic
-  (balls) through the closed-form trigonometry of the planar and seed arms
-  (``cos``/``sin`` of a ball, products, sums; ``M``, ``C``, ``N`` are linear in
-  the link masses), and the norms are bounded by perturbation of the inverse:
-  for ``M = Mc + dM``, ``|dM| <= R_M`` entrywise, ``X = Xc + dX``, ``|dX| <= R_X``
-  and ``Y = Mc^-1 Xc``, ``M^-1 X - Y = (I + Mc^-1 dM)^-1 Mc^-1 (dX - dM Y)``, so
+  (balls, :mod:`.intervals`) through the arm's terms (:mod:`.arm_enclosures`):
+  the closed-form trigonometry of the planar and seed arms (``M``, ``C``, ``N``
+  are linear in the link masses), or a DH/URDF chain's kinematics in
+  second-order jets with Taylor forms about the cell's centre (a payload's
+  terms are 1 kg's times its mass). The norms are bounded by perturbation of
+  the inverse: for ``M = Mc + dM``, ``|dM| <= R_M`` entrywise,
+  ``X = Xc + dX``, ``|dX| <= R_X`` and ``Y = Mc^-1 Xc``,
+  ``M^-1 X - Y = (I + Mc^-1 dM)^-1 Mc^-1 (dX - dM Y)``, so with
+  ``G = |Mc^-1| R_M`` of spectral radius below 1 (the Neumann series)
 
-      ||M^-1 X||_2 <= ||Y||_2 + || |Mc^-1| (R_X + R_M |Y|) ||_2 / (1 - || |Mc^-1| R_M ||_2),
+      ||M^-1 X||_2 <= ||Y||_2 + || (I - G)^-1 |Mc^-1| (R_X + R_M |Y|) ||_2,
 
   or (Weyl, ``lambda_min(M) >= lambda_min(Mc) - ||R_M||_2``)
   ``||Y|| + (||R_X|| + ||R_M|| ||Y||) / (lambda_min(Mc) - ||R_M||)``, the smaller
@@ -38,10 +42,12 @@ Each bound is a pair. ``upper`` is sound (every plant and state satisfies it):
   convex in each of ``1/(1+m)``, ``c``, ``g``: multi-affine inside the norm).
   The cell of the largest upper bound is split along the side whose halves have
   the smaller bound until the gap to the lower bound is within ``rtol`` or the
-  budget is spent; the upper bound is the largest over all cells, inflated by
+  budget is spent (friction's sides are not split: it enters ``w`` through each
+  joint's own rate; nor the rates' for ``F``, which does not depend on them); the
+  upper bound is the largest over all cells, inflated by
   :data:`ROUNDING` for floating-point rounding (the arithmetic is not
   directed-rounded). A tube of at least pi rad holds every angle, and the
-  cells' angles are then absolute (the planar and seed terms are 2 pi-periodic).
+  cells' angles are then absolute (the terms of revolute joints are 2 pi-periodic).
 
 ``lower`` is the largest value found by search (cell centres, random points of
 the box and a bounded local maximisation), each evaluated by
@@ -50,9 +56,9 @@ the box and a bounded local maximisation), each evaluated by
 (the certificate needs ``||F|| < 1``).
 
 The state tube's references are the closed-form joint references (cosine,
-constant, quintic); a Cartesian path (through the inverse kinematics) has no
-enclosure here and is refused, as are ranges a DH/URDF arm cannot bound soundly
-(everything but ``mass``): their ``C``, ``N`` have no interval form here.
+constant, quintic) and a Cartesian path's joint reference (its piecewise quintics,
+enclosed piece by piece). Any other arm model (not planar, seed, DH or URDF) takes
+only ``mass``, where ``F``, ``E`` and ``w`` have closed forms.
 """
 
 from __future__ import annotations
