@@ -154,7 +154,7 @@ def test_bounds_of_the_ur5_scenario_from_the_cli(capsys, tmp_path):
     from conftest import run_cli, write_scenario
 
     text = (SCENARIOS / "ur5_circle_uncertainty.toml").read_text()
-    text = text.replace("max_cells = 1500", "max_cells = 300")
+    text = re.sub(r"(?m)^max_cells = \d+", "max_cells = 300", text)
     text = re.sub(r'(?m)^bounds = "from_uncertainty".*$', "delta_f = 0.5\ndelta_e = 40.0", text)
     text = re.sub(r"(?m)^bounds_margin = .*\n", "", text)
     code, out, err = run_cli(capsys, "bounds", write_scenario(tmp_path, text), "--json")

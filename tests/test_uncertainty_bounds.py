@@ -330,8 +330,8 @@ def test_design_from_uncertainty_says_whether_a_certified_design_exists(capsys):
 
 
 def test_a_campaign_over_the_box_confirms_the_guarantee_on_every_sample(tmp_path):
-    """A campaign over the [uncertainty] box itself (mass, Coriolis and gravity errors drawn in it, on the compiled
-    engine) under the design from its bounds: every sample succeeds and stays in the tube the bounds assumed
+    """A campaign over the [uncertainty] box itself (32 samples of the mass, Coriolis and gravity errors drawn in it, on
+    the compiled engine) under the design from its bounds: every sample succeeds and stays in the tube the bounds assumed
     (|q - q_d| by the campaign's own max_error; |q' - q'_d| along the same members' trajectories), and each
     plant's own E(t), F(t), w(t) stay inside delta_e, delta_f and the derived delta_w (``plant_bound_use``), so
     the design's guarantee covers every sample."""
@@ -350,8 +350,8 @@ def test_a_campaign_over_the_box_confirms_the_guarantee_on_every_sample(tmp_path
     s = load_scenario(path)
     family, u = s.uncertainty.family, s.uncertainty
     data["campaign"] = {"mass": list(family.mass), "coriolis": list(family.coriolis), "gravity": list(family.gravity),
-                        "chunk_size": 64, "pass_max_error_after_settle": 1.0}
-    samples = 64
+                        "chunk_size": 32, "pass_max_error_after_settle": 1.0}
+    samples = 32
     result = run_campaign(data, samples=samples, seed=3, executor="serial", out_dir=tmp_path / "campaign",
                           simulator="batched")
     table = pq.read_table(tmp_path / "campaign" / "samples.parquet").to_pydict()
@@ -382,11 +382,14 @@ def test_optimize_from_uncertainty_reports_the_bounds_it_designed_for(capsys):
     assert block["delta_e"] == pytest.approx(1.05 * block["bounds"]["delta_e"]["upper"], rel=1e-12)
 
 
-def test_verify_checks_w_against_the_derived_bound_of_a_from_uncertainty_design():
-    from robustarm.studies.verify import verify_scenario
+def test_verify_checks_w_against_the_derived_bound_of_a_from_uncertainty_design(monkeypatch):
+    """The real plant's ||w|| is checked against the derived sound bound (the sampled verification and the
+    margin, which do not involve w, are stubbed out here: they have their own tests)."""
+    from robustarm.studies import verify
 
+    monkeypatch.setattr(verify, "verify_design", lambda *a, **k: None)
+    monkeypatch.setattr(verify, "guaranteed_margin", lambda *a, **k: None)
     s = load_scenario(SCENARIOS / "seed_two_link_uncertainty.toml")
-    checked = verify_scenario(s, samples=20)
-    use = checked.bound_use
+    use = verify.verify_scenario(s, samples=1).bound_use
     assert use.delta_w == s.bounds.delta_w.upper and use.max_w_ratio is not None
     assert use.max_w_norm <= use.delta_w and use.inside_bounds

@@ -624,7 +624,9 @@ def _branch_and_bound(problem: _Problem, k: int, *, time_cells: int, batch: int,
             break
         if cells >= max_cells:
             break
-        take = np.argsort(-ups, kind="stable")[:batch]
+        # a round encloses 2 |free| + 1 cells per cell it splits: no more cells than the budget has left
+        room = max(1, (max_cells - cells) // (2 * len(free) + 1))
+        take = np.argsort(-ups, kind="stable")[:min(batch, room)]
         new_lo, new_hi, new_ups = _best_split(problem, k, lo[take], hi[take], free, root_hi - root_lo)
         keep = np.ones(len(lo), dtype=bool)
         keep[take] = False
