@@ -167,3 +167,33 @@ def test_bounds_of_the_ur5_scenario_from_the_cli(capsys, tmp_path):
         assert set(worst["parameters"]) >= {"mass", "payload", "viscous[5]", "coulomb[5]"}
     assert data["uncertainty"]["payload"] == [0.0, 0.25] and data["state_tube"] == [0.02, 0.1]
     assert data["status"] == "max_evaluations" and "budget ran out" in data["verdict"]
+
+
+def test_a_tree_out_of_depth_first_order_is_refused():
+    """Pinocchio's CRBA assumes each joint's subtree is contiguous; a hand-built tree that breaks it (a branch
+    joint added before its sibling's child) gets a wrong M from CRBA, so the enclosure refuses it, naming it."""
+    import pinocchio as pin
+
+    model = pin.Model()
+    body = pin.Inertia(1.0, np.array([0.1, 0.05, 0.0]), np.eye(3) * 0.01)
+    place = pin.SE3(pin.utils.rotate("x", 0.4), np.array([0.2, 0.1, 0.3]))
+    j1 = model.addJoint(0, pin.JointModelRZ(), place, "j1")
+    j2 = model.addJoint(j1, pin.JointModelRY(), place, "j2")
+    j3 = model.addJoint(j1, pin.JointModelRX(), place, "j3")
+    j4 = model.addJoint(j2, pin.JointModelRX(), place, "j4")   # j2's child after j3: j2's subtree is split
+    for j in (j1, j2, j3, j4):
+        model.appendBodyToJoint(j, body, pin.SE3.Identity())
+        model.addJointFrame(j)
+    model.addFrame(pin.Frame("tip", j4, 0, pin.SE3.Identity(), pin.FrameType.BODY))
+    with pytest.raises(InputError, match="^nominal: joint 4's parent is joint 2.*depth-first"):
+        SerialTerms(PinocchioArm(model, "tip"))
+
+
+def test_an_ill_conditioned_mass_matrix_has_no_finite_bound():
+    """Where M's centre is numerically singular the inverse is not enclosed: inf, never a small number."""
+    from robustarm.analysis.uncertainty_bounds import _inverse_bound
+
+    bound, margin = _inverse_bound(Ball(np.diag([1.0, 1e-13])[None], 1e-14), Ball(np.array([0.0, 1.0])[None]))
+    assert bound[0] == np.inf and margin[0] == -np.inf
+    tame, _ = _inverse_bound(Ball(np.diag([1.0, 1e-3])[None], 1e-5), Ball(np.array([0.0, 1.0])[None]))
+    assert 1e3 <= tame[0] < np.inf   # the exact sup is 1 / (1e-3 - 1e-5) = 1010.1

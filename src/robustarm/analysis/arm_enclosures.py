@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import InputError
 from ..models.planar import PlanarArm
 from ..models.seed import SeedTwoLinkArm
 from ..simulate.compiled import serial
@@ -158,6 +159,12 @@ class SerialTerms:
         for i in range(n):
             if self._parent[i] >= 0:
                 ancestors[i] = np.maximum(ancestors[i], ancestors[self._parent[i]])
+        for i in range(n):   # depth-first order: every joint between a joint and its parent descends from that parent
+            p = self._parent[i]
+            if p >= 0 and not ancestors[p + 1:i, p].all():
+                raise InputError(f"nominal: joint {i + 1}'s parent is joint {p + 1}, but joints between them are not "
+                                 "its parent's descendants: the chain's joints must be in depth-first order (as a "
+                                 "URDF or DH table builds them), which Pinocchio's CRBA assumes")
         moves = ancestors[..., None]                     # [i, j] = 1: joint j moves body i
         self._linear_mask = moves * self._revolute[None, :, None]
         self._slide_mask = moves * ~self._revolute[None, :, None]

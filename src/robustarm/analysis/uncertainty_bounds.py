@@ -323,7 +323,8 @@ def _inverse_bound(M: Ball, X: Ball) -> tuple[np.ndarray, np.ndarray]:
 
     (the 2-norm is monotone on non-negative matrices); the Weyl form
     ``||Y|| + (||R_X|| + ||R_M|| ||Y||) / (lambda_min(Mc) - ||R_M||)`` (symmetric ``M``) is also sound, and the
-    smaller of the two is returned. ``inf`` where neither applies.
+    smaller of the two is returned (times ``1 + ROUNDING + 64 n eps cond(Mc)``). ``inf`` where neither applies,
+    and wherever ``Mc`` is numerically singular (condition number above 1e12).
     """
     Mc = 0.5 * (M.c + np.swapaxes(M.c, -1, -2))
     Rm = 0.5 * (M.r + np.swapaxes(M.r, -1, -2))
@@ -344,10 +345,14 @@ def _inverse_bound(M: Ball, X: Ball) -> tuple[np.ndarray, np.ndarray]:
     Z = np.abs(np.linalg.solve(np.where(neumann[..., None, None], eye - G, eye), np.abs(inv) @ (Xr + Rm @ np.abs(Y))))
     r_m = np.linalg.norm(Rm, 2, axis=(-2, -1))
     lam = eig[..., 0] - r_m
+    # both forms use Y = Mc^-1 Xc: only where Mc is regular (elsewhere inv is a placeholder); the solve's own
+    # error grows with Mc's condition number, so the inflation does too (beyond ROUNDING's 1e-9)
+    condition = np.abs(eig).max(axis=-1) / np.where(regular, np.abs(eig).min(axis=-1), 1.0)
+    inflation = 1.0 + ROUNDING + 64.0 * Mc.shape[-1] * np.finfo(float).eps * condition
     with np.errstate(divide="ignore", invalid="ignore"):
         first = np.where(neumann, y + norm(Z), np.inf)
-        weyl = np.where(lam > 0, y + (norm(Xr) + r_m * y) / lam, np.inf)
-    return np.minimum(first, weyl) * (1.0 + ROUNDING), np.where(regular, 1.0 - rho, -np.inf)
+        weyl = np.where(regular & (lam > 0), y + (norm(Xr) + r_m * y) / lam, np.inf)
+    return np.minimum(first, weyl) * inflation, np.where(regular, 1.0 - rho, -np.inf)
 
 
 def _vertices(*ranges):
