@@ -351,6 +351,10 @@ def test_a_campaign_over_the_box_confirms_the_guarantee_on_every_sample(tmp_path
     family, u = s.uncertainty.family, s.uncertainty
     data["campaign"] = {"mass": list(family.mass), "coriolis": list(family.coriolis), "gravity": list(family.gravity),
                         "chunk_size": 32, "pass_max_error_after_settle": 1.0}
+    # the design for the derived bounds, its deltas given, so that the campaign's own reads do not derive them again
+    controller = data["controller"]
+    del controller["bounds"], controller["bounds_margin"]
+    controller |= {"delta_f": s.spec.delta_f, "delta_e": s.spec.delta_e}
     samples = 32
     result = run_campaign(data, samples=samples, seed=3, executor="serial", out_dir=tmp_path / "campaign",
                           simulator="batched")
