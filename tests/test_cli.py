@@ -106,6 +106,14 @@ def test_reproduce_writes_report_and_results(capsys, tmp_path):
     assert all(derived[k]["lower"] <= derived[k]["upper"] for k in ("delta_f", "delta_e", "delta_w"))
     assert derived["delta_e"]["upper"] < 40.0 and derived["design"]["certificate"]["holds"] is True
     assert "the bounds from what a user knows" in (tmp_path / "rep" / "report.html").read_text()
+    # ... and for a UR5 with every range (payload, friction, Cartesian path): sound bounds above what the search
+    # found, a certified design for them, its run inside the tube they assume and its plant inside them
+    chain = ch5["bounds_from_uncertainty_ur5"]
+    assert all(0 < chain[k]["lower"] <= chain[k]["upper"] < float("inf") for k in ("delta_f", "delta_e", "delta_w"))
+    assert chain["delta_f"]["upper"] < 1 and chain["design"]["certificate"]["holds"] is True
+    assert chain["tube"]["inside"] is True and chain["plant_bound_use"]["inside_bounds"] is True
+    assert chain["plant_bound_use"]["delta_w"] == chain["delta_w"]["upper"]
+    assert "the bounds of a 6-joint arm from what its user knows" in (tmp_path / "rep" / "report.html").read_text()
     assert all(v["guarantee_confirmed"] for k, v in ch5["verification_of_designs"].items() if k != "lmi")
     assert ch5["verification_of_designs"]["lmi"]["inside_strip_fraction"] == 1.0
     assert ch5["optimized_min_peak_torque"]["certificate"]["holds"] is True

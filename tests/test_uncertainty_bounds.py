@@ -394,6 +394,15 @@ def test_verify_checks_w_against_the_derived_bound_of_a_from_uncertainty_design(
     monkeypatch.setattr(verify, "verify_design", lambda *a, **k: None)
     monkeypatch.setattr(verify, "guaranteed_margin", lambda *a, **k: None)
     s = load_scenario(SCENARIOS / "seed_two_link_uncertainty.toml")
-    use = verify.verify_scenario(s, samples=1).bound_use
+    checked = verify.verify_scenario(s, samples=1)
+    use = checked.bound_use
     assert use.delta_w == s.bounds.delta_w.upper and use.max_w_ratio is not None
     assert use.max_w_norm <= use.delta_w and use.inside_bounds
+    # the run stays in the tube (the initial error 0.2 rad is its largest offset), a tighter one it leaves
+    tube, run = checked.tube, checked.run.result
+    assert checked.tube_required and tube.inside and tube.max_q_offset == pytest.approx(0.2, abs=1e-12)
+    q_d, qd_d, _ = s.reference.evaluate(run.t)
+    assert tube.max_qdot_offset == np.abs(run.qdot - qd_d).max() <= s.uncertainty.tube_qdot
+    from robustarm.analysis.uncertainty_bounds import tube_use
+    tight = tube_use(run.t, run.q, run.qdot, s.reference, 0.1, 2.0)
+    assert not tight.inside and "OUTSIDE" in tight.verdict and tight.as_dict()["max_q_offset"] == tube.max_q_offset

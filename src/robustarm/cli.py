@@ -329,6 +329,8 @@ def _cmd_verify(args) -> int:
         print(f"  guaranteed margin: certified for ||E|| < k delta_e, ||F|| < k delta_f up to k = {margin.lower:.4g}; "
               f"broken ({margin.broken_condition}) above k = {margin.upper:.4g}")
         print("  real plant: " + use.verdict)
+        if verified.tube is not None:
+            print("  tube: " + verified.tube.verdict)
     result = verified.run.result
     if not result.ok:
         print(f"robustarm: simulation stopped early ({result.status}): {result.message}", file=sys.stderr)

@@ -84,8 +84,8 @@ from .intervals import Ball, cos, matvec, monotone, sin
 from .perturbations import _finite
 from .verification import _perturbation_terms
 
-__all__ = ["ROUNDING", "BoundPair", "UncertainArm", "UncertaintyBounds", "WorstPoint", "uncertainty_bounds",
-           "UNCERTIFIABLE"]
+__all__ = ["ROUNDING", "BoundPair", "TubeUse", "UncertainArm", "UncertaintyBounds", "WorstPoint", "tube_use",
+           "uncertainty_bounds", "UNCERTIFIABLE"]
 
 ROUNDING = 1e-9
 """Relative inflation of every interval upper bound: the ball arithmetic rounds to nearest, not outwards."""
@@ -546,6 +546,40 @@ class UncertaintyBounds:
                 "uncertainty": self.family.as_dict(), "state_tube": [self.tube_q, self.tube_qdot],
                 "t_final": self.t_final, "cells": self.cells, "status": str(self.status),
                 "certifiable": self.certifiable, "verdict": self.verdict}
+
+
+@dataclass(frozen=True)
+class TubeUse:
+    """How far a run strayed from its reference against the state tube the bounds were derived for.
+
+    ``max_q_offset`` (rad) and ``max_qdot_offset`` (rad/s) are the largest ``|q - q_d|`` and ``|q' - q'_d|``
+    over the run's output samples and joints; ``inside`` when both are within ``tube_q``, ``tube_qdot``: only
+    then do the derived bounds cover the run.
+    """
+
+    max_q_offset: float
+    max_qdot_offset: float
+    tube_q: float
+    tube_qdot: float
+    inside: bool
+    verdict: str
+
+    def as_dict(self) -> dict:
+        return {"max_q_offset": _finite(self.max_q_offset), "max_qdot_offset": _finite(self.max_qdot_offset),
+                "tube_q": self.tube_q, "tube_qdot": self.tube_qdot, "inside": self.inside, "verdict": self.verdict}
+
+
+def tube_use(t, q, qdot, reference, tube_q: float, tube_qdot: float) -> TubeUse:
+    """:class:`TubeUse` of a run's samples ``t`` (T,), ``q``, ``qdot`` (T, n) around ``reference``."""
+    q_d, qd_d, _ = (np.asarray(v, dtype=float).reshape(np.shape(q)) for v in reference.evaluate(np.asarray(t)))
+    dq = float(np.max(np.abs(np.asarray(q) - q_d), initial=0.0))
+    dqd = float(np.max(np.abs(np.asarray(qdot) - qd_d), initial=0.0))
+    inside = bool(len(t) > 0 and dq <= tube_q and dqd <= tube_qdot)
+    verdict = (f"the run stayed {'inside' if inside else 'OUTSIDE'} the state tube the bounds assume: "
+               f"max |q - q_d| = {dq:.4g} rad (tube {tube_q:g}), max |q' - q'_d| = {dqd:.4g} rad/s (tube {tube_qdot:g})"
+               + ("" if inside else "; the derived bounds do not cover it (a larger state_tube, or a design that "
+                                    "tracks more tightly)"))
+    return TubeUse(dq, dqd, float(tube_q), float(tube_qdot), inside, verdict)
 
 
 def _worst(problem: _Problem, z: np.ndarray, value: float) -> WorstPoint:

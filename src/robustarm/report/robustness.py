@@ -149,6 +149,34 @@ def _bounds_text(r: RobustnessResults) -> tuple[str, ...]:
     )
 
 
+def _chain_text(r: RobustnessResults) -> tuple[str, ...]:
+    s = r.chain.scenario
+    b, design = s.bounds, r.chain.design
+    fam = b.family.as_dict()
+    ranges = ", ".join(f"{k} {v}" for k, v in fam.items() if v not in (None, [0.0, 0.0]))
+    return (
+        f"The same for a 6-joint arm: {r.chain.scenario.source.split('/')[-1]}, a UR5 from its URDF drawing a "
+        f"circle with the tool held level, with the box {ranges} (payload in kg at the flange, friction per "
+        f"joint) and a tube of {b.tube_q:g} rad and {b.tube_qdot:g} rad/s. Its bounds come from an interval branch "
+        "and bound through the chain's kinematics (second-order jets with Taylor forms, exact at each cell's "
+        f"centre by Pinocchio), {b.cells} cells: {b.verdict}.",
+        f"Designed for them × {s.bounds_margin:g} (δ_f = {design.spec.delta_f:.4g}, δ_e = {design.spec.delta_e:.4g}"
+        f", strip {-design.spec.alpha2:g} < Re s < {-design.spec.alpha1:g}): the certificate "
+        + ("holds" if design.certificate.holds else "does not hold")
+        + f"; peak |τ| {max(r.chain.metrics.peak_torque):.4g} N m. Real plant (one member of the box): "
+        + r.chain_use.verdict + ". " + r.chain_tube.verdict[0].upper() + r.chain_tube.verdict[1:] + ".",
+    )
+
+
+def _chain_rows(r: RobustnessResults) -> tuple[tuple[str, ...], ...]:
+    b = r.chain.scenario.bounds
+    rows = []
+    for name, key, unit in (("δ_f", "delta_f", ""), ("δ_e", "delta_e", " 1/s"), ("δ_w", "delta_w", " rad/s²")):
+        pair = getattr(b, key)
+        rows.append((name, f"{pair.upper:.4g}{unit}", f"{pair.lower:.4g}{unit}", f"{pair.gap:.0%}", pair.method))
+    return tuple(rows)
+
+
 def robustness(results: RobustnessResults) -> tuple[list[html.Section], list[html.Figure], dict]:
     """Sections, figures and ``results.json`` entry of the verification and optimisation study.
 
@@ -189,6 +217,11 @@ def robustness(results: RobustnessResults) -> tuple[list[html.Section], list[htm
                          "where found"), _bounds_rows(r)),),
         ),
         html.Section(
+            "Beyond the dissertation — the bounds of a 6-joint arm from what its user knows",
+            _chain_text(r),
+            (html.Table(("bound", "sound upper bound", "largest found", "gap", "method"), _chain_rows(r)),),
+        ),
+        html.Section(
             "Beyond the dissertation — how much more uncertainty the design survives",
             (_margin_text(r.margin),),
             (figs[3],),
@@ -206,6 +239,9 @@ def robustness(results: RobustnessResults) -> tuple[list[html.Section], list[htm
         "plant_bound_use": use.as_dict(),
         "margin": r.margin.as_dict(),
         "bounds_from_uncertainty": r.bounds.as_dict() | {"design": r.from_bounds_summary},
+        "bounds_from_uncertainty_ur5": r.chain.scenario.bounds.as_dict() | {
+            "design": r.chain_summary, "peak_torque": list(r.chain.metrics.peak_torque),
+            "plant_bound_use": r.chain_use.as_dict(), "tube": r.chain_tube.as_dict()},
         "optimized_min_peak_torque": r.gentle_summary,
         "optimized_max_decay": r.fast_summary,
         "lmi": r.lmi_summary,

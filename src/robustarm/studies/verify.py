@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..analysis.margin import GuaranteedMargin, guaranteed_margin
+from ..analysis.uncertainty_bounds import TubeUse, tube_use
 from ..analysis.verification import PlantBoundUse, VerificationResult, plant_bound_use, verify_design
 from ..design.pole_clustering import PoleClusteringDesign
 from ..pipeline.arm import ScenarioRun, design_scenario, run_scenario
@@ -29,21 +30,27 @@ class ScenarioVerification:
     run: ScenarioRun
     bound_use: PlantBoundUse
     margin: GuaranteedMargin
+    tube: TubeUse | None = None
+    tube_required: bool = False
 
     @property
     def confirmed(self) -> bool:
-        """The guarantee held on every sample and worst case, and the plant stayed inside the bounds."""
-        return bool(self.check.guarantee_confirmed and self.bound_use.inside_bounds)
+        """The guarantee held on every sample and worst case, the plant stayed inside the bounds and, for a design
+        from ``[uncertainty]``, the run inside the state tube its bounds were derived for."""
+        in_tube = self.tube is None or not self.tube_required or self.tube.inside
+        return bool(self.check.guarantee_confirmed and self.bound_use.inside_bounds and in_tube)
 
     def as_dict(self) -> dict:
         margin = self.margin.as_dict()
-        return self.check.as_dict() | {"plant_bound_use": self.bound_use.as_dict(), "margin": margin}
+        return self.check.as_dict() | {"plant_bound_use": self.bound_use.as_dict(), "margin": margin,
+                                       "tube": None if self.tube is None else self.tube.as_dict()}
 
 
 def verify_scenario(scenario: Scenario, *, samples: int = 1000, seed: int = 0, delta_w: float | None = None,
                     design: PoleClusteringDesign | None = None,
                     progress: Callable[[str], None] | None = None) -> ScenarioVerification:
-    """Check ``scenario``'s design by sampling and adversarial search, bracket its margin, check its real plant.
+    """Check ``scenario``'s design by sampling and adversarial search, bracket its margin, check its real plant
+    (and, with an ``[uncertainty]`` table, whether the run stayed in its state tube: required for a design from it).
 
     The margin (:func:`robustarm.analysis.margin.guaranteed_margin`) is searched with ``seed``.
 
@@ -71,4 +78,7 @@ def verify_scenario(scenario: Scenario, *, samples: int = 1000, seed: int = 0, d
         delta_w = derived
     use = plant_bound_use(scenario.plant, scenario.nominal, run.result, scenario.reference, scenario.spec,
                           delta_w=delta_w)
-    return ScenarioVerification(design=design, check=check, run=run, bound_use=use, margin=margin)
+    u, result = scenario.uncertainty, run.result
+    tube = None if u is None else tube_use(result.t, result.q, result.qdot, scenario.reference, u.tube_q, u.tube_qdot)
+    return ScenarioVerification(design=design, check=check, run=run, bound_use=use, margin=margin, tube=tube,
+                                tube_required=scenario.bounds is not None)

@@ -9,21 +9,23 @@ import numpy as np
 
 from ...analysis import verification
 from ...analysis.margin import GuaranteedMargin
-from ...analysis.uncertainty_bounds import UncertaintyBounds
-from ...analysis.verification import PlantBoundUse, VerificationResult
+from ...analysis.uncertainty_bounds import TubeUse, UncertaintyBounds, tube_use
+from ...analysis.verification import PlantBoundUse, VerificationResult, plant_bound_use
 from ...design.pole_clustering import design_pole_clustering
 from ...pipeline.arm import ScenarioRun, design_summary, run_scenario
 from ...scenario import Scenario
 from ..lmi import LmiRun, lmi_summary, optimize_lmi
 from ..strip import OptimizedDesign, optimize_strip
 from ..verify import verify_scenario
-from .scenarios import seed_scenario, uncertainty_scenario
+from .scenarios import packaged_scenario, seed_scenario, uncertainty_scenario
 
 SAMPLES, SEED = 400, 2016
 DELTA_W = 10.0  # the dissertation's delta_N = 10 (sec. 4.2), read as the bound on ||w||
 TORQUE_LIMIT = 20000.0  # N m per joint, for the max-decay design
 SWEEP_ALPHA1 = (0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0)
 OPTIMIZE_EVALUATIONS = 150
+CHAIN_UNCERTAINTY_SCENARIO = "ur5_circle_uncertainty.toml"
+"""A 6-joint arm designed from physical ranges: the UR5 circle with its link masses, payload and friction."""
 
 
 @dataclass(frozen=True)
@@ -49,6 +51,12 @@ class RobustnessResults:
         That scenario's design for the derived bounds (``bounds = "from_uncertainty"``) and its run.
     from_bounds_summary : dict
         Its design's summary for ``results.json``.
+    chain, chain_summary : ScenarioRun, dict
+        :data:`CHAIN_UNCERTAINTY_SCENARIO` (a UR5 with every range of ``[uncertainty]``), designed for the bounds
+        derived from it, its run and its design's summary; ``chain.scenario.bounds`` holds the bounds.
+    chain_use, chain_tube : PlantBoundUse, TubeUse
+        Its plant's use of the derived delta_e, delta_f, delta_w along the run, and whether the run stayed in the
+        tube the bounds assume.
     gentle, fast : OptimizedDesign
         The Riccati strip optimised for least peak torque, and for most decay under :data:`TORQUE_LIMIT`.
     lmi : LmiRun
@@ -69,6 +77,10 @@ class RobustnessResults:
     bounds: UncertaintyBounds
     from_bounds: ScenarioRun
     from_bounds_summary: dict
+    chain: ScenarioRun
+    chain_summary: dict
+    chain_use: PlantBoundUse
+    chain_tube: TubeUse
     gentle: OptimizedDesign
     fast: OptimizedDesign
     lmi: LmiRun
@@ -111,6 +123,14 @@ def robustness(*, progress=print) -> RobustnessResults:
     progress("robustness: perturbation bounds from the physical ranges")
     physical = uncertainty_scenario()   # its bounds are derived as it is read (bounds = "from_uncertainty")
     from_bounds = run_scenario(physical)
+    progress("robustness: a UR5's bounds from its physical ranges")
+    ur5 = packaged_scenario(CHAIN_UNCERTAINTY_SCENARIO)
+    chain = run_scenario(ur5)
+    result = chain.result
+    chain_use = plant_bound_use(ur5.plant, ur5.nominal, result, ur5.reference, ur5.spec,
+                                delta_w=ur5.bounds.delta_w.upper)
+    chain_tube = tube_use(result.t, result.q, result.qdot, ur5.reference, ur5.uncertainty.tube_q,
+                          ur5.uncertainty.tube_qdot)
 
     progress("robustness: optimising the strip (Riccati) and the LMI design")
     gentle = optimize_strip(scenario, objective="min_peak_torque", max_evaluations=OPTIMIZE_EVALUATIONS)
@@ -131,6 +151,8 @@ def robustness(*, progress=print) -> RobustnessResults:
     return RobustnessResults(scenario=scenario, seed=seed, check=check, use=use, margin=verified.margin,
                              bounds=physical.bounds, from_bounds=from_bounds,
                              from_bounds_summary=design_summary(from_bounds.design),
+                             chain=chain, chain_summary=design_summary(chain.design), chain_use=chain_use,
+                             chain_tube=chain_tube,
                              gentle=gentle, fast=fast, lmi=lmi,
                              checks=checks, points=points,
                              gentle_summary=design_summary(gentle.design) | gentle.as_dict(),
