@@ -329,7 +329,7 @@ def test_design_from_uncertainty_says_whether_a_certified_design_exists(capsys):
 # --- §5: a campaign over the same box confirms the guarantee on every sample -------------------------
 
 
-def test_a_campaign_over_the_box_confirms_the_guarantee_on_every_sample(tmp_path):
+def test_a_campaign_over_the_box_confirms_the_guarantee_on_every_sample(tmp_path, monkeypatch):
     """A campaign over the [uncertainty] box itself (32 samples of the mass, Coriolis and gravity errors drawn in it, on
     the compiled engine) under the design from its bounds: every sample succeeds and stays in the tube the bounds assumed
     (|q - q_d| by the campaign's own max_error; |q' - q'_d| along the same members' trajectories), and each
@@ -350,12 +350,11 @@ def test_a_campaign_over_the_box_confirms_the_guarantee_on_every_sample(tmp_path
     s = load_scenario(path)
     family, u = s.uncertainty.family, s.uncertainty
     data["campaign"] = {"mass": list(family.mass), "coriolis": list(family.coriolis), "gravity": list(family.gravity),
-                        "chunk_size": 32, "pass_max_error_after_settle": 1.0}
-    # the design for the derived bounds, its deltas given, so that the campaign's own reads do not derive them again
-    controller = data["controller"]
-    del controller["bounds"], controller["bounds_margin"]
-    controller |= {"delta_f": s.spec.delta_f, "delta_e": s.spec.delta_e}
+                        "chunk_size": 16, "pass_max_error_after_settle": 1.0}
     samples = 32
+    derived = []   # the campaign derives the bounds once (its own read), not again in each chunk's
+    real = type(s.uncertainty).bounds
+    monkeypatch.setattr(type(s.uncertainty), "bounds", lambda self, *a, **k: derived.append(1) or real(self, *a, **k))
     result = run_campaign(data, samples=samples, seed=3, executor="serial", out_dir=tmp_path / "campaign",
                           simulator="batched")
     table = pq.read_table(tmp_path / "campaign" / "samples.parquet").to_pydict()
@@ -363,6 +362,7 @@ def test_a_campaign_over_the_box_confirms_the_guarantee_on_every_sample(tmp_path
     for key, r in (("mass", family.mass), ("coriolis", family.coriolis), ("gravity", family.gravity)):
         assert min(table[key]) >= r[0] and max(table[key]) <= r[1]                 # the samples are the box's
     assert max(table["max_error"]) <= u.tube_q and result.passed_fraction == 1.0
+    assert len(derived) == 1
     design = design_pole_clustering(s.spec)
     members = _samples(s, sample_parameters(parse_campaign(data), samples, 3))
     runs = simulate_batch(lower(members, design.K), method="dopri5", rtol=1e-8, atol=1e-10)
