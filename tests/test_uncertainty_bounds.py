@@ -406,3 +406,20 @@ def test_verify_checks_w_against_the_derived_bound_of_a_from_uncertainty_design(
     from robustarm.analysis.uncertainty_bounds import tube_use
     tight = tube_use(run.t, run.q, run.qdot, s.reference, 0.1, 2.0)
     assert not tight.inside and "OUTSIDE" in tight.verdict and tight.as_dict()["max_q_offset"] == tube.max_q_offset
+
+
+def test_bounds_shows_an_uncertifiable_from_uncertainty_box_that_design_refuses(capsys, tmp_path):
+    """bounds = "from_uncertainty" on a box whose delta_f reaches 1: `design` refuses the file (exit 2, naming
+    bounds), while `bounds` still prints the bounds, the worst plant and state, and the verdict (exit 0)."""
+    text = (SCENARIOS / "planar_three_link_uncertainty.toml").read_text()
+    lines = [line for line in text.splitlines() if not line.startswith(("delta_f", "delta_e", "epsilon", "r ="))]
+    text = "\n".join(lines).replace("[controller]", '[controller]\nbounds = "from_uncertainty"')
+    text = text.replace("[uncertainty]", "[uncertainty]\nmax_cells = 200")
+    path = write_scenario(tmp_path, text)
+    code, _, err = run_cli(capsys, "design", path)
+    assert code == 2 and "[controller] bounds: delta_f from [uncertainty]" in err and UNCERTIFIABLE in err
+    code, out, err = run_cli(capsys, "bounds", path, "--json")
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["certifiable"] is False and data["delta_f"]["lower"] >= 1 and UNCERTIFIABLE in data["verdict"]
+    assert len(data["worst"]["delta_f"]["q"]) == 3 and data["provenance"]["settings"]["scenario"] == str(path)

@@ -20,14 +20,14 @@ from pathlib import Path
 import numpy as np
 
 from . import _validate, outputs, progress
-from .errors import ExecutorLost, InputError, NoCertifiedDesign, Status
+from .errors import ExecutorLost, InputError, NoCertifiedDesign, Status, UncertifiableBounds
 from .limits import VERIFY_SAMPLES
 from .pipeline import joint as joint_jobs
 from .pipeline.arm import design_scenario, design_summary, run_scenario, trajectory_columns
 from .pipeline.bounds import bounds_design_summary, scenario_bounds
 from .report import figures, io, joint_figures, pictures, verification_figures
 from .report.reproduce import write_reproduction
-from .scenario import JointScenario, Scenario, load_scenario
+from .scenario import JointScenario, Scenario, load_scenario, read_toml
 from .studies.lmi import lmi_summary, optimize_lmi
 from .studies.reproduction import reproduce_all
 from .studies.strip import OBJECTIVES, optimize_strip
@@ -176,14 +176,22 @@ def _print_from_uncertainty(block: dict) -> None:
 
 
 def _cmd_bounds(args) -> int:
-    scenario = _arm_scenario(args.scenario)
     try:
-        bounds = scenario_bounds(scenario, progress=_progress)
-    except InputError as exc:
-        raise InputError(f"{args.scenario}: {exc}") from None
+        scenario = _arm_scenario(args.scenario)
+    except UncertifiableBounds as exc:   # bounds = "from_uncertainty" with delta_f >= 1: the bounds are the answer
+        bounds = exc.bounds
+        settings = {"scenario": str(args.scenario), "data": read_toml(args.scenario)}
+        if hasattr(bounds.family.nominal, "provenance"):
+            settings["model"] = bounds.family.nominal.provenance()
+    else:
+        try:
+            bounds = scenario_bounds(scenario, progress=_progress)
+        except InputError as exc:
+            raise InputError(f"{args.scenario}: {exc}") from None
+        settings = _settings(args.scenario, scenario)
     summary = bounds.as_dict()
     if args.json:
-        print(io.dumps(summary | {"provenance": io.provenance(_settings(args.scenario, scenario))}), end="")
+        print(io.dumps(summary | {"provenance": io.provenance(settings)}), end="")
         return 0
     print(bounds.verdict)
     for name, unit in (("delta_f", ""), ("delta_e", " 1/s"), ("delta_w", " rad/s^2")):

@@ -32,6 +32,19 @@ class ScenarioError(InputError):
     """A scenario file that cannot be used: the message names the file, the table and the key."""
 
 
+class UncertifiableBounds(ScenarioError):
+    """``bounds = "from_uncertainty"`` whose derived ``delta_f`` reaches 1: no design of the family exists.
+
+    ``bounds`` holds the derived :class:`~robustarm.analysis.uncertainty_bounds.UncertaintyBounds`, so that
+    ``robustarm bounds`` still shows them (with the worst plant and state) while every design command refuses
+    the file.
+    """
+
+    def __init__(self, message: str, bounds):
+        super().__init__(message)
+        self.bounds = bounds
+
+
 class InfeasibleSpec(InputError):
     """A design specification violating one of the design's inequalities.
 

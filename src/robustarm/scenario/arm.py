@@ -22,6 +22,7 @@ from ..references.task_space import TaskSpaceReference
 from . import robots
 from .compare import CompareSettings, parse_compare
 from .task import TASK_TYPES, task_reference
+from ..errors import UncertifiableBounds
 from ._tables import NUMBER, ScenarioError, Table, vector
 from .uncertainty import UncertaintySettings, parse_uncertainty
 from ..analysis.uncertainty_bounds import UNCERTIFIABLE, UncertaintyBounds
@@ -224,8 +225,9 @@ def _spec_from_uncertainty(table: Table, n: int, uncertainty: UncertaintySetting
     bounds = table.build(uncertainty.bounds, reference=reference, t_final=t_final)
     delta_f = float(margin) * bounds.delta_f.upper
     if delta_f >= 1.0:
-        raise table.error(f"delta_f from [uncertainty] is {bounds.delta_f.upper:.6g} (x bounds_margin "
-                          f"{margin:g} = {delta_f:.6g}) >= 1: {UNCERTIFIABLE}", "bounds")
+        raise UncertifiableBounds(str(table.error(f"delta_f from [uncertainty] is {bounds.delta_f.upper:.6g} (x "
+                                                  f"bounds_margin {margin:g} = {delta_f:.6g}) >= 1: {UNCERTIFIABLE}",
+                                                  "bounds")), bounds)
     deltas = {"delta_f": delta_f, "delta_e": max(float(margin) * bounds.delta_e.upper, DELTA_E_FLOOR)}
     return _spec(table, n, deltas), bounds, float(margin)
 
