@@ -43,8 +43,11 @@ CAMPAIGN_SAMPLES = 10_000_000
 CAMPAIGN_CHUNKS = 100_000
 """Most chunk files of one campaign, ``samples / chunk_size``."""
 
+BOUND_CELLS = 10_000_000
+"""Most cells per bound of ``[uncertainty] max_cells`` (the branch and bound's budget)."""
+
 BATCH_OUTPUT_SAMPLES = 4_000_000
 """Most output samples of one compiled batch (a campaign chunk): members times ``t_final / output_dt + 1``."""
 
-__all__ = ["BATCH_OUTPUT_SAMPLES", "CAMPAIGN_CHUNKS", "CAMPAIGN_SAMPLES", "CONTROL_INSTANTS", "FIXED_STEPS",
+__all__ = ["BATCH_OUTPUT_SAMPLES", "BOUND_CELLS", "CAMPAIGN_CHUNKS", "CAMPAIGN_SAMPLES", "CONTROL_INSTANTS", "FIXED_STEPS",
            "IK_SAMPLES", "JOINTS", "MIB", "OUTPUT_SAMPLES", "TOML_BYTES", "TOML_DEPTH", "URDF_BYTES", "VERIFY_SAMPLES"]

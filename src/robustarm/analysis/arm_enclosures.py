@@ -39,7 +39,7 @@ from ..errors import InputError
 from ..models.planar import PlanarArm
 from ..models.seed import SeedTwoLinkArm
 from ..simulate.compiled import serial
-from .intervals import Ball, Jet, bilinear, cos, cross, intersect, jet_cos, jet_sin, left, linear, matmul, product, right, sin
+from .intervals import Ball, Jet, bilinear, cos, cross, intersect, jet_cos, jet_sin, left, linear, matmul, matvec, product, right, sin
 
 __all__ = ["SerialTerms", "christoffel_coriolis", "planar_terms", "seed_terms"]
 
@@ -111,10 +111,6 @@ def _dot(x: Ball, y: Ball) -> Ball:
     X = x.moveaxis(-3, -2)
     Y = y.moveaxis(-2, -1)
     return matmul(X.reshape(X.shape[:-2] + (-1,)), Y.reshape(Y.shape[:-3] + (-1, Y.shape[-1])))
-
-
-def _matvec(x: Ball, y: Ball) -> Ball:
-    return matmul(x, y[..., None])[..., 0]
 
 
 def _times(A: np.ndarray):
@@ -209,7 +205,7 @@ class SerialTerms:
             else:
                 local = Jet.constant(Ball(np.broadcast_to(Rf, (K, 3, 3))), n)
                 shift = qi.map(_trailing(1)).map(_times(Rf @ axis)) + pf
-                p = shift if parent < 0 else origins[parent] + bilinear(_matvec, rotations[parent], shift)
+                p = shift if parent < 0 else origins[parent] + bilinear(matvec, rotations[parent], shift)
             R = local if parent < 0 else bilinear(matmul, rotations[parent], local)
             rotations.append(R)
             origins.append(p)

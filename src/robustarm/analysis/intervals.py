@@ -136,7 +136,8 @@ def monotone(f, x: Ball, lo: float = -np.inf, hi: float = np.inf) -> Ball:
 
 
 def matvec(A: Ball, x: Ball) -> Ball:
-    return product("...ij,...j->...i", A, x)
+    """``A @ x`` of a matrix ball and a vector ball (leading axes broadcast)."""
+    return matmul(A, x[..., None])[..., 0]
 
 
 def intersect(a: Ball, b: Ball) -> Ball:

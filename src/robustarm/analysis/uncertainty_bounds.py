@@ -768,7 +768,7 @@ def uncertainty_bounds(family: UncertainArm, reference, t_final: float, *, tube_
             continue
         if family.mass_only and not isinstance(family.nominal, (PlanarArm, SeedTwoLinkArm)):
             # any other arm with the relative mass its only range: E = 0, w = m/(1+m) q''_d
-            upper, lower, z, method = _pinocchio_closed_form(problem, k, closed_f, points, values)
+            upper, lower, z, method = _mass_only_closed_form(problem, k, closed_f, points, values)
             pairs[name] = BoundPair(upper, lower, method)
             worst[name] = _worst(problem, z, lower)
             continue
@@ -810,22 +810,30 @@ def _time_cells(problem: _Problem, max_cells: int) -> int:
     """Initial time cells of a DH/URDF arm: the reference moves at most ``max(tube_q, TUBE_FLOOR)`` in each."""
     if problem.wraps:
         return TIME_CELLS
-    edges = np.linspace(0.0, problem.t_final, 4097)
-    _, qd, _ = _reference_terms(problem.reference, Ball(0.5 * (edges[1:] + edges[:-1]),
-                                                        0.5 * (edges[1:] - edges[:-1])), problem.n)
-    sweep = float(np.sum(np.max(np.abs(qd.c) + qd.r, axis=1) * np.diff(edges)))   # >= the largest joint motion
+    width, (_, qd, _) = _fine_reference(problem)
+    sweep = float(np.sum(np.max(np.abs(qd.c) + qd.r, axis=1)) * width)   # >= the largest joint motion
     wanted = int(np.ceil(sweep / max(problem.tube_q, TUBE_FLOOR)))
     return int(np.clip(wanted, TIME_CELLS, max(TIME_CELLS, max_cells // 4)))
 
 
-def _pinocchio_closed_form(problem: _Problem, k: int, closed_f: float, points, values):
+FINE_CELLS = 4096
+"""Time cells of the fine enclosure of the reference (its sweep, its peak acceleration)."""
+
+
+def _fine_reference(problem: _Problem) -> tuple[float, tuple[Ball, Ball, Ball]]:
+    """The cells' width (s) and the reference's ``q_d``, ``q'_d``, ``q''_d`` enclosed over :data:`FINE_CELLS`
+    equal cells of ``[0, t_final]``."""
+    edges = np.linspace(0.0, problem.t_final, FINE_CELLS + 1)
+    return problem.t_final / FINE_CELLS, _reference_terms(problem.reference, Ball(0.5 * (edges[1:] + edges[:-1]),
+                                                                                  0.5 * (edges[1:] - edges[:-1])),
+                                                          problem.n)
+
+
+def _mass_only_closed_form(problem: _Problem, k: int, closed_f: float, points, values):
     """``E = 0`` and ``||w|| = |m|/(1+m) ||q''_d(t)||`` when only the relative mass is uncertain."""
     if k == 1:
         return 0.0, 0.0, points[0], "closed form (E = 0: C = C0)"
-    T = problem.t_final
-    edges = np.linspace(0.0, T, 4097)
-    _, _, qdd = _reference_terms(problem.reference, Ball(0.5 * (edges[1:] + edges[:-1]),
-                                                          0.5 * (edges[1:] - edges[:-1])), problem.n)
+    _, (_, _, qdd) = _fine_reference(problem)
     peak = float(np.max(np.linalg.norm(np.abs(qdd.c) + qdd.r, axis=1)))
     i = int(np.argmax(values[:, 2]))
     return (closed_f * peak * (1.0 + ROUNDING), float(values[i, 2]), points[i],

@@ -24,7 +24,7 @@ import numpy as np
 
 from ..analysis.uncertainty_bounds import UncertainArm, UncertaintyBounds, uncertainty_bounds
 from ..models.manipulator import ArmModel
-from ..limits import CAMPAIGN_SAMPLES
+from ..limits import BOUND_CELLS
 from ._tables import NUMBER, Table
 
 RANGES = ("mass", "coriolis", "gravity", "payload", "viscous", "coulomb")
@@ -70,8 +70,8 @@ def parse_uncertainty(table: Table, nominal: ArmModel, error_q: float, error_qdo
     if min(tube) < 0:
         raise table.error(f"expected two numbers >= 0 (rad, rad/s), got {tube!r}", "state_tube")
     max_cells = table.get("max_cells", None, kind=int)
-    if max_cells is not None and not 1 <= max_cells <= CAMPAIGN_SAMPLES:
-        raise table.error(f"expected an integer in [1, {CAMPAIGN_SAMPLES}] (cells per bound), got {max_cells!r}",
+    if max_cells is not None and not 1 <= max_cells <= BOUND_CELLS:
+        raise table.error(f"expected an integer in [1, {BOUND_CELLS}] (cells per bound), got {max_cells!r}",
                           "max_cells")
     family = table.build(UncertainArm, nominal=nominal, masses=masses, **ranges)
     table.finish()

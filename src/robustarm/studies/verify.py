@@ -73,12 +73,24 @@ def verify_scenario(scenario: Scenario, *, samples: int = 1000, seed: int = 0, d
         progress("verify: bracketing the guaranteed margin")
     margin = guaranteed_margin(design, seed=seed)
     run = run_scenario(scenario, design)
+    use, tube = check_run(scenario, run, delta_w=delta_w)
+    return ScenarioVerification(design=design, check=check, run=run, bound_use=use, margin=margin, tube=tube,
+                                tube_required=scenario.bounds is not None)
+
+
+def check_run(scenario: Scenario, run: ScenarioRun, *,
+              delta_w: float | None = None) -> tuple[PlantBoundUse, TubeUse | None]:
+    """The real plant's use of the design's bounds along ``run`` and, with an ``[uncertainty]`` table, the run
+    against its state tube (None without one).
+
+    ``delta_w`` (rad/s^2) bounds ``||w||``; by default, for a scenario designed ``from_uncertainty``, the sound
+    upper bound its ``[uncertainty]`` gives (when finite).
+    """
     derived = scenario.bounds.delta_w.upper if scenario.bounds is not None else None
     if delta_w is None and derived is not None and np.isfinite(derived) and derived > 0:
         delta_w = derived
-    use = plant_bound_use(scenario.plant, scenario.nominal, run.result, scenario.reference, scenario.spec,
+    result, u = run.result, scenario.uncertainty
+    use = plant_bound_use(scenario.plant, scenario.nominal, result, scenario.reference, scenario.spec,
                           delta_w=delta_w)
-    u, result = scenario.uncertainty, run.result
     tube = None if u is None else tube_use(result.t, result.q, result.qdot, scenario.reference, u.tube_q, u.tube_qdot)
-    return ScenarioVerification(design=design, check=check, run=run, bound_use=use, margin=margin, tube=tube,
-                                tube_required=scenario.bounds is not None)
+    return use, tube

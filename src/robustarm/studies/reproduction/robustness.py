@@ -9,14 +9,14 @@ import numpy as np
 
 from ...analysis import verification
 from ...analysis.margin import GuaranteedMargin
-from ...analysis.uncertainty_bounds import TubeUse, UncertaintyBounds, tube_use
-from ...analysis.verification import PlantBoundUse, VerificationResult, plant_bound_use
+from ...analysis.uncertainty_bounds import TubeUse, UncertaintyBounds
+from ...analysis.verification import PlantBoundUse, VerificationResult
 from ...design.pole_clustering import design_pole_clustering
 from ...pipeline.arm import ScenarioRun, design_summary, run_scenario
 from ...scenario import Scenario
 from ..lmi import LmiRun, lmi_summary, optimize_lmi
 from ..strip import OptimizedDesign, optimize_strip
-from ..verify import verify_scenario
+from ..verify import check_run, verify_scenario
 from .scenarios import packaged_scenario, seed_scenario, uncertainty_scenario
 
 SAMPLES, SEED = 400, 2016
@@ -124,13 +124,8 @@ def robustness(*, progress=print) -> RobustnessResults:
     physical = uncertainty_scenario()   # its bounds are derived as it is read (bounds = "from_uncertainty")
     from_bounds = run_scenario(physical)
     progress("robustness: a UR5's bounds from its physical ranges")
-    ur5 = packaged_scenario(CHAIN_UNCERTAINTY_SCENARIO)
-    chain = run_scenario(ur5)
-    result = chain.result
-    chain_use = plant_bound_use(ur5.plant, ur5.nominal, result, ur5.reference, ur5.spec,
-                                delta_w=ur5.bounds.delta_w.upper)
-    chain_tube = tube_use(result.t, result.q, result.qdot, ur5.reference, ur5.uncertainty.tube_q,
-                          ur5.uncertainty.tube_qdot)
+    chain = run_scenario(packaged_scenario(CHAIN_UNCERTAINTY_SCENARIO))
+    chain_use, chain_tube = check_run(chain.scenario, chain)   # against the derived delta_w, and the tube
 
     progress("robustness: optimising the strip (Riccati) and the LMI design")
     gentle = optimize_strip(scenario, objective="min_peak_torque", max_evaluations=OPTIMIZE_EVALUATIONS)
