@@ -406,8 +406,9 @@ def test_single_input_reference_cases_stay_on_the_canonical_path(A_, B_, poles):
     if len(set(poles)) == len(poles):  # distinct: the robust method gives the same (unique) K
         robust = place_state_feedback(A_, B_, poles=poles, method="robust")
         np.testing.assert_allclose(robust.K, design.K, rtol=PLACE_CROSSCHECK)
-    else:  # a double pole of one input is a Jordan block: its conditioning says so
-        assert design.eigenvector_condition > 1e6
+    else:  # a double pole of one input is a Jordan block: its conditioning says so, whatever LAPACK returns
+        assert design.eigenvector_condition >= DEFECTIVE_CONDITION
+        assert np.all(design.pole_condition >= DEFECTIVE_CONDITION)
 
 
 @pytest.mark.parametrize("joints", [2, 3, 6])
@@ -473,6 +474,187 @@ def test_random_multi_input_systems_are_placed(system):
     design = place_state_feedback(A_, B_, poles=poles)
     assert_placed(A_, B_, design, poles)
     assert design.eigenvector_condition <= scipy_condition(A_, B_, poles) * (1 + 1e-9)
+
+
+# --------------------------------------------------------------------------- eigenvalue conditioning
+
+# A k-fold Jordan block with O(||A||) coupling, computed with backward error c eps ||A||, is either found
+# defective (its eigenvalues within CLUSTER_RTOL: inf) or split into simple eigenvalues of condition
+# ~(c eps)^(-(k - 1) / k) / 2 >= (c eps)^(-1/2) / 2 = 1.5e6 for c <= 500 (measured 3.4e8 on the reference
+# loop below on another machine); a semisimple or well-conditioned loop is O(1) to O(1e2) in these tests.
+DEFECTIVE_CONDITION = 1e6
+EPS = np.finfo(float).eps
+JORDAN_2 = np.array([[-2.0, 1.0], [0.0, -2.0]])
+ROTATION = np.array([[np.cos(0.7), -np.sin(0.7)], [np.sin(0.7), np.cos(0.7)]])
+SIMILARITIES = {"identity": np.eye(2), "rotation": ROTATION, "general": np.array([[1.0, 2.0], [0.5, 3.0]])}  # cond 7
+
+
+def jordan(k: int, value: float) -> np.ndarray:
+    return value * np.eye(k) + np.eye(k, k=1)
+
+
+def reference_jordan_loop() -> np.ndarray:
+    """python-control's place_varga case, poles -2, -2 with one input: A - B K = [[-14, 8], [-18, 10]]."""
+    A_, B_ = np.array([[1.0, -2.0], [3.0, -4.0]]), np.array([[5.0], [7.0]])
+    return A_ - B_ @ np.atleast_2d(control.acker(A_, B_, [-2.0, -2.0]))
+
+
+def lapack_returning(monkeypatch, replace):
+    """``scipy.linalg.eig`` returns ``replace(values, vectors)`` instead: another LAPACK build's choice."""
+    eig = scipy.linalg.eig
+
+    def other_build(a, *args, **kwargs):
+        values, vectors = eig(a, *args, **kwargs)
+        return replace(np.array(values, complex), np.array(vectors, complex))
+
+    monkeypatch.setattr(scipy.linalg, "eig", other_build)
+
+
+def spectral_projector_norm(A_, value, multiplicity) -> float:
+    """``||X (Y^H X)^-1 Y^H||_2`` from the right and left null spaces of ``A - value I`` (SVD): the norm of a
+    semisimple eigenvalue's spectral projector, computed independently of any Schur form."""
+    n = A_.shape[0]
+    shifted = A_ - value * np.eye(n)
+    X = np.linalg.svd(shifted)[2][n - multiplicity:].conj().T
+    Y = np.linalg.svd(shifted.conj().T)[2][n - multiplicity:].conj().T
+    return float(np.linalg.norm(X @ np.linalg.solve(Y.conj().T @ X, Y.conj().T), 2))
+
+
+def test_the_reference_jordan_loop_is_defective_whatever_eigenvectors_lapack_returns(monkeypatch):
+    A_cl = reference_jordan_loop()
+    np.testing.assert_allclose(A_cl, [[-14.0, 8.0], [-18.0, 10.0]], rtol=0, atol=1e-12)
+    _, kappa, kappa_x = eigen_conditioning(A_cl)
+    assert kappa_x >= DEFECTIVE_CONDITION and np.all(kappa >= DEFECTIVE_CONDITION)
+    # What builds may return for the double eigenvalue -2 (within CLUSTER_RTOL * ||A_cl||_F = 2.6e-7, so one
+    # cluster): the pair -2 +- 7.6e-8j with eigenvectors of condition 3.4e8 (the failing machine; the old
+    # QR of them reported 1.0), orthonormal vectors, the same vector twice.
+    v = scipy.linalg.null_space(A_cl + 2.0 * np.eye(2))[:, 0]
+    w = np.array([-v[1], v[0]])
+    e = 1.0 / 3.4e8
+    near_parallel = np.column_stack([v + 1j * e * w, v - 1j * e * w]) / np.sqrt(1 + e * e)
+    assert np.linalg.cond(near_parallel) == pytest.approx(3.4e8, rel=1e-6)
+    pair = np.array([-2.0 - 7.6e-8j, -2.0 + 7.6e-8j])
+    for vectors in (near_parallel, np.eye(2), np.column_stack([v, v]), ROTATION):
+        lapack_returning(monkeypatch, lambda values, _vectors, vectors=vectors: (pair, vectors.astype(complex)))
+        values, kappa, kappa_x = eigen_conditioning(A_cl)
+        np.testing.assert_array_equal(values, pair)
+        assert kappa_x == np.inf and np.all(kappa == np.inf), (vectors, kappa, kappa_x)
+
+
+@pytest.mark.parametrize("similarity", sorted(SIMILARITIES))
+@pytest.mark.parametrize("delta", [0.0, 1e-16, -1e-16, 1e-15, -1e-15, 1e-14, -1e-14])
+def test_a_jordan_block_split_by_rounding_is_defective_or_ill_conditioned(similarity, delta):
+    # S [[-2, 1], [delta, -2]] S^-1: below ~1e-14 the split 2 sqrt|delta| is comparable to the rounding's
+    # (|delta| + c eps cond(S)^2, c <= 100 with ||J|| = 2.2), so either the pair is one cluster (found
+    # defective: inf) or two simple eigenvalues whose condition is at least that of J_delta' for the largest
+    # delta' = |delta| + 100 eps cond(S)^2, (1 + delta') / (2 sqrt delta'), over cond(S) for the similarity.
+    S = SIMILARITIES[similarity]
+    _, kappa, kappa_x = eigen_conditioning(S @ np.array([[-2.0, 1.0], [delta, -2.0]]) @ np.linalg.inv(S))
+    cond = np.linalg.cond(S)
+    worst = abs(delta) + 100 * EPS * cond**2
+    floor = (1 + worst) / (2 * np.sqrt(worst)) / cond
+    assert floor > 6e4  # never near 1: 3.4e6 without the similarity, 7e4 with the general one
+    assert np.all(kappa >= floor) and kappa_x >= floor, (kappa, kappa_x, floor)
+
+
+@pytest.mark.parametrize("similarity", sorted(SIMILARITIES))
+@pytest.mark.parametrize("delta", [1e-12, -1e-12, 1e-10, -1e-10, 1e-8, -1e-8])
+def test_a_resolved_near_jordan_pair_has_its_analytic_condition(similarity, delta):
+    # J_delta = [[-2, 1], [delta, -2]] has eigenvalues -2 + s, s = +-sqrt(delta) (a complex pair for
+    # delta < 0), right eigenvectors x = (1, s), left y = (s, 1) (y^T J = lambda y^T); in S J S^-1 they are
+    # S x and S^-T y, kappa = ||S x|| ||S^-T y|| / |y^T x|. Rounding moves delta by <= 100 eps cond(S)^2
+    # (previous test), so kappa, ~|delta|^(-1/2), to half that relative to |delta| (measured <= 0.4 of it).
+    S = SIMILARITIES[similarity]
+    S_inv = np.linalg.inv(S)
+    values, kappa, kappa_x = eigen_conditioning(S @ np.array([[-2.0, 1.0], [delta, -2.0]]) @ S_inv)
+    rtol = 100 * EPS * np.linalg.cond(S) ** 2 / abs(delta)
+    expected = []
+    for s in (np.sqrt(complex(delta)), -np.sqrt(complex(delta))):
+        x, y = S @ np.array([1.0, s]), S_inv.T @ np.array([s, 1.0])
+        expected.append((complex(-2.0 + s), np.linalg.norm(x) * np.linalg.norm(y) / abs(y @ x)))
+    expected.sort(key=lambda e: (e[0].real, e[0].imag))
+    # The eigenvalues -2 +- sqrt(delta') move by |delta' - delta| / (2 sqrt|delta|) = rtol sqrt|delta| / 2.
+    np.testing.assert_allclose(values, [e[0] for e in expected], rtol=0, atol=rtol * np.sqrt(abs(delta)) / 2)
+    np.testing.assert_allclose(kappa, [e[1] for e in expected], rtol=rtol)
+    assert kappa_x >= np.max(kappa) and np.min(kappa) > 1e3  # >= 5e3 / cond(S): ill-conditioned, never ~1
+
+
+@pytest.mark.parametrize("k", [2, 3, 4])
+def test_larger_jordan_blocks_are_defective(rng, k):
+    # Exactly triangular: LAPACK returns k equal eigenvalues, one cluster, departure sqrt(k - 1) >> tol.
+    _, kappa, kappa_x = eigen_conditioning(jordan(k, -2.0))
+    assert kappa_x == np.inf and np.all(kappa == np.inf)
+    # Rotated or similar, rounding splits the block by ~(c eps)^(1/k) (1e-5 for k = 3, 1e-4 for 4), beyond the
+    # cluster tolerance: simple eigenvalues of condition ~(c eps)^(-(k - 1) / k) (measured 4e9, 5e11).
+    Q = np.linalg.qr(rng.normal(size=(k, k)))[0]
+    S = np.eye(k) + 0.3 * rng.normal(size=(k, k))
+    for A_ in (Q @ jordan(k, -2.0) @ Q.T, S @ jordan(k, -2.0) @ np.linalg.inv(S)):
+        _, kappa, kappa_x = eigen_conditioning(A_)
+        assert kappa_x >= DEFECTIVE_CONDITION and np.all(kappa >= DEFECTIVE_CONDITION), (kappa, kappa_x)
+
+
+@pytest.mark.parametrize("block", [jordan(2, -2.0), jordan(3, -1.0)])
+def test_a_simple_eigenvalue_beside_a_jordan_block_keeps_its_condition(rng, block):
+    # blockdiag(J, 4) and its similar matrices: the simple eigenvalue's projector is S e_n e_n^T S^-1, norm
+    # ||S e_n|| ||e_n^T S^-1|| (1 for orthogonal S), well separated from the block (sep >= 3 in the Schur form,
+    # cond(S) <= 25), so its Sylvester solve loses <= ~1e3 eps; the block stays defective or huge.
+    n = block.shape[0] + 1
+    M = scipy.linalg.block_diag(block, 4.0)
+    for S in (np.eye(n), np.linalg.qr(rng.normal(size=(n, n)))[0], np.eye(n) + 0.4 * rng.normal(size=(n, n))):
+        S_inv = np.linalg.inv(S)
+        values, kappa, kappa_x = eigen_conditioning(S @ M @ S_inv)
+        assert values[-1] == pytest.approx(4.0, rel=1e-12)
+        np.testing.assert_allclose(kappa[-1], np.linalg.norm(S[:, -1]) * np.linalg.norm(S_inv[-1]), rtol=1e-10)
+        assert np.all(kappa[:-1] >= DEFECTIVE_CONDITION) and kappa_x >= DEFECTIVE_CONDITION, (kappa, kappa_x)
+    _, kappa, kappa_x = eigen_conditioning(M)  # exactly block diagonal: the block's eigenvalues are exact
+    assert kappa_x == np.inf and np.all(kappa[:-1] == np.inf) and kappa[-1] == 1.0
+
+
+def test_semisimple_repeated_eigenvalues_are_finite_and_basis_independent(rng, monkeypatch):
+    # Normal matrices: every spectral projector is orthogonal (norm 1) and X unitary, to round-off.
+    Q = np.linalg.qr(rng.normal(size=(4, 4)))[0]
+    for A_ in (-2.0 * np.eye(3), Q @ np.diag([-2.0, -2.0, -2.0, -5.0]) @ Q.T):
+        _, kappa, kappa_x = eigen_conditioning(A_)
+        np.testing.assert_allclose(kappa, 1.0, **EXACT)
+        np.testing.assert_allclose(kappa_x, 1.0, **EXACT)
+    # Non-normal S diag(-5, -2, -2) S^-1 (cond(S) = 9.1): the double eigenvalue's projector is
+    # S[:, 1:] S^-1[1:], the simple one's S[:, 0] S^-1[0] (for two clusters their norms agree, 3.46);
+    # cond_2(X) takes an orthonormal basis of the eigenspace span S[:, 1:] (6.78). Round-off ~eps cond(S)^2
+    # on these O(10) quantities; 1e-10 is the margin.
+    S = np.array([[2.0, 1.0, 1.0], [1.0, 3.0, 0.0], [1.0, 1.0, 1.0]])
+    S_inv = np.linalg.inv(S)
+    A_ = S @ np.diag([-5.0, -2.0, -2.0]) @ S_inv
+    expected_kappa = [np.linalg.norm(S[:, [0]] @ S_inv[[0]], 2)] + [np.linalg.norm(S[:, 1:] @ S_inv[1:], 2)] * 2
+    expected_x = np.linalg.cond(np.column_stack([S[:, 0] / np.linalg.norm(S[:, 0]), np.linalg.qr(S[:, 1:])[0]]))
+    assert min(expected_kappa) > 3 and expected_x > 6  # far from normal: a non-trivial check
+    np.testing.assert_allclose(expected_kappa[1], spectral_projector_norm(A_, -2.0, 2), rtol=1e-10)
+    _, kappa, kappa_x = eigen_conditioning(A_)
+    np.testing.assert_allclose(kappa, expected_kappa, rtol=1e-10)
+    np.testing.assert_allclose(kappa_x, expected_x, rtol=1e-10)
+    # Any basis of the eigenspace is as valid an answer from LAPACK, nearly parallel ones included.
+    mix = np.array([[1.0, 1.0], [0.0, 1e-9]])
+    lapack_returning(monkeypatch, lambda values, vectors: (values, np.column_stack([vectors[:, 0], vectors[:, 1:] @ mix])))
+    _, kappa_mixed, kappa_x_mixed = eigen_conditioning(A_)
+    np.testing.assert_allclose(kappa_mixed, expected_kappa, rtol=1e-10)
+    np.testing.assert_allclose(kappa_x_mixed, expected_x, rtol=1e-10)
+
+
+def test_a_multi_input_repeated_pole_is_semisimple_whatever_basis_lapack_returns(monkeypatch):
+    A_, B_, poles = PLACE_CASES["scipy real repeated rank(B) times"]
+    A_cl = A_ - B_ @ place_state_feedback(A_, B_, poles=poles).K
+    values, kappa, kappa_x = eigen_conditioning(A_cl)
+    np.testing.assert_allclose(values, [2, 2, 3, 3], rtol=1e-12)
+    # Each double pole's projector norm, independently from its right and left null spaces (SVD); the
+    # loop is semisimple only to round-off in K, ~eps ||B|| ||K|| times this condition (~3e1).
+    np.testing.assert_allclose(kappa, [spectral_projector_norm(A_cl, p, 2) for p in (2, 2, 3, 3)], rtol=1e-10)
+    assert np.isfinite(kappa_x) and kappa_x >= np.max(kappa)
+    # Another build's eigenspace bases (mixed by ill-conditioned 2 x 2 matrices) give the same numbers.
+    mix = np.array([[1.0, 1.0], [0.0, 1e-9]])
+    lapack_returning(monkeypatch, lambda values, vectors: (values, np.column_stack([vectors[:, :2] @ mix,
+                                                                                     vectors[:, 2:] @ mix.T])))
+    _, kappa_mixed, kappa_x_mixed = eigen_conditioning(A_cl)
+    np.testing.assert_allclose(kappa_mixed, kappa, rtol=1e-12)
+    np.testing.assert_allclose(kappa_x_mixed, kappa_x, rtol=1e-12)
 
 
 # --------------------------------------------------------------------------- errors

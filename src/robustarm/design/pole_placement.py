@@ -77,7 +77,9 @@ from ..errors import InputError, InputTypeError
 METHODS = ("canonical", "ackermann", "robust")
 SINGLE_INPUT_METHODS = ("canonical", "ackermann")
 CLUSTER_RTOL = 1e-8
-"""Eigenvalues closer than this fraction of ``||A - B K||_F`` count as one repeated eigenvalue."""
+"""Eigenvalues closer than this fraction of ``||A - B K||_F`` count as one repeated eigenvalue; such a
+cluster counts as defective (a Jordan block) when its departure from normality exceeds the same fraction
+(:func:`eigen_conditioning`)."""
 PLACEMENT_RTOL = 1e-6
 """A robust candidate counts as placing the poles when every eigenvalue of its
 closed loop is within this relative distance of a requested pole (one-to-one)."""
@@ -516,12 +518,17 @@ class StateFeedbackDesign:
         The same from the realisation ``D^-1 (A - B K) D`` the gain was computed in, sorted.
     pole_condition : ndarray
         For each achieved pole (same order), its condition number
-        ``1 / |y' x|`` (unit left and right eigenvectors): a perturbation of
+        ``1 / |y' x|`` (unit left and right eigenvectors; for a semisimple
+        repeated pole the norm of its spectral projector): a perturbation of
         size ``e`` of the loop matrix moves it by up to about ``pole_condition e``.
-        Large (up to ``inf``) for a repeated pole of a single input (a Jordan block).
+        ``inf`` for the poles of a Jordan block (a pole repeated with a single
+        input), huge but finite when rounding splits the block beyond
+        ``CLUSTER_RTOL`` (see :func:`eigen_conditioning`).
     eigenvector_condition : float
-        ``cond_2(X)`` of the closed loop's unit eigenvectors, the quantity the
-        robust method minimises; a bound on every ``pole_condition``.
+        ``cond_2(X)`` of the closed loop's unit eigenvectors (an orthonormal
+        basis of each repeated pole's eigenspace), the quantity the robust
+        method minimises; a bound on every ``pole_condition``. ``inf`` when
+        the loop has a Jordan block, huge when rounding splits one.
     pole_error : float
         The largest distance of an achieved pole from its requested one
         (one-to-one matching), relative to the requested modulus (to the
@@ -652,34 +659,116 @@ def pole_error(achieved: object, requested: object) -> float:
 def eigen_conditioning(A_cl: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
     """Eigenvalues sorted by real part, the condition number of each, and ``cond_2(X)``.
 
-    A repeated eigenvalue has no unique eigenvectors, so each cluster of equal
-    eigenvalues (within ``CLUSTER_RTOL`` of ``||A_cl||``) gets an orthonormal
-    basis of its eigenspace; ``cond_2(X)`` is then independent of the basis
-    LAPACK happened to return. An eigenvalue's condition is the norm of its
-    cluster's spectral projector, ``||Y_c||_2`` with ``Y = X^-1`` (for a
-    simple eigenvalue ``1 / |y' x|``, unit vectors); each is at most
-    ``cond_2(X)``. A defective eigenvalue (a Jordan block) gives ``inf`` or
-    a huge number.
+    Eigenvalues closer than ``CLUSTER_RTOL * ||A_cl||_F`` form a cluster (a
+    repeated eigenvalue). Each cluster is analysed on a complex Schur form
+    reordered to put it first (LAPACK ``trsen``),
+    ``A_cl = [Q_1, Q_2] [[T_11, T_12], [0, T_22]] [Q_1, Q_2]^H``, so nothing
+    depends on the eigenvectors LAPACK happens to return for a repeated
+    eigenvalue (for a Jordan block they come out nearly parallel, or not,
+    depending on the build).
+
+    Parameters
+    ----------
+    A_cl : ndarray, (n, n)
+        The loop matrix, real or complex.
+
+    Returns
+    -------
+    values : ndarray, complex, (n,)
+        Its eigenvalues (``scipy.linalg.eig``), sorted by real part, then
+        imaginary part.
+    kappa : ndarray, (n,)
+        Each eigenvalue's condition number: the 2-norm of its cluster's
+        spectral projector ``P``, ``sqrt(1 + ||R||_2^2)`` with
+        ``T_11 R - R T_22 = -T_12`` (Stewart & Sun, *Matrix Perturbation
+        Theory*, V.2; LAPACK ``trsen`` returns ``s = 1 / sqrt(1 + ||R||_F^2)``,
+        the same for a simple eigenvalue). For a simple eigenvalue this is
+        ``1 / |y' x|`` (unit left and right eigenvectors); for a semisimple
+        cluster, ``||Y_c||_2`` for any orthonormal basis of its eigenspace
+        (``Y_c`` the matching rows of ``X^-1``). Either way a perturbation of
+        size ``e`` moves the eigenvalue by up to about ``kappa e``; 1 for a
+        normal matrix. ``inf`` for every eigenvalue of a defective cluster
+        (see Notes).
+    kappa_x : float
+        ``cond_2(X)``, ``X`` the unit eigenvectors of the simple eigenvalues
+        and, for each semisimple cluster, the orthonormal basis ``Q_1`` of
+        its eigenspace: independent of which basis LAPACK returned, and at
+        least every ``kappa``. ``inf`` when any cluster is defective (no
+        eigenvector basis exists).
+
+    Notes
+    -----
+    A cluster of ``k`` eigenvalues counts as defective (a Jordan block, e.g.
+    a pole repeated with a single input) when the strictly upper triangle
+    ``N`` of ``T_11`` exceeds ``CLUSTER_RTOL * ||A_cl||_F`` in Frobenius
+    norm. ``||N||_F`` is Henrici's departure from normality of ``A_cl``
+    restricted to the cluster's invariant subspace,
+    ``sqrt(||T_11||_F^2 - sum |lambda_i|^2)``, the same for every Schur form
+    and every orthonormal basis of that subspace. It is 0 for a semisimple
+    eigenvalue (the restriction is ``lambda I``) and of the size of the
+    nilpotent part for a Jordan block, whatever eigenvectors LAPACK returns.
+    Below the tolerance, the perturbation ``Q_1 (mu I - T_11) Q_1^H`` of norm
+    ``<= ||N||_F + max |lambda_i - mu|`` (``mu`` the cluster's mean) makes the
+    cluster one semisimple eigenvalue: the same resolution as the clustering.
+    A Jordan block's own cluster projector is finite (its invariant subspace
+    may be well conditioned), but a perturbation ``e`` moves its eigenvalues
+    by ``~e^(1/k)``, not ``kappa e``: hence ``inf``. The other clusters keep
+    their finite ``kappa``.
+
+    A near-Jordan block that rounding splits by more than the cluster
+    tolerance (a triple pole of one input, split by ``~eps^(1/3)``; a double
+    one, split by ``~eps^(1/2)``, on either side of it depending on the
+    LAPACK build) is a set of simple eigenvalues with huge but finite
+    ``kappa`` and ``kappa_x``, ``~(c eps)^(-(k - 1) / k)`` for a ``k``-fold
+    block computed with backward error ``c eps ||A_cl||``.
     """
+    A_cl = np.asarray(A_cl)
     values, right = scipy.linalg.eig(A_cl)
     order = np.lexsort((values.imag, values.real))
     values, right = values[order], right[:, order]
+    n = values.size
     tol = CLUSTER_RTOL * max(float(np.linalg.norm(A_cl)), 1e-300)
     clusters: list[list[int]] = []
     for i, v in enumerate(values):
         home = next((c for c in clusters if abs(values[c[0]] - v) <= tol), None)
         (home.append(i) if home is not None else clusters.append([i]))
-    X = right / np.linalg.norm(right, axis=0)
+    T0, Q0 = scipy.linalg.schur(A_cl.astype(complex), output="complex")
+    # Which sorted eigenvalue each diagonal entry of T0 is (one to one: gees and geev round differently).
+    rows, cols = scipy.optimize.linear_sum_assignment(np.abs(np.diag(T0)[:, None] - values[None, :]))
+    owner = np.empty(n, dtype=int)
+    owner[rows] = cols
+    X = (right / np.linalg.norm(right, axis=0)).astype(complex)
+    kappa = np.full(n, np.inf)
+    defective = False
     for c in clusters:
-        if len(c) > 1:
-            X[:, c] = np.linalg.qr(X[:, c])[0]
-    kappa_x = _condition(X)
-    kappa = np.full(values.size, np.inf)
-    if np.isfinite(kappa_x):
-        Y = np.linalg.solve(X, np.eye(X.shape[0], dtype=X.dtype))
-        for c in clusters:
-            kappa[c] = np.linalg.norm(Y[c, :], 2)
+        k = len(c)
+        select = np.isin(owner, c).astype(np.int32)
+        T, Q, *_, info = scipy.linalg.lapack.ztrsen(select, T0, Q0, job="N")
+        if info != 0:  # pragma: no cover - complex reordering cannot fail (ztrexc has no error exit)
+            raise np.linalg.LinAlgError(f"ztrsen failed to reorder the Schur form (info = {info})")
+        if k > 1:
+            X[:, c] = Q[:, :k]   # the cluster's invariant subspace: its eigenspace when semisimple
+            if np.linalg.norm(np.triu(T[:k, :k], 1)) > tol:
+                defective = True
+                continue
+        kappa[c] = _projector_norm(T, k)
+    kappa_x = float("inf") if defective else _condition(X)
     return values, kappa, kappa_x
+
+
+def _projector_norm(T: np.ndarray, k: int) -> float:
+    """``||P||_2 = sqrt(1 + ||R||_2^2)`` for the leading ``k`` eigenvalues of upper triangular ``T``.
+
+    ``R`` solves ``T_11 R - R T_22 = -T_12`` (LAPACK ``trsyl``), so that
+    ``[[I, R], [0, I]]`` block-diagonalises ``T`` and ``P = [[I, -R], [0, 0]]``.
+    """
+    if k == T.shape[0]:
+        return 1.0
+    R, scale, _ = scipy.linalg.lapack.ztrsyl(T[:k, :k], T[k:, k:], -T[:k, k:], isgn=-1)
+    if scale == 0:
+        return float("inf")
+    r = float(np.linalg.norm(R, 2)) / scale
+    return float(np.sqrt(1.0 + r * r)) if np.isfinite(r) else float("inf")
 
 
 def _gain_from_eigenvectors(A: np.ndarray, B: np.ndarray, poles: np.ndarray, X: np.ndarray) -> np.ndarray:
