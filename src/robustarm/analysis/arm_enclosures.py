@@ -38,7 +38,6 @@ import numpy as np
 from ..errors import InputError
 from ..models.planar import PlanarArm
 from ..models.seed import SeedTwoLinkArm
-from ..simulate.compiled import serial
 from .intervals import Ball, Jet, bilinear, cos, cross, intersect, jet_cos, jet_sin, left, linear, matmul, matvec, product, right, sin
 
 __all__ = ["SerialTerms", "christoffel_coriolis", "planar_terms", "seed_terms"]
@@ -140,6 +139,8 @@ class SerialTerms:
     """
 
     def __init__(self, arm):
+        from ..simulate.compiled import serial  # the engine's lowering (and numba): only a serial arm needs it
+
         params, _ = serial.lower_pinocchio(arm)
         n = (len(params) - 3) // serial.BLOCK
         blocks = params[:n * serial.BLOCK].reshape(n, serial.BLOCK)
@@ -174,12 +175,16 @@ class SerialTerms:
 
     @staticmethod
     def _bodies(blocks: np.ndarray) -> tuple[np.ndarray, ...]:
+        from ..simulate.compiled import serial
+
         return (blocks[:, serial._MASS], blocks[:, serial._FIRST:serial._FIRST + 3],
                 blocks[:, serial._INERTIA:serial._INERTIA + 9].reshape(-1, 3, 3), blocks[:, serial._ARMATURE])
 
     def _unit_payload(self) -> tuple[np.ndarray, ...]:
         """1 kg at the end-effector frame's origin, alone (no armature): the terms are linear in its mass."""
         if self._payload is None:
+            from ..simulate.compiled import serial
+
             joint, point = serial.end_effector_point(self._arm)
             unit = serial.add_point_mass(np.zeros(self.n * serial.BLOCK + 3), joint, point, 1.0)
             self._payload = self._bodies(unit[:self.n * serial.BLOCK].reshape(self.n, serial.BLOCK))

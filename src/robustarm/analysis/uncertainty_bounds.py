@@ -78,7 +78,6 @@ from ..models.planar import PlanarArm
 from ..models.seed import SeedTwoLinkArm
 from ..references.joint import ConstantReference, CosineReference, QuinticReference
 from ..references.task_space import TaskSpaceReference
-from ..simulate.compiled.serial import end_effector_point
 from .arm_enclosures import SerialTerms, planar_terms, seed_terms
 from .intervals import Ball, cos, matvec, monotone, sin
 from .perturbations import _finite
@@ -165,6 +164,8 @@ class UncertainArm:
             raise InputError("payload: the seed 2-link model has printed matrices, no tip to carry a payload; use "
                              "a planar arm of its geometry")
         if self.payload != (0.0, 0.0) and serial:
+            from ..simulate.compiled.serial import end_effector_point  # numba: only for a serial arm
+
             end_effector_point(self.nominal)   # refuses an end effector fixed to the base, naming payload
         ranges = [self.mass, self.coriolis, self.gravity, self.payload] + [self.viscous] * n + [self.coulomb] * n
         ranges += list(self.masses or ())

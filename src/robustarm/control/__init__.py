@@ -1,13 +1,28 @@
 """Run-time control laws."""
 
-from .computed_torque import ComputedTorqueLaw, ControlLaw, StatefulControlLaw
+from typing import TYPE_CHECKING
 
-from .adaptive import SlotineLiAdaptiveLaw
-from .independent_pid import IndependentJointPid
-from .pd_gravity import PdGravityLaw
-from .pid import PidController
-from .sliding_mode import SlidingModeLaw
-from .tuning import CONTROLLER_NAMES, tune_controllers
+from .. import _lazy
+
+if TYPE_CHECKING:
+    from .computed_torque import ComputedTorqueLaw, ControlLaw, StatefulControlLaw
+
+    from .adaptive import SlotineLiAdaptiveLaw
+    from .independent_pid import IndependentJointPid
+    from .pd_gravity import PdGravityLaw
+    from .pid import PidController
+    from .sliding_mode import SlidingModeLaw
+    from .tuning import CONTROLLER_NAMES, tune_controllers
+
+__getattr__, __dir__ = _lazy.attach(__name__, {
+    ".computed_torque": ("ComputedTorqueLaw", "ControlLaw", "StatefulControlLaw"),
+    ".adaptive": ("SlotineLiAdaptiveLaw",),
+    ".independent_pid": ("IndependentJointPid",),
+    ".pd_gravity": ("PdGravityLaw",),
+    ".pid": ("PidController",),
+    ".sliding_mode": ("SlidingModeLaw",),
+    ".tuning": ("CONTROLLER_NAMES", "tune_controllers"),
+})
 
 __all__ = [
     "CONTROLLER_NAMES",

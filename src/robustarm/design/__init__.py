@@ -4,36 +4,52 @@
 the simulator, which needs the controllers, which need ``design.pid``.
 """
 
-from .pole_clustering import (
-    PoleClusteringCertificate,
-    PoleClusteringDesign,
-    PoleClusteringSpec,
-    alpha2_min_4_19,
-    alpha2_prime,
-    design_pole_clustering,
-    error_dynamics,
-    riccati_4_16,
-    riccati_residual,
-)
+from typing import TYPE_CHECKING
 
-from .noise import (
-    NoiseAmplificationCurve,
-    noise_amplification_curve,
-    noise_gain_frequency_weighted,
-    noise_gain_least_squares,
-    output_noise_amplitude,
-)
-from .pid import (
-    PidGains,
-    ProportionalStability,
-    UltimateGain,
-    proportional_stability,
-    reaction_curve,
-    tune_reaction_curve,
-    tune_ultimate,
-    ultimate_gain,
-)
-from .pole_placement import StateFeedbackDesign, ackermann_gain, canonical_form_gain, place_state_feedback
+from .. import _lazy
+
+if TYPE_CHECKING:
+    from .pole_clustering import (
+        PoleClusteringCertificate,
+        PoleClusteringDesign,
+        PoleClusteringSpec,
+        alpha2_min_4_19,
+        alpha2_prime,
+        design_pole_clustering,
+        error_dynamics,
+        riccati_4_16,
+        riccati_residual,
+    )
+
+    from .noise import (
+        NoiseAmplificationCurve,
+        noise_amplification_curve,
+        noise_gain_frequency_weighted,
+        noise_gain_least_squares,
+        output_noise_amplitude,
+    )
+    from .pid import (
+        PidGains,
+        ProportionalStability,
+        UltimateGain,
+        proportional_stability,
+        reaction_curve,
+        tune_reaction_curve,
+        tune_ultimate,
+        ultimate_gain,
+    )
+    from .pole_placement import StateFeedbackDesign, ackermann_gain, canonical_form_gain, place_state_feedback
+
+__getattr__, __dir__ = _lazy.attach(__name__, {
+    ".pole_clustering": ("PoleClusteringCertificate", "PoleClusteringDesign", "PoleClusteringSpec",
+                         "alpha2_min_4_19", "alpha2_prime", "design_pole_clustering", "error_dynamics",
+                         "riccati_4_16", "riccati_residual"),
+    ".noise": ("NoiseAmplificationCurve", "noise_amplification_curve", "noise_gain_frequency_weighted",
+               "noise_gain_least_squares", "output_noise_amplitude"),
+    ".pid": ("PidGains", "ProportionalStability", "UltimateGain", "proportional_stability", "reaction_curve",
+             "tune_reaction_curve", "tune_ultimate", "ultimate_gain"),
+    ".pole_placement": ("StateFeedbackDesign", "ackermann_gain", "canonical_form_gain", "place_state_feedback"),
+})
 
 __all__ = [
     "NoiseAmplificationCurve",

@@ -10,9 +10,20 @@ base, of each link frame and of the end effector, shape ``(n + 2, 4, 4)``;
 
 from __future__ import annotations
 
-from .dh import CONVENTIONS, PRISMATIC, REVOLUTE, DhChain, DhLink, rotation_log
-from .ik import STATUSES, IkResult, inverse_kinematics, planar_two_link_ik
-from .protocol import JACOBIAN_FRAMES, KinematicModel, forward_kinematics, validate_kinematic
+from typing import TYPE_CHECKING
+
+from .. import _lazy
+
+if TYPE_CHECKING:
+    from .dh import CONVENTIONS, PRISMATIC, REVOLUTE, DhChain, DhLink, rotation_log
+    from .ik import STATUSES, IkResult, inverse_kinematics, planar_two_link_ik
+    from .protocol import JACOBIAN_FRAMES, KinematicModel, forward_kinematics, validate_kinematic
+
+__getattr__, __dir__ = _lazy.attach(__name__, {
+    ".dh": ("CONVENTIONS", "PRISMATIC", "REVOLUTE", "DhChain", "DhLink", "rotation_log"),
+    ".ik": ("STATUSES", "IkResult", "inverse_kinematics", "planar_two_link_ik"),
+    ".protocol": ("JACOBIAN_FRAMES", "KinematicModel", "forward_kinematics", "validate_kinematic"),
+})
 
 __all__ = [
     "CONVENTIONS",

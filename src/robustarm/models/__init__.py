@@ -1,13 +1,29 @@
 """Equations of motion; nothing here knows about control."""
 
-from .payload import Payload
-from .actuators import Actuators
-from .manipulator import ArmModel, ScaledArm, forward_dynamics, inverse_dynamics, validate_arm
-from .planar import STANDARD_GRAVITY, PlanarArm
-from .seed import SeedTwoLinkArm
-from .pinocchio_arm import PinocchioArm  # Pinocchio itself is imported when an arm is built
+from typing import TYPE_CHECKING
 
-from .dc_motor import DcMotor, DcMotorJoint, chapter2_joint, chapter2_printed_plant, ctms_motor, transfer_function_plant
+from .. import _lazy
+
+if TYPE_CHECKING:
+    from .payload import Payload
+    from .actuators import Actuators
+    from .manipulator import ArmModel, ScaledArm, forward_dynamics, inverse_dynamics, validate_arm
+    from .planar import STANDARD_GRAVITY, PlanarArm
+    from .seed import SeedTwoLinkArm
+    from .pinocchio_arm import PinocchioArm  # Pinocchio itself is imported when an arm is built
+    from .dc_motor import (DcMotor, DcMotorJoint, chapter2_joint, chapter2_printed_plant, ctms_motor,
+                           transfer_function_plant)
+
+__getattr__, __dir__ = _lazy.attach(__name__, {
+    ".payload": ("Payload",),
+    ".actuators": ("Actuators",),
+    ".manipulator": ("ArmModel", "ScaledArm", "forward_dynamics", "inverse_dynamics", "validate_arm"),
+    ".planar": ("STANDARD_GRAVITY", "PlanarArm"),
+    ".seed": ("SeedTwoLinkArm",),
+    ".pinocchio_arm": ("PinocchioArm",),
+    ".dc_motor": ("DcMotor", "DcMotorJoint", "chapter2_joint", "chapter2_printed_plant", "ctms_motor",
+                  "transfer_function_plant"),
+})
 
 __all__ = [
     "Actuators",

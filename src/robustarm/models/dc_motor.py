@@ -19,12 +19,15 @@ with ``n_out = n`` for the link angle and 1 for the motor angle.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import control
 import numpy as np
 
 from ..errors import InputError, InputTypeError
 from .. import _validate
+
+if TYPE_CHECKING:
+    import control
 
 LINK_INERTIA = {"rod": 1.0 / 3.0, "point_mass": 1.0, "none": 0.0}
 """Link inertia about the joint, as a multiple of ``M l^2``."""
@@ -166,10 +169,14 @@ class DcMotorJoint:
 
     def state_space(self) -> control.StateSpace:
         """python-control model with states ``theta, omega, i``, input ``V``, output ``theta``."""
+        import control  # an arm's drives use the motor's numbers; only a single joint needs python-control
+
         return control.ss(*self.matrices(), states=list(STATE_NAMES), inputs=["V"], outputs=["theta"])
 
     def transfer_function(self) -> control.TransferFunction:
         """``theta(s) / V(s)`` in the dissertation's polynomial form (sec. 2.4)."""
+        import control
+
         J, b, k = self.equivalent_inertia, self.equivalent_damping, self._output_ratio()
         R, L, KT, Kb = self.resistance, self.inductance, self.torque_constant, self.back_emf_constant
         den = [L * J, R * J + b * L, R * b + KT * Kb, 0.0]
@@ -194,6 +201,8 @@ def transfer_function_plant(num, den) -> control.TransferFunction:
     if len(num) > len(den):
         raise InputError(f"num: the transfer function is not proper: numerator degree {len(num) - 1} "
                          f"exceeds denominator degree {len(den) - 1}")
+    import control
+
     return control.tf(num, den, inputs=["V"], outputs=["theta"])
 
 

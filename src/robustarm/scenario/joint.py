@@ -4,9 +4,8 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import control
 import numpy as np
 
 from .. import _validate
@@ -15,6 +14,9 @@ from ..simulate.closed_loop import DIVERGENCE_BOUND
 from ..models.dc_motor import DcMotor, DcMotorJoint, LINK_INERTIA, transfer_function_plant
 from ..simulate.closed_loop import output_samples
 from ._tables import NUMBER, ScenarioError, Table, vector
+
+if TYPE_CHECKING:
+    import control
 
 JOINT_MODELS = ("transfer_function", "dc_motor")
 PID_TUNINGS = ("ziegler_nichols", "pessen", "some_overshoot", "no_overshoot", "reaction_curve", "manual")
@@ -97,6 +99,8 @@ class JointScenario:
 
 
 def _plant(table: Table) -> tuple[control.StateSpace, control.TransferFunction]:
+    import control  # a single joint's plant; an arm scenario's file needs none of python-control
+
     model = table.get("model", kind=str)
     if model == "transfer_function":
         tf = table.build(transfer_function_plant, num=table.get("num", kind=list), den=table.get("den", kind=list))

@@ -9,10 +9,22 @@
 :mod:`.campaign` needs pyarrow and is imported on its own.
 """
 
-from .compare import ControllerComparison, compare_controllers
-from .lmi import LmiRun, optimize_lmi
-from .strip import OptimizedDesign, optimize_strip
-from .verify import ScenarioVerification, verify_scenario
+from typing import TYPE_CHECKING
+
+from .. import _lazy
+
+if TYPE_CHECKING:
+    from .compare import ControllerComparison, compare_controllers
+    from .lmi import LmiRun, optimize_lmi
+    from .strip import OptimizedDesign, optimize_strip
+    from .verify import ScenarioVerification, verify_scenario
+
+__getattr__, __dir__ = _lazy.attach(__name__, {
+    ".compare": ("ControllerComparison", "compare_controllers"),
+    ".lmi": ("LmiRun", "optimize_lmi"),
+    ".strip": ("OptimizedDesign", "optimize_strip"),
+    ".verify": ("ScenarioVerification", "verify_scenario"),
+})
 
 __all__ = ["ControllerComparison", "LmiRun", "OptimizedDesign", "ScenarioVerification", "compare_controllers",
            "optimize_lmi", "optimize_strip", "verify_scenario"]
