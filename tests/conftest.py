@@ -51,6 +51,15 @@ class OpaqueArm:
         return self.base.gravity(q)
 
 
+@pytest.fixture(autouse=True)
+def _no_progress_unless_asked(monkeypatch):
+    """Progress lines (rate-limited, robustarm.progress) only in the tests that ask for them (INTERVAL = 0): a
+    test's stderr then holds what it checks, whichever test first met a cold compile of the engine."""
+    from robustarm import progress
+
+    monkeypatch.setattr(progress, "INTERVAL", 3600.0)
+
+
 @pytest.fixture
 def rng() -> np.random.Generator:
     return np.random.default_rng(20260514)

@@ -16,7 +16,8 @@ from robustarm.simulate.compiled import (
     STATUS_DIVERGED, STATUS_MAX_STEPS, STATUS_OK, BatchSpec, simulate_batch, simulate_one,
     status_names,
 )
-from robustarm.simulate.compiled import models
+from robustarm.simulate.compiled import models, scratch
+from robustarm.simulate.compiled.actuators import NONE, Drive
 from robustarm.simulate.closed_loop import replace_options
 
 from conftest import EXACT, SCENARIOS
@@ -93,9 +94,9 @@ def _metrics(res, batch):
 
 
 def _kernel_terms(kind, params, g, q, qd):
-    ws = models.model_workspace(len(q))
-    models.arm_terms((kind, np.asarray(params, float), g), q, qd, ws)
-    return ws[0], ws[1], ws[2]
+    ws = scratch.workspace(len(q), 0, 0, 1)
+    models.terms_at(models.Arm(kind(g), np.asarray(params, float)), q, qd, ws)
+    return ws.matrix[scratch.MASS], ws.joint[scratch.H], ws.joint[scratch.GRAV]
 
 
 @pytest.mark.parametrize("n", [1, 2, 3, 5])
@@ -104,7 +105,7 @@ def test_planar_kernel_matches_model(n, rng):
     arm = PlanarArm(masses=tuple(masses), lengths=tuple(lengths), gravity_acceleration=9.81)
     for _ in range(5):
         q, qd = rng.uniform(-3, 3, n), rng.uniform(-2, 2, n)
-        M, h, N = _kernel_terms(models.PLANAR, np.concatenate([masses, lengths]), 9.81, q, qd)
+        M, h, N = _kernel_terms(models.Planar, np.concatenate([masses, lengths]), 9.81, q, qd)
         np.testing.assert_allclose(M, arm.mass_matrix(q), **EXACT)
         np.testing.assert_allclose(h, arm.coriolis(q, qd) @ qd, rtol=1e-12, atol=1e-11)
         np.testing.assert_allclose(N, arm.gravity(q), rtol=1e-12, atol=1e-11)
@@ -114,7 +115,7 @@ def test_seed_kernel_matches_printed_model(rng):
     arm = SeedTwoLinkArm()
     for _ in range(5):
         q, qd = rng.uniform(-3, 3, 2), rng.uniform(-2, 2, 2)
-        M, h, N = _kernel_terms(models.SEED, np.zeros(0), arm.gravity_acceleration, q, qd)
+        M, h, N = _kernel_terms(models.Seed, np.zeros(0), arm.gravity_acceleration, q, qd)
         np.testing.assert_allclose(M, arm.mass_matrix(q), **EXACT)
         np.testing.assert_allclose(h, arm.coriolis(q, qd) @ qd, **EXACT)
         np.testing.assert_allclose(N, arm.gravity(q), **EXACT)
@@ -349,8 +350,10 @@ def test_payload_adds_mass_at_the_last_tip():
     q, qd = np.array([0.3, -0.4]), np.array([0.0, 0.0])
     tau = np.array([5.0, 1.0])
     acc = np.empty(2)
-    plant = ((models.PLANAR, np.array([2.0, 1.5, 1.0, 0.5]), 9.81), np.ones(3), np.zeros(2), np.zeros(2), np.zeros(2))
-    models.plant_accel(plant, q, qd, tau, acc, models.model_workspace(2), False)
+    coefs = np.r_[1.0, 1.0, 1.0, np.zeros(6)]   # unit scales, no friction, no shift
+    plant = models.Plant(models.Arm(models.Planar(9.81), np.array([2.0, 1.5, 1.0, 0.5])), coefs,
+                         Drive(NONE, np.zeros((0, 7))))
+    models.plant_accel(plant, q, qd, tau, acc, scratch.workspace(2, 0, 0, 1), False)
     np.testing.assert_allclose(acc, ra.forward_dynamics(heavy, q, qd, tau), **EXACT)
     spec = BatchSpec(nominal=arm, K=np.zeros((2, 4)), reference=ra.ConstantReference((0.0, 0.0)), t_final=0.1,
                      q0=q, qdot0=qd, payload=np.array([0.0, 0.5]))

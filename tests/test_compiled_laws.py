@@ -24,7 +24,7 @@ from robustarm.models import PinocchioArm, ScaledArm
 from robustarm.models.regressor import PlanarRegressor
 from robustarm.pipeline.engine import lower, simulate_law
 from robustarm.references.joint import QuinticReference
-from robustarm.simulate.compiled import laws, lowering, models, serial
+from robustarm.simulate.compiled import laws, lowering, scratch, serial
 
 from conftest import SCENARIOS
 
@@ -111,11 +111,11 @@ def test_christoffel_inverse_dynamics_of_each_model_kind(arm):
     for _ in range(3):
         q, qd, v, a = (rng.uniform(-2.0, 2.0, n) for _ in range(4))
         out = np.zeros(n)
-        ws = models.model_workspace(n)
-        laws.coriolis_inverse_dynamics(group, q, qd, v, a, out, np.zeros(n), np.zeros(n), ws)
+        ws = scratch.workspace(n, 0, 0, 1)
+        laws.coriolis_inverse_dynamics(group, q, qd, v, a, out, ws)
         want = model.mass_matrix(q) @ a + model.coriolis(q, qd) @ v + model.gravity(q)
         np.testing.assert_allclose(out, want, rtol=0, atol=TERMS_RTOL * np.max(np.abs(want)))
-        np.testing.assert_allclose(ws[0], model.mass_matrix(q), rtol=0, atol=TERMS_RTOL * np.max(np.abs(want)))
+        np.testing.assert_allclose(ws.matrix[scratch.MASS], model.mass_matrix(q), rtol=0, atol=TERMS_RTOL * np.max(np.abs(want)))
 
 
 def _dh_scenario():

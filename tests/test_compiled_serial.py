@@ -18,7 +18,7 @@ from robustarm.references.joint import CosineReference, QuinticReference
 from robustarm.scenario import parse_scenario, read_toml
 from robustarm.scenario.arm import batched_engine_refuses
 from robustarm.simulate.closed_loop import SimulationOptions, simulate
-from robustarm.simulate.compiled import BatchSpec, models, serial, simulate_batch
+from robustarm.simulate.compiled import BatchSpec, models, serial, simulate_batch, scratch
 
 from conftest import SCENARIOS
 
@@ -39,9 +39,9 @@ UR5_GOAL = np.array([0.5, -0.9, 1.2, -1.5, -1.2, 0.4])
 def _terms(arm, q, qd, params=None):
     """``(M, h, N)`` of the compiled SERIAL kind for ``arm`` (or its lowered ``params``) at ``(q, qd)``."""
     p, g = serial.lower_pinocchio(arm) if params is None else (params, 0.0)
-    ws = models.model_workspace(arm.n_joints)
-    models.arm_terms((models.SERIAL, np.ascontiguousarray(p), g), np.asarray(q, float), np.asarray(qd, float), ws)
-    return ws[0].copy(), ws[1].copy(), ws[2].copy()
+    ws = scratch.workspace(arm.n_joints, 0, 0, 1)
+    models.terms_at(models.Arm(models.Serial(0.0), np.ascontiguousarray(p)), np.asarray(q, float), np.asarray(qd, float), ws)
+    return ws.matrix[scratch.MASS].copy(), ws.joint[scratch.H].copy(), ws.joint[scratch.GRAV].copy()
 
 
 def _assert_terms_agree(arm, rng, states=5, speed=2.0):

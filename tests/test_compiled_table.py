@@ -33,14 +33,14 @@ CLOSED_LOOP_TAU = 1e-4
 
 def _table(ref):
     """``ref`` evaluated by the compiled TABLE kind at each of ``t``."""
-    group = _reference(ref, ref.n_joints)
-    assert group[0] == references.TABLE
+    group = _reference(ref)
+    assert group.shape == references.TABLE
 
     def evaluate(t):
         n = ref.n_joints
         out = np.empty((len(t), 3, n))
         for row, s in zip(out, t):
-            references.evaluate(group, float(s), row[0], row[1], row[2])
+            references.evaluate_at(group, float(s), row[0], row[1], row[2])
         return out[:, 0], out[:, 1], out[:, 2]
 
     return evaluate
@@ -122,8 +122,8 @@ def test_via_points_closed_loop_agrees_with_the_reference_path(via_runs):
     np.testing.assert_allclose(compiled.tau, scipy_path.tau, rtol=0, atol=CLOSED_LOOP_TAU * peak)
 
 
-def test_seed_arm_on_a_line_takes_the_generic_loop_and_agrees(tmp_path):
-    # the seed closed form has no TABLE kind: the member goes through the generic loop
+def test_seed_arm_on_a_line_agrees_with_the_reference_path(tmp_path):
+    # the seed arm's closed form follows the Cartesian path through the reference kind Table
     text = (SCENARIOS / "seed_two_link.toml").read_text()
     head, tail = text[:text.index("[reference]")], text[text.index("[simulation]"):]
     line = '[reference]\ntype = "line"\ngoal = [1.5, 0.3]\nduration = 1.5\n\n[initial]\nq = [0.3, 1.2]\n\n'

@@ -13,7 +13,7 @@ from robustarm.errors import InputError
 from robustarm.models import Payload, PinocchioArm, PlanarArm, ScaledArm
 from robustarm.pipeline.arm import perturbed
 from robustarm.pipeline.engine import batch_from_scenario, lower
-from robustarm.simulate.compiled import BatchSpec, models, serial
+from robustarm.simulate.compiled import BatchSpec, models, serial, scratch
 from robustarm.simulate.compiled.batch import _plants
 
 pin = pytest.importorskip("pinocchio")
@@ -28,10 +28,10 @@ BODY = Payload(2.0, (0.03, -0.02, 0.08), INERTIA)
 
 
 def _terms(arm, params, q, qd):
-    ws = models.model_workspace(arm.n_joints)
-    models.arm_terms((models.SERIAL, np.ascontiguousarray(params), 0.0), np.asarray(q, float),
+    ws = scratch.workspace(arm.n_joints, 0, 0, 1)
+    models.terms_at(models.Arm(models.Serial(0.0), np.ascontiguousarray(params)), np.asarray(q, float),
                      np.asarray(qd, float), ws)
-    return ws[0].copy(), ws[1].copy(), ws[2].copy()
+    return ws.matrix[scratch.MASS].copy(), ws.joint[scratch.H].copy(), ws.joint[scratch.GRAV].copy()
 
 
 def _assert_close(got, want, name):
@@ -143,7 +143,7 @@ def test_a_batch_gives_each_member_the_body_at_its_mass():
     members = [perturbed(scenario, mass=0.4, coriolis=0.2, gravity=0.2, payload=extra) for extra in (0.0, 1.0, 2.5)]
     batch = lower(members, np.zeros((6, 12)))
     assert batch.payload.tolist() == [2.0, 3.0, 4.5] and batch.payload_shape == BODY
-    (_, rows, *_), _ = _plants(batch)
+    rows = _plants(batch).arm.params
     for row, member in zip(rows, members):
         assert member.plant.payload == BODY.with_mass(member.plant.payload.mass)
         want = serial.lower_pinocchio(member.plant.loaded)[0]

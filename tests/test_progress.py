@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+import threading
 
 import numpy as np
 import pytest
@@ -21,6 +22,18 @@ def _parsed(lines, what):
     assert all(rows), lines
     rows = [r for r in rows if r["what"] == what]
     return np.array([float(r["done"]) for r in rows]), {float(r["total"]) for r in rows}
+
+
+def test_a_notice_shows_only_work_that_lasts_and_then_its_end():
+    lines = []
+    with progress.reporting(lines.append):
+        with progress.notice("quick", after=5.0):
+            pass
+        with progress.notice("slow", after=0.01):
+            threading.Event().wait(0.3)   # the timer thread reports while the block still runs
+    assert lines[0] == "slow" and re.fullmatch(r"slow: done in \d+\.\d s", lines[1]) and len(lines) == 2
+    with progress.notice("nothing listens", after=0.0):
+        pass
 
 
 def test_silent_without_a_sink_and_rate_limited_with_one(monkeypatch):
@@ -61,8 +74,8 @@ def test_reference_path_reports_simulated_time(monkeypatch):
 def test_cli_shows_progress_of_the_path_and_the_run(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(progress, "INTERVAL", 0.0)
     text = (SCENARIOS / "ur5_circle.toml").read_text()
-    assert "engine" not in text   # the default engine: the reference path
-    text = re.sub(r"(?m)^t_final\s*=.*$", "t_final = 1.5", text)
+    assert "engine" not in text   # the default engine, "auto": compiled; the SciPy path's progress on request
+    text = re.sub(r"(?m)^t_final\s*=.*$", 't_final = 1.5\nengine = "reference"', text)
     path = tmp_path / "ur5.toml"
     path.write_text(text)
     code, _, err = run_cli(capsys, "simulate", path, "--out", tmp_path / "out")

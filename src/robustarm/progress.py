@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import contextlib
 import contextvars
+import threading
 import time
 from collections.abc import Callable, Iterator
 
@@ -70,4 +71,31 @@ def task(what: str, total: float, unit: str = "") -> Task:
     return Task(what, total, unit)
 
 
-__all__ = ["INTERVAL", "Task", "reporting", "task"]
+@contextlib.contextmanager
+def notice(text: str, after: float | None = None) -> Iterator[None]:
+    """Work of unknown length (a compile): ``text`` is reported once if the block is still running ``after`` s in
+    (default :data:`INTERVAL`; from a timer thread, while the block runs), and then ``text: done in ... s`` when it
+    ends."""
+    sink = _SINK.get()
+    if sink is None:
+        yield
+        return
+    after = INTERVAL if after is None else after
+    start, shown = time.monotonic(), threading.Event()
+
+    def show() -> None:
+        shown.set()
+        sink(text)
+
+    timer = threading.Timer(after, show)
+    timer.daemon = True
+    timer.start()
+    try:
+        yield
+    finally:
+        timer.cancel()
+        if shown.is_set():
+            sink(f"{text}: done in {time.monotonic() - start:.1f} s")
+
+
+__all__ = ["INTERVAL", "Task", "notice", "reporting", "task"]

@@ -10,6 +10,7 @@ the parallel driver). Metrics are not computed here: see
 from .batch import (
     METHODS,
     STATUS_DIVERGED,
+    STATUS_MAX_RHS,
     STATUS_MAX_STEPS,
     STATUS_NAMES,
     STATUS_OK,
@@ -24,6 +25,6 @@ from .batch import (
 )
 from .single import simulate_one
 
-__all__ = ["METHODS", "STATUS_DIVERGED", "STATUS_MAX_STEPS", "STATUS_NAMES", "STATUS_OK", "STATUS_STEP_FAILURE",
+__all__ = ["METHODS", "STATUS_DIVERGED", "STATUS_MAX_RHS", "STATUS_MAX_STEPS", "STATUS_NAMES", "STATUS_OK", "STATUS_STEP_FAILURE",
            "STATUS_STEP_UNDERFLOW", "STEP_CONTROLS", "BatchResult", "BatchSpec", "PlantBatch", "simulate_batch",
            "simulate_one", "status_names"]

@@ -1,7 +1,8 @@
 """The batch API of the compiled engine: :class:`BatchSpec`, :func:`simulate_batch`, :class:`BatchResult`.
 
 A batch is many perturbed plants under one law, reference and timing; each
-member runs :func:`.loop.member_loop`, the members in parallel (``prange``).
+member runs :func:`.loop.member_loop` (or the seed arm's closed form, :mod:`.seed`), blocks of members in
+parallel on threads (the kernels release the GIL).
 The engine returns samples only (``q``, ``qdot``, ``q_ref``, the applied
 ``tau`` and the law's ``tau_command``); every metric is computed from them by
 :func:`robustarm.analysis.metrics.joint_metrics`, so a figure means the same
@@ -18,13 +19,12 @@ Example
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 from dataclasses import dataclass, field
-from pathlib import Path
+from functools import partial
 
 import numpy as np
-from numba import njit, prange
+
 
 from ...control.computed_torque import ComputedTorqueLaw
 from ... import _validate
@@ -37,21 +37,22 @@ from ...models.seed import SeedTwoLinkArm
 from ...references.joint import ConstantReference, CosineReference, QuinticReference
 from ...references.task_space import TaskSpaceReference
 from ..closed_loop import output_samples
-from . import actuators as drives_, loop, models, references, serial
+from . import actuators as drives_, laws, loop, members, models, parallel, references, serial
 from .lowering import ARMS, check_law, law_group, model_group, writable
-from .laws import COMPUTED_TORQUE
-from .seed import seed_member_loop
+from .scratch import (DRIVEN, OUT_COMMAND, OUT_CURRENT, OUT_Q, OUT_Q_REF, OUT_QDOT, OUT_TAU, OUT_VOLTAGE, SAMPLED,
+                      workspace)
 from .tableau import TABLEAUS
 
-STATUS_OK, STATUS_DIVERGED, STATUS_MAX_STEPS, STATUS_STEP_UNDERFLOW = (loop.OK, loop.DIVERGED, loop.MAX_STEPS,
-                                                                       loop.STEP_UNDERFLOW)
-"""Member status codes: 0 ok, 1 diverged (|x| > divergence_bound or non-finite), 2 step budget
-(``max_steps``) exhausted, 3 step-size underflow (dopri5)."""
+STATUS_OK, STATUS_DIVERGED, STATUS_MAX_STEPS, STATUS_STEP_UNDERFLOW, STATUS_MAX_RHS = (
+    loop.OK, loop.DIVERGED, loop.MAX_STEPS, loop.STEP_UNDERFLOW, loop.MAX_RHS)
+"""Member status codes: 0 ok, 1 diverged (|x| > divergence_bound or non-finite; ``n_valid`` 0 when the initial
+state is), 2 step budget (``max_steps``) exhausted, 3 step-size underflow (dopri5), 4 right-hand-side budget
+(``max_rhs_evaluations``) exhausted."""
 STATUS_STEP_FAILURE = STATUS_MAX_STEPS
 """The old name of the step-budget code (kept for callers; an underflow is now its own code)."""
 
 STATUS_NAMES = {STATUS_OK: Status.SUCCESS, STATUS_DIVERGED: Status.DIVERGED, STATUS_MAX_STEPS: Status.MAX_EVALUATIONS,
-                STATUS_STEP_UNDERFLOW: Status.SOLVER_FAILED}
+                STATUS_STEP_UNDERFLOW: Status.SOLVER_FAILED, STATUS_MAX_RHS: Status.MAX_EVALUATIONS}
 """Status code -> the project's :class:`~robustarm.errors.Status`."""
 
 METHODS = ("rk4", "dopri5")
@@ -247,11 +248,10 @@ class BatchSpec:
         stream = stream.astype(np.int64)
         stream.setflags(write=False)
         object.__setattr__(self, "noise_stream", stream)
-        if self.settle_time is not None:
+        if self.settle_time is not None:   # beyond t_final the after-settle metrics are NaN, as on the SciPy path
             settle = float(self.settle_time)
-            if not 0 <= settle <= self.t_final:
-                raise InputError(f"settle_time: expected None or a number in [0, t_final = {self.t_final:g}], "
-                                 f"got {settle!r}")
+            if not (np.isfinite(settle) and settle >= 0):
+                raise InputError(f"settle_time: expected None or a finite number >= 0, got {settle!r}")
             object.__setattr__(self, "settle_time", settle)
         self._check_actuators(n, size)
         object.__setattr__(self, "t_final", float(self.t_final))
@@ -346,7 +346,8 @@ class BatchResult:
     repeat the last valid one (``n_valid`` of them are real), so every array is
     finite. ``status`` holds the codes ``STATUS_*`` (:func:`status_names` maps
     them to :class:`~robustarm.errors.Status`); ``t_stop`` (s) is the last valid
-    sample's time; ``settle_time`` the batch's settled-window start.
+    sample's time; ``settle_time`` the batch's settled-window start; ``kinds`` the combination of kinds the run
+    compiled (:func:`kinds_of`).
     """
 
     t: np.ndarray
@@ -365,6 +366,7 @@ class BatchResult:
     settle_time: float
     voltage: np.ndarray | None = None
     current: np.ndarray | None = None
+    kinds: str = ""
 
     @property
     def ok(self) -> np.ndarray:
@@ -383,143 +385,58 @@ def status_names(result: BatchResult) -> list[Status]:
 
 # --- building the kernel's argument groups -------------------------------------------
 
-def _plants(batch: BatchSpec):
-    """``(kind, params (batch, P), gravity, scale (batch, 3), viscous, coulomb, shift, drive, drives)``: member b's
-    plant is row b (:mod:`.models`, :mod:`.actuators`)."""
+def _plants(batch: BatchSpec) -> members.PlantRows:
+    """Every member's plant (:class:`.members.PlantRows`): row b is member b's (:mod:`.models`, :mod:`.actuators`)."""
     nominal = batch.nominal
-    kind, params, gravity = model_group(nominal)
-    plant_params = np.repeat(params[None, :], batch.size, axis=0)
-    if kind == models.PLANAR:
+    arm = model_group(nominal)
+    plant_params = np.repeat(arm.params[None, :], batch.size, axis=0)
+    if isinstance(arm.kind, models.Planar):
         plant_params[:, batch.n_joints - 1] += batch.payload   # payload at the last tip adds to the last mass
-    elif kind == models.SERIAL and np.any(batch.payload != 0):   # the body moved to the carrying joint's frame
+    elif isinstance(arm.kind, models.Serial) and np.any(batch.payload != 0):   # moved to the carrying joint's frame
         plant_params = serial.add_payload(plant_params, nominal, batch.payload_shape or Payload(), batch.payload)
     scale = np.stack([1.0 + batch.mass_error, 1.0 + batch.coriolis_error, 1.0 + batch.gravity_error], axis=1)
-    w = writable
     n = batch.n_joints
     if batch.actuators is None:
         shift = np.zeros((batch.size, n))
-        rows = np.zeros((batch.size, n, drives_.COLUMNS))
+        rows = np.zeros((batch.size, 0, drives_.COLUMNS))
     else:   # the reflected inertia stays out of the mass error: (1 - s) a / s on M_jj of the scaled model
         armature = batch.actuators[0].armature
         shift = ((1.0 - scale[:, 0]) / scale[:, 0])[:, None] * armature[None, :]
         rows = np.stack([drives_.drive_rows(a) for a in batch.actuators])
-    plants = (kind, w(plant_params), gravity, w(scale), w(batch.viscous), w(batch.coulomb), w(shift),
-              int(batch.drive_kind), w(rows))
-    return plants, (kind, w(params), gravity)
+    coefs = np.hstack([scale, batch.viscous, batch.coulomb, shift])   # models.SCALE_MASS.., FRICTION
+    return members.PlantRows(models.Arm(arm.kind, writable(plant_params)), writable(coefs),
+                             drives_.Drive(int(batch.drive_kind), writable(rows)))
 
 
-def _reference(ref, n):
-    """The group ``(kind, a, b, c, s, times, table)`` of :mod:`.references` for ``ref``."""
-    z = np.zeros(n)
-    times, table = np.zeros(0), np.zeros((0, 3 * n))   # only TABLE reads them
+def _reference(ref):
+    """The :class:`.references.Reference` of ``ref``."""
+    w, n = writable, ref.n_joints
+    z, times, table = np.zeros(n), np.zeros(0), np.zeros((0, 3 * n))   # only TABLE reads times and table
+    if isinstance(ref, TaskSpaceReference):
+        return references.Reference(references.TABLE, w(np.stack([z, z, z])), 1.0, 0.0, w(ref.times),
+                                    w(np.hstack([ref.joint_path, ref.joint_rates, ref.joint_accelerations])))
     if isinstance(ref, CosineReference):
-        group = (references.COSINE, ref.amplitude, ref.omega, ref.offset, np.zeros(2))
-    elif isinstance(ref, ConstantReference):
-        group = (references.CONSTANT, ref.value, z, z, np.zeros(2))
-    elif isinstance(ref, TaskSpaceReference):
-        group = (references.TABLE, z, z, z, np.zeros(2))
-        times = ref.times
-        table = np.hstack([ref.joint_path, ref.joint_rates, ref.joint_accelerations])
-    else:
-        group = (references.QUINTIC, ref.start, ref.goal, z, np.array([ref.duration, ref.t_start], dtype=float))
-    return (group[0],) + tuple(writable(a) for a in group[1:] + (times, table))
+        return references.Reference(references.COSINE, w(np.stack([ref.amplitude, ref.omega, ref.offset])), 1.0, 0.0,
+                                    times, table)
+    if isinstance(ref, ConstantReference):
+        return references.Reference(references.CONSTANT, w(np.stack([ref.value, z, z])), 1.0, 0.0, times, table)
+    return references.Reference(references.QUINTIC, w(np.stack([ref.start, ref.goal, z])), float(ref.duration),
+                                float(ref.t_start), times, table)
 
 
 def _noise(batch: BatchSpec, n_ctrl: int):
-    """Per-member noise ``(noise_q, noise_qdot, has_noise)``: member b draws ``default_rng([seed, stream_b])``."""
+    """Per-member noise ``(noise, has_noise)``, ``noise`` (batch, 2, n_ctrl, n) on ``q`` and ``qdot`` (one member of
+    zeros when none is noisy): member b draws ``default_rng([seed, stream_b])``."""
     n = batch.n_joints
     noisy = np.any(batch.noise_q > 0, axis=1) | np.any(batch.noise_qdot > 0, axis=1)
     if not np.any(noisy):
-        return np.zeros((1, 1, n)), np.zeros((1, 1, n)), False
-    nq = np.zeros((batch.size, n_ctrl, n))
-    nqd = np.zeros((batch.size, n_ctrl, n))
+        return np.zeros((1, 2, 1, n)), False
+    noise = np.zeros((batch.size, 2, n_ctrl, n))
     for b in np.flatnonzero(noisy):
         z = np.random.default_rng([int(batch.seed), int(batch.noise_stream[b])]).standard_normal((n_ctrl, 2, n))
-        nq[b] = z[:, 0, :] * batch.noise_q[b]
-        nqd[b] = z[:, 1, :] * batch.noise_qdot[b]
-    return nq, nqd, True
-
-
-@njit(cache=True)
-def _member(b, plants, x0, control, timing, outputs, stats, specialised):
-    """Member ``b``: its rows of ``plants``, ``x0`` and the noise, through :func:`.loop.member_loop`."""
-    kind, params, g, scale, visc, coul, shift, drive, rows = plants
-    law, reference, limit, noise_q, noise_qd, has_noise = control
-    plant = ((kind, params[b], g), scale[b], visc[b], coul[b], shift[b], drive, rows[b])
-    n = outputs[0].shape[2]
-    nb = np.int64(b) if has_noise else np.int64(0)   # row 0 (zeros) when no member is noisy
-    member_control = (law, reference, limit, noise_q[nb], noise_qd[nb], has_noise)
-    out = (outputs[0][b], outputs[1][b], outputs[2][b], outputs[3][b], outputs[4][b], outputs[5][b], outputs[6][b])
-    # the closed form has no TABLE kind (its references are scalars), no armature and no drives: those take the
-    # generic loop
-    if specialised and kind == models.SEED and reference[0] != references.TABLE and law[0] == COMPUTED_TORQUE \
-            and params.shape[1] == 0 and drive == drives_.NONE:
-        status, n_valid, steps, rejected, rhs = seed_member_loop(plant[:4], member_control, timing, out[:5], x0[b])
-    else:
-        ws = loop.workspace(law, n, timing[0][0].shape[0], n if drive == drives_.VOLTAGE else 0)
-        x = ws[0][1]
-        for i in range(x0.shape[1]):   # [q0, qdot0, z0]
-            x[i] = x0[b, i]
-        status, n_valid, steps, rejected, rhs = loop.member_loop(plant, member_control, timing, out, ws)
-    stats[b, 0] = status
-    stats[b, 1] = n_valid
-    stats[b, 2] = steps
-    stats[b, 3] = rejected
-    stats[b, 4] = rhs
-
-
-@njit(cache=True, parallel=True)
-def _run_batch(plants, x0, control, timing, outputs, stats, specialised):
-    """Every member in parallel.
-
-    numba's parallel loop cannot capture tuples holding arrays, so the groups
-    are taken apart here and rebuilt inside the loop body (a few scalars and
-    array headers per member).
-    """
-    kind, params, g, scale, visc, coul, shift, drive, rows = plants
-    ((law_kind, K, (nom_kind, nom_params, nom_g), mats, vecs, gamma, structure, B, nz),
-     (rk, ra, rb, rc, rs, rt, rtab), limit, nq, nqd, noisy) = control
-    (c, A, bw, e, order, fsal, P), adaptive, dt, rtol, atol, pi, n_out, out_dt, cp, bound, max_steps = timing
-    q, qd, qr, tau, cmd, volt, curr = outputs
-    for b in prange(x0.shape[0]):
-        _member(b, (kind, params, g, scale, visc, coul, shift, drive, rows), x0,
-                ((law_kind, K, (nom_kind, nom_params, nom_g), mats, vecs, gamma, structure, B, nz),
-                 (rk, ra, rb, rc, rs, rt, rtab), limit, nq, nqd, noisy),
-                ((c, A, bw, e, order, fsal, P), adaptive, dt, rtol, atol, pi, n_out, out_dt, cp, bound, max_steps),
-                (q, qd, qr, tau, cmd, volt, curr), stats, specialised)
-
-
-_COMPILED = False
-"""True once this process has called the kernel (compiled it, or loaded it from numba's cache)."""
-
-
-@contextlib.contextmanager
-def _one_compiler():
-    """The first call of the kernel in a process holds a file lock beside numba's cache, so that processes
-    starting together (a test suite's workers, a campaign's) compile the engine once: the others wait, then load
-    what the first wrote instead of compiling it again (minutes each). Later calls, and a cache directory that
-    cannot be written, take no lock."""
-    global _COMPILED
-    if _COMPILED:
-        yield
-        return
-    try:
-        import fcntl
-
-        folder = Path(__file__).resolve().parent / "__pycache__"
-        folder.mkdir(exist_ok=True)
-        handle = open(folder / ".robustarm-compile.lock", "a")
-    except (ImportError, OSError):   # no flock (Windows) or a read-only install: compile unlocked
-        yield
-        _COMPILED = True
-        return
-    with handle:
-        fcntl.flock(handle, fcntl.LOCK_EX)
-        try:
-            yield
-            _COMPILED = True
-        finally:
-            fcntl.flock(handle, fcntl.LOCK_UN)
+        noise[b, 0] = z[:, 0, :] * batch.noise_q[b]
+        noise[b, 1] = z[:, 1, :] * batch.noise_qdot[b]
+    return noise, True
 
 
 def _check_method(batch, method, dt, rtol, atol, step_control, max_steps) -> bool:
@@ -547,10 +464,30 @@ def _check_method(batch, method, dt, rtol, atol, step_control, max_steps) -> boo
     return fixed
 
 
+def _seed_closed_form(batch: BatchSpec, law, method: str, step_control: str) -> bool:
+    """True if the seed arm's closed form (:mod:`.seed`) runs the batch: the seed arm without armature or drives,
+    under the robust law (a fixed-step dopri5, an order check, takes the general closed loop)."""
+    return (isinstance(batch.nominal, SeedTwoLinkArm) and isinstance(law, laws.ComputedTorque)
+            and batch.control_law.nominal == batch.nominal and law.nominal.params.shape[0] == 0
+            and batch.actuators is None and not (method == "dopri5" and step_control == "fixed"))
+
+
+def kinds_of(plants, control) -> str:
+    """The combination of kinds a run compiles: its closed loop (general or the seed arm's closed form), arm and
+    law (and the law's arm)."""
+    law = control.law
+    nominal = getattr(law, "nominal", None)
+    names = (control, plants.arm.kind, law, None if nominal is None else nominal.kind)
+    return "/".join(type(x).__name__ for x in names if x is not None)
+
+
 def simulate_batch(batch: BatchSpec, *, method: str = "rk4", dt: float = 1e-3, rtol: float = 1e-8,
                    atol: float = 1e-10, step_control: str = "pi", max_steps: int = 50_000_000,
-                   _specialise: bool = True) -> BatchResult:
+                   max_rhs_evaluations: int | None = None, _specialise: bool = True) -> BatchResult:
     """Simulate every member of ``batch`` from t = 0 to the last output sample.
+
+    The first run of a combination of kinds (arm, drive, law, reference, stepper) in a process compiles it,
+    or loads it from numba's cache (:mod:`.jit`); ``robustarm warmup`` fills the cache ahead of time.
 
     Parameters
     ----------
@@ -565,37 +502,45 @@ def simulate_batch(batch: BatchSpec, *, method: str = "rk4", dt: float = 1e-3, r
         dopri5's step-size controller; adaptive steps land on output and controller instants.
     max_steps : int
         Per-member step budget (accepted and rejected), past which the member stops with status 2.
+    max_rhs_evaluations : int or None
+        Per-member budget of right-hand-side evaluations (the SciPy path's ``max_rhs_evaluations``), past which
+        the member stops with status 4; None for none.
     _specialise : bool
         Internal: False runs every member through the generic loop (tests and benchmarks compare).
     """
     fixed = _check_method(batch, method, dt, rtol, atol, step_control, max_steps)
+    if max_rhs_evaluations is not None:
+        max_rhs_evaluations = _validate.integer("max_rhs_evaluations", max_rhs_evaluations, 1)
     t_out = batch.output_times()
     n_out, n, nb = len(t_out), batch.n_joints, batch.size
-    plants, _ = _plants(batch)
+    plants = _plants(batch)
     law, z0 = law_group(batch.control_law, n)
     limit = np.full(n, np.inf) if batch.torque_limit is None else writable(batch.torque_limit)
     cp = batch.control_period
     n_ctrl = int(np.floor(t_out[-1] / cp + 1e-9)) + 1 if cp > 0 else 0
-    nq, nqd, has_noise = _noise(batch, n_ctrl)
-    control = (law, _reference(batch.reference, n), limit, writable(nq), writable(nqd), has_noise)
-    tableau = tuple(TABLEAUS[method])   # a plain tuple: the parallel driver rebuilds it as one
-    timing = (tableau, not fixed, float(dt), float(rtol), float(atol), step_control == "pi", int(n_out),
-              float(batch.output_dt), float(cp), float(batch.divergence_bound), int(max_steps))
+    noise, has_noise = _noise(batch, n_ctrl)
+    closed_form = _specialise and _seed_closed_form(batch, law, method, step_control)
+    rows = members.SeedControl if closed_form else members.ControlRows
+    control = rows(law, _reference(batch.reference), limit, writable(noise), has_noise)
+    tableau = TABLEAUS[method]
+    steps = loop.Steps(not fixed, tableau, float(dt), float(rtol), float(atol), step_control == "pi")
+    timing = loop.Timing(steps, int(n_out), float(batch.output_dt), float(cp), float(batch.divergence_bound),
+                         int(max_steps), int(max_rhs_evaluations or np.iinfo(np.int64).max))
     driven = batch.actuators is not None
-    outputs = tuple(np.zeros((nb, n_out, n)) for _ in range(5)) + tuple(
-        np.zeros((nb, n_out if driven else 0, n)) for _ in range(2))
+    outputs = np.zeros((nb, DRIVEN if driven else SAMPLED, n_out, n))
     stats = np.zeros((nb, 5), dtype=np.int64)
-    ne = n if batch.drive_kind == drives_.VOLTAGE else 0   # the armature currents: set by the loop at t = 0
+    ne = drives_.electrical_states(batch.drive_kind, n)   # the armature currents: set by the loop at t = 0
     x0 = writable(np.hstack([batch.q0, batch.qdot0, np.broadcast_to(z0, (nb, z0.size)), np.zeros((nb, ne))]))
-    # the seed closed form is exact to 1e-12 of the generic loop and >10x faster (see .seed); fixed-step
-    # dopri5 (an order check) takes the generic loop
-    specialised = not (method == "dopri5" and step_control == "fixed") and _specialise
-    with _one_compiler():
-        _run_batch(plants, x0, control, timing, outputs, stats, specialised)
+    phi = law.B.shape[0] if isinstance(law, laws.SlotineLi) else 0
+    work = partial(workspace, n, z0.size, ne, tableau.c.shape[0], phi, law.structure.shape[0] if phi else 0)
+    kinds = kinds_of(plants, control)
+    parallel.run_blocks(members.run_members, nb, (plants, x0, control, timing, outputs, stats), kinds, work)
     n_valid = stats[:, 1].copy()
-    return BatchResult(t=t_out, q=outputs[0], qdot=outputs[1], q_ref=outputs[2], tau=outputs[3],
-                       tau_command=outputs[4], status=stats[:, 0].copy(), n_valid=n_valid,
+    plane = (lambda p: outputs[:, p])
+    return BatchResult(t=t_out, q=plane(OUT_Q), qdot=plane(OUT_QDOT), q_ref=plane(OUT_Q_REF), tau=plane(OUT_TAU),
+                       tau_command=plane(OUT_COMMAND), status=stats[:, 0].copy(), n_valid=n_valid,
                        t_stop=np.where(n_valid > 0, (n_valid - 1) * batch.output_dt, 0.0),
                        steps=stats[:, 2].copy(), rejected_steps=stats[:, 3].copy(),
                        rhs_evaluations=stats[:, 4].copy(), method=method, settle_time=batch.settle,
-                       voltage=outputs[5] if driven else None, current=outputs[6] if driven else None)
+                       voltage=plane(OUT_VOLTAGE) if driven else None, current=plane(OUT_CURRENT) if driven else None,
+                       kinds=kinds)

@@ -1,21 +1,18 @@
 """Control laws by kind, with their state; the law returns the torque command and the state's rate.
 
-A law is the group ``(kind, K, nominal, mats, vecs, gamma, structure, B, nz)``
-(plain arrays, so numba compiles one loop for every kind; a kind reads only
-its own fields, the rest are empty):
+A law is a NamedTuple of plain arrays, one class per kind; :func:`command` compiles the kind a run uses
+(:func:`.jit.kind_dispatch`):
 
-* :data:`COMPUTED_TORQUE` -- the dissertation's law on the nominal model,
+* :class:`ComputedTorque` -- the dissertation's law on the nominal model,
   ``tau* = M0 (qdd_ref - u) + C0 qd + N0``, ``u = -K x``, ``x = [q_ref - q;
   qdot_ref - qdot]`` (:class:`~robustarm.control.ComputedTorqueLaw`);
-* :data:`PD_GRAVITY` -- ``Kp e + Kd edot + g0(q)``, ``mats = [Kp, Kd]``
-  (:class:`~robustarm.control.PdGravityLaw`);
-* :data:`INDEPENDENT_PID` -- ``kp e + ki z + kd edot``, ``z' = e``, ``vecs =
-  [kp, ki, kd]`` (:class:`~robustarm.control.IndependentJointPid`);
-* :data:`SLIDING_MODE` -- ``M0 qdd_r + C0(q, qd) qd_r + g0 + K_D s + k sat(s /
-  phi)``, ``mats = [Lambda, K_D]``, ``vecs = [k, phi]``
-  (:class:`~robustarm.control.SlidingModeLaw`);
-* :data:`ADAPTIVE` -- Slotine-Li, ``Y(q, qd, qd_r, qdd_r) theta + K_D s``,
-  ``theta' = Gamma Y^T s``, ``mats = [Lambda, K_D]``, ``gamma = Gamma``: the
+* :class:`PdGravity` -- ``Kp e + Kd edot + g0(q)``, ``gains = [Kp, Kd]`` (:class:`~robustarm.control.PdGravityLaw`);
+* :class:`IndependentPid` -- ``kp e + ki z + kd edot``, ``z' = e``, ``gains = [kp, ki, kd]``
+  (:class:`~robustarm.control.IndependentJointPid`);
+* :class:`SlidingMode` -- ``M0 qdd_r + C0(q, qd) qd_r + g0 + K_D s + k sat(s / phi)``, ``mats = [Lambda, K_D]``,
+  ``vecs = [k, phi]`` (:class:`~robustarm.control.SlidingModeLaw`);
+* :class:`SlotineLi` -- ``Y(q, qd, qd_r, qdd_r) theta + K_D s``, ``theta' = Gamma Y^T s``, ``mats = [Lambda,
+  K_D]``: the
   regressor is the SERIAL model ``structure`` whose standard parameters are
   ``B theta`` (:func:`.serial.slotine_li_terms`; a planar regressor is
   lowered to SERIAL by :func:`.serial.lower_planar`)
@@ -23,43 +20,56 @@ its own fields, the rest are empty):
 
 ``e = q_ref - q``, ``qd_r = qdot_ref + Lambda e``, ``qdd_r = qddot_ref +
 Lambda edot``, ``s = qd_r - qd``; ``C0(q, qd) v`` is the Christoffel matrix's
-(:func:`coriolis_inverse_dynamics`). The law state ``z`` (``nz`` entries:
-the PID's integrals, the adaptive estimates) is integrated with the arm's.
-The command is *before* the torque limit: the loop applies the limit, so it
-can record both.
+(:func:`coriolis_inverse_dynamics`). The law state ``z`` (the PID's integrals, the adaptive estimates) is
+integrated with the arm's. The command is *before* the torque limit: the loop applies the limit, so it
+can record both. The scratch is the member's :class:`.scratch.Work` (its rows named there).
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
-from .models import SEED, arm_terms, velocity_terms
+from numba.extending import overload
+
+from .jit import kernel, kind_constant, kind_dispatch
+from .models import Arm, Planar, Seed, Serial, arm_terms, same_arm, velocity_terms
 from .references import evaluate
+from .scratch import (FORCES, GRAD_ROW, GRAV, H, HX, MASS, MOTIONS, PARAMS_ROW, PHI_ROW, PLACEMENTS, PX, Q_REF,
+                      QD_R, QD_REF, QDD_R, QDD_REF, SLIDE, TMP_ROW, V)
 from .serial import polarisation_scale, slotine_li_terms, write_parameters
 
-COMPUTED_TORQUE, PD_GRAVITY, INDEPENDENT_PID, SLIDING_MODE, ADAPTIVE = 0, 1, 2, 3, 4
-"""Law kinds."""
+
+class ComputedTorque(NamedTuple):
+    K: np.ndarray
+    nominal: Arm
 
 
-@njit(cache=True)
-def law_workspace(law, n):
-    """Scratch of :func:`command`.
-
-    ``(q_ref, qdot_ref, qddot_ref, v, qd_r, qdd_r, s, x, hx, phi, grad, p, X, mot, frc, tmp)``:
-    the last seven are the adaptive kind's (sized to its regressor; empty for the others).
-    """
-    structure, B = law[6], law[7]
-    nphi = B.shape[0]
-    m = n if nphi else 0
-    return (np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n),
-            np.empty(n), np.empty(nphi), np.empty(nphi), np.empty(structure.shape[0]), np.empty((m, 12)),
-            np.empty((m, 36)), np.empty((m, 6)), np.empty(6))
+class PdGravity(NamedTuple):
+    gains: np.ndarray
+    nominal: Arm
 
 
-@njit(cache=True, inline="always")
+class IndependentPid(NamedTuple):
+    gains: np.ndarray
+
+
+class SlidingMode(NamedTuple):
+    mats: np.ndarray
+    vecs: np.ndarray
+    nominal: Arm
+
+
+class SlotineLi(NamedTuple):
+    mats: np.ndarray
+    gamma: np.ndarray
+    structure: np.ndarray
+    B: np.ndarray
+
+
+@kernel(inline="always")
 def _seed_coriolis_times(q, qd, v, out):
     """The printed ``V0(q, qd) v = -10 sin(q2) qd2 [[2, 1], [1, 0]] v`` (models/seed.py)."""
     f = -10.0 * math.sin(q[1]) * qd[1]
@@ -67,34 +77,37 @@ def _seed_coriolis_times(q, qd, v, out):
     out[1] += f * v[0]
 
 
-@njit(cache=True)
-def coriolis_inverse_dynamics(model, q, qd, v, a, out, x, hx, model_ws):
-    """``out = M(q) a + C(q, qd) v + N(q)`` of ``model``; afterwards ``model_ws`` holds the terms at ``(q, qd)``.
+@kernel(entry=True)
+def coriolis_inverse_dynamics(arm, q, qd, v, a, out, ws):
+    """``out = M(q) a + C(q, qd) v + N(q)`` of ``arm``; afterwards ``ws`` holds the terms at ``(q, qd)``.
 
     ``C`` is the Christoffel matrix, by polarisation of ``h(x) = C(q, x) x``:
     ``C(q, qd) v = [h(c qd + v / c) - h(c qd - v / c)] / 4`` (``c`` equalises
     the norms); the seed model's printed ``V0`` is not of that kind and is
-    applied as printed. ``x``, ``hx``: scratch (n).
+    applied as printed. The rows ``PX``, ``HX`` of ``ws.joint`` are scratch.
     """
     n = q.shape[0]
+    kind, p = arm.kind, arm.params
+    x, hx, h = ws.joint[PX], ws.joint[HX], ws.joint[H]
     for i in range(n):
         out[i] = 0.0
-    if model[0] != SEED:
+    printed = _printed_coriolis(kind)
+    if not printed:
         polar, c = polarisation_scale(qd, v)
         if polar:
             for i in range(n):
                 x[i] = c * qd[i] + v[i] / c
-            velocity_terms(model, q, x, model_ws)
+            velocity_terms(kind, p, q, x, ws)
             for i in range(n):
-                hx[i] = model_ws[1][i]
+                hx[i] = h[i]
                 x[i] = c * qd[i] - v[i] / c
-            velocity_terms(model, q, x, model_ws)
+            velocity_terms(kind, p, q, x, ws)
             for i in range(n):
-                out[i] = 0.25 * (hx[i] - model_ws[1][i])
-    arm_terms(model, q, qd, model_ws)
-    if model[0] == SEED:
+                out[i] = 0.25 * (hx[i] - h[i])
+    arm_terms(kind, p, q, qd, ws)
+    if printed:
         _seed_coriolis_times(q, qd, v, out)
-    M, N = model_ws[0], model_ws[2]
+    M, N = ws.matrix[MASS], ws.joint[GRAV]
     for i in range(n):
         s = N[i]
         for j in range(n):
@@ -102,9 +115,11 @@ def coriolis_inverse_dynamics(model, q, qd, v, a, out, x, hx, model_ws):
         out[i] += s
 
 
-@njit(cache=True, inline="always")
-def _sliding_signals(lam, q, qd, qr, vr, ar, vref, aref, s):
-    """``qd_r = qdot_ref + Lambda e``, ``qdd_r = qddot_ref + Lambda edot``, ``s = qd_r - qd``."""
+@kernel(inline="always")
+def _sliding_signals(lam, q, qd, ws):
+    """``qd_r = qdot_ref + Lambda e``, ``qdd_r = qddot_ref + Lambda edot``, ``s = qd_r - qd`` into their rows."""
+    jv = ws.joint
+    qr, vr, ar, vref, aref, s = jv[Q_REF], jv[QD_REF], jv[QDD_REF], jv[QD_R], jv[QDD_R], jv[SLIDE]
     n = q.shape[0]
     for i in range(n):
         acc_v = vr[i]
@@ -118,75 +133,136 @@ def _sliding_signals(lam, q, qd, qr, vr, ar, vref, aref, s):
         s[i] = vref[i] - qd[i]
 
 
-@njit(cache=True, inline="always")
-def command(law, reference, t, q, qd, z, cmd, zdot, law_ws, model_ws):
-    """The law's torque command at ``(t, q, qd, z)`` into ``cmd``, its state's rate into ``zdot``."""
-    kind, K, nominal, mats, vecs = law[0], law[1], law[2], law[3], law[4]
-    qr, vr, ar, v = law_ws[0], law_ws[1], law_ws[2], law_ws[3]
+@kernel(inline="always")
+def _reference_rows(reference, t, ws):
+    """The reference's ``q_ref``, ``qdot_ref`` and ``qddot_ref`` at ``t``, evaluated into their rows."""
+    jv = ws.joint
+    qr, vr, ar = jv[Q_REF], jv[QD_REF], jv[QDD_REF]
     evaluate(reference, t, qr, vr, ar)
+    return qr, vr, ar
+
+
+@kernel(forceinline=True)
+def _computed_torque(law, reference, t, q, qd, z, cmd, zdot, ws):
+    jv = ws.joint
+    qr, vr, ar = _reference_rows(reference, t, ws)
+    v = jv[V]
+    arm_terms(law.nominal.kind, law.nominal.params, q, qd, ws)
+    K, M, h, N = law.K, ws.matrix[MASS], jv[H], jv[GRAV]
     n = q.shape[0]
-    if kind == COMPUTED_TORQUE:
-        arm_terms(nominal, q, qd, model_ws)
-        M, h, N = model_ws[0], model_ws[1], model_ws[2]
-        for i in range(n):
-            u = 0.0
-            for j in range(n):
-                u -= K[i, j] * (qr[j] - q[j]) + K[i, n + j] * (vr[j] - qd[j])
-            v[i] = ar[i] - u
-        for i in range(n):
-            s = h[i] + N[i]
-            for j in range(n):
-                s += M[i, j] * v[j]
-            cmd[i] = s
-    elif kind == PD_GRAVITY:
-        arm_terms(nominal, q, qd, model_ws)
-        N = model_ws[2]
-        kp, kd = mats[0], mats[1]
-        for i in range(n):
-            s = N[i]
-            for j in range(n):
-                s += kp[i, j] * (qr[j] - q[j]) + kd[i, j] * (vr[j] - qd[j])
-            cmd[i] = s
-    elif kind == INDEPENDENT_PID:
-        kp, ki, kd = vecs[0], vecs[1], vecs[2]
-        for i in range(n):
-            e = qr[i] - q[i]
-            cmd[i] = kp[i] * e + ki[i] * z[i] + kd[i] * (vr[i] - qd[i])
-            zdot[i] = e
-    else:
-        vref, aref, s, x, hx = law_ws[4], law_ws[5], law_ws[6], law_ws[7], law_ws[8]
-        lam, kd = mats[0], mats[1]
-        _sliding_signals(lam, q, qd, qr, vr, ar, vref, aref, s)
-        if kind == SLIDING_MODE:
-            coriolis_inverse_dynamics(nominal, q, qd, vref, aref, cmd, x, hx, model_ws)
-            k, phi = vecs[0], vecs[1]
-            for i in range(n):
-                sat = s[i] / phi[i]
-                sat = 1.0 if sat > 1.0 else (-1.0 if sat < -1.0 else sat)
-                cmd[i] += k[i] * sat
-        else:
-            _adaptive(law, q, qd, z, vref, aref, s, cmd, zdot, law_ws)
-        for i in range(n):
-            acc = 0.0
-            for j in range(n):
-                acc += kd[i, j] * s[j]
-            cmd[i] += acc
+    for i in range(n):
+        u = 0.0
+        for j in range(n):
+            u -= K[i, j] * (qr[j] - q[j]) + K[i, n + j] * (vr[j] - qd[j])
+        v[i] = ar[i] - u
+    for i in range(n):
+        s = h[i] + N[i]
+        for j in range(n):
+            s += M[i, j] * v[j]
+        cmd[i] = s
 
 
-@njit(cache=True, inline="always")
-def _adaptive(law, q, qd, z, vref, aref, s, cmd, zdot, law_ws):
+@kernel(forceinline=True)
+def _pd_gravity(law, reference, t, q, qd, z, cmd, zdot, ws):
+    qr, vr, _ = _reference_rows(reference, t, ws)
+    arm_terms(law.nominal.kind, law.nominal.params, q, qd, ws)
+    N, kp, kd = ws.joint[GRAV], law.gains[0], law.gains[1]
+    n = q.shape[0]
+    for i in range(n):
+        s = N[i]
+        for j in range(n):
+            s += kp[i, j] * (qr[j] - q[j]) + kd[i, j] * (vr[j] - qd[j])
+        cmd[i] = s
+
+
+@kernel(forceinline=True)
+def _independent_pid(law, reference, t, q, qd, z, cmd, zdot, ws):
+    qr, vr, _ = _reference_rows(reference, t, ws)
+    g = law.gains
+    for i in range(q.shape[0]):
+        e = qr[i] - q[i]
+        cmd[i] = g[0, i] * e + g[1, i] * z[i] + g[2, i] * (vr[i] - qd[i])
+        zdot[i] = e
+
+
+@kernel(forceinline=True)
+def _sliding_mode(law, reference, t, q, qd, z, cmd, zdot, ws):
+    jv = ws.joint
+    _reference_rows(reference, t, ws)
+    _sliding_signals(law.mats[0], q, qd, ws)
+    s = jv[SLIDE]
+    coriolis_inverse_dynamics(law.nominal, q, qd, jv[QD_R], jv[QDD_R], cmd, ws)
+    k, phi = law.vecs[0], law.vecs[1]
+    for i in range(q.shape[0]):
+        sat = s[i] / phi[i]
+        sat = 1.0 if sat > 1.0 else (-1.0 if sat < -1.0 else sat)
+        cmd[i] += k[i] * sat
+    _add_damping(law.mats[1], s, cmd)
+
+
+@kernel(forceinline=True)
+def _slotine_li(law, reference, t, q, qd, z, cmd, zdot, ws):
+    jv = ws.joint
+    _reference_rows(reference, t, ws)
+    _sliding_signals(law.mats[0], q, qd, ws)
+    _adaptive(law, q, qd, z, cmd, zdot, ws)
+    _add_damping(law.mats[1], jv[SLIDE], cmd)
+
+
+@kernel(inline="always")
+def _add_damping(kd, s, cmd):
+    """``cmd += K_D s``."""
+    n = s.shape[0]
+    for i in range(n):
+        acc = 0.0
+        for j in range(n):
+            acc += kd[i, j] * s[j]
+        cmd[i] += acc
+
+
+def command(law, reference, t, q, qd, z, cmd, zdot, ws):
+    """The law's torque command at ``(t, q, qd, z)`` into ``cmd``, its state's rate into ``zdot`` (compiled code
+    only)."""
+    raise TypeError("compiled code only")
+
+
+kind_dispatch(command, {ComputedTorque: _computed_torque, PdGravity: _pd_gravity, IndependentPid: _independent_pid,
+                        SlidingMode: _sliding_mode, SlotineLi: _slotine_li}, "law")
+
+
+def _printed_coriolis(kind):
+    """True for the seed model, whose printed ``V0`` is applied as printed (decided when compiled)."""
+    raise TypeError("compiled code only")
+
+
+def shares_terms(law, arm):
+    """True if ``law`` computes its arm terms on ``arm`` at the state it reads, so the plant may reuse them."""
+    raise TypeError("compiled code only")
+
+
+@overload(shares_terms, inline="always")
+def _shares_terms(law, arm):
+    if getattr(law, "instance_class", None) in (ComputedTorque, PdGravity, SlidingMode):
+        return lambda law, arm: same_arm(law.nominal, arm)
+    return lambda law, arm: False
+
+
+@kernel(inline="always")
+def _adaptive(law, q, qd, z, cmd, zdot, ws):
     """``cmd = Y(q, qd, qd_r, qdd_r) theta``, ``zdot = Gamma B^T (Y_phi^T s)`` with ``phi = B theta``."""
-    gamma, structure, B = law[5], law[6], law[7]
-    phi, grad, p, X, mot, frc, tmp = law_ws[9], law_ws[10], law_ws[11], law_ws[12], law_ws[13], law_ws[14], \
-        law_ws[15]
+    gamma, structure, B = law.gamma, law.structure, law.B
+    reg, ch, jv = ws.regressor, ws.chain, ws.joint
     nphi, npar = B.shape[0], B.shape[1]
+    # the rows are as long as the longest of their uses: each cut to its own
+    phi, grad, p, tmp = reg[PHI_ROW, :nphi], reg[GRAD_ROW, :nphi], reg[PARAMS_ROW, :structure.shape[0]], reg[TMP_ROW]
     for r in range(nphi):
         acc = 0.0
         for c in range(npar):
             acc += B[r, c] * z[c]
         phi[r] = acc
     write_parameters(structure, phi, p)
-    slotine_li_terms(p, q, qd, vref, aref, s, True, cmd, grad, X, mot, frc, tmp)
+    slotine_li_terms(p, q, qd, jv[QD_R], jv[QDD_R], jv[SLIDE], True, cmd, grad, ch[PLACEMENTS], ch[MOTIONS],
+                     ch[FORCES], tmp)
     for c in range(npar):   # Y^T s in theta, B^T grad, into phi (no longer needed; npar <= PHI n)
         acc = 0.0
         for r in range(nphi):
@@ -199,7 +275,7 @@ def _adaptive(law, q, qd, z, vref, aref, s, cmd, zdot, law_ws):
         zdot[r] = acc
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def apply_limit(cmd, limit, tau):
     """``tau = clip(cmd, -limit, limit)`` per joint."""
     for i in range(cmd.shape[0]):
@@ -209,3 +285,6 @@ def apply_limit(cmd, limit, tau):
         elif s < -limit[i]:
             s = -limit[i]
         tau[i] = s
+
+
+kind_constant(_printed_coriolis, {Planar: False, Seed: True, Serial: False}, "arm")

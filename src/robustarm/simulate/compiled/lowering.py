@@ -33,17 +33,17 @@ def writable(a) -> np.ndarray:
     return np.array(a, dtype=np.float64, order="C", copy=True)
 
 
-def model_group(arm, name: str = "nominal"):
-    """``(kind, params, gravity)`` of a PlanarArm, SeedTwoLinkArm or PinocchioArm (:mod:`.models`)."""
+def model_group(arm, name: str = "nominal") -> models.Arm:
+    """The :class:`.models.Arm` of a PlanarArm, SeedTwoLinkArm or PinocchioArm."""
     if isinstance(arm, PinocchioArm):
         params, gravity = serial.lower_pinocchio(arm)
-        return models.SERIAL, writable(params), gravity
+        return models.Arm(models.Serial(gravity), writable(params))
     if isinstance(arm, PlanarArm):
         params = np.concatenate([np.asarray(arm.masses, float), np.asarray(arm.lengths, float),
                                  np.asarray(arm.armature, float)])
-        return models.PLANAR, writable(params), float(arm.gravity_acceleration)
+        return models.Arm(models.Planar(float(arm.gravity_acceleration)), writable(params))
     if isinstance(arm, SeedTwoLinkArm):
-        return models.SEED, writable(np.asarray(arm.armature, float)), float(arm.gravity_acceleration)
+        return models.Arm(models.Seed(float(arm.gravity_acceleration)), writable(np.asarray(arm.armature, float)))
     raise InputError(f"{name}: expected a PlanarArm, SeedTwoLinkArm or PinocchioArm, got {type(arm).__name__}")
 
 
@@ -72,28 +72,23 @@ def check_law(law, n: int) -> None:
 
 
 def law_group(law, n: int):
-    """``(group, z0)``: the :mod:`.laws` group of ``law`` (passed by :func:`check_law`) for ``n`` joints and its
-    initial state."""
-    empty2, empty3 = np.zeros((0, 0)), np.zeros((0, n, n))
-    K, mats, vecs, gamma = np.zeros((n, 2 * n)), empty3, np.zeros((0, n)), empty2
-    structure, B = np.zeros(0), empty2
-    nominal = (models.SEED, np.zeros(0), 0.0)   # unread by the kinds without a model
+    """``(group, z0)``: the :mod:`.laws` NamedTuple of ``law`` (passed by :func:`check_law`) for ``n`` joints and
+    its initial state."""
+    w = writable
     z0 = np.zeros(0)
     if isinstance(law, ComputedTorqueLaw):
-        kind, K, nominal = laws.COMPUTED_TORQUE, law.K, model_group(law.nominal, "law.nominal")
+        group = laws.ComputedTorque(w(law.K), model_group(law.nominal, "law.nominal"))
     elif isinstance(law, PdGravityLaw):
-        kind, mats, nominal = laws.PD_GRAVITY, np.stack([law.kp, law.kd]), model_group(law.nominal, "law.nominal")
+        group = laws.PdGravity(w(np.stack([law.kp, law.kd])), model_group(law.nominal, "law.nominal"))
     elif isinstance(law, IndependentJointPid):
-        kind, vecs, z0 = laws.INDEPENDENT_PID, np.stack([law.kp, law.ki, law.kd]), law.initial_state()
+        group, z0 = laws.IndependentPid(w(np.stack([law.kp, law.ki, law.kd]))), law.initial_state()
     elif isinstance(law, SlidingModeLaw):
-        kind, nominal = laws.SLIDING_MODE, model_group(law.nominal, "law.nominal")
-        mats, vecs = np.stack([law.lam, law.kd]), np.stack([law.k, law.phi])
+        group = laws.SlidingMode(w(np.stack([law.lam, law.kd])), w(np.stack([law.k, law.phi])),
+                                 model_group(law.nominal, "law.nominal"))
     else:
-        kind, mats, gamma, z0 = laws.ADAPTIVE, np.stack([law.lam, law.kd]), law.gamma, law.initial_state()
+        z0 = law.initial_state()
         structure, B = _regressor(law.regressor_model)
         if B.shape[1] != z0.size:
             raise InputError(f"law.theta0: expected {B.shape[1]} parameters (the regressor's), got {z0.size}")
-    w = writable
-    group = (int(kind), w(K), (nominal[0], w(nominal[1]), float(nominal[2])), w(mats), w(vecs), w(gamma),
-             w(structure), w(B), int(np.size(z0)))
+        group = laws.SlotineLi(w(np.stack([law.lam, law.kd])), w(law.gamma), w(structure), w(B))
     return group, w(np.asarray(z0, dtype=float).reshape(-1))

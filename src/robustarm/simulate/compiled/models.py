@@ -1,55 +1,85 @@
 """Arm terms by model kind, from flat arrays, and the true plant's acceleration.
 
-A model is the group ``(kind, params, gravity)``: an integer kind, a float64
-parameter array whose layout the kind defines, and the gravity acceleration
-(m/s^2). Kinds:
+An arm is :class:`Arm` ``(kind, params)``: a kind -- :class:`Planar`, :class:`Seed` or :class:`Serial`, each
+carrying the gravity acceleration (m/s^2) -- and a float64 parameter array whose layout the kind defines:
 
-* :data:`PLANAR` -- the n-link planar point-mass arm, ``params = [masses (n), lengths (n)]``, then
+* :class:`Planar` -- the n-link planar point-mass arm, ``params = [masses (n), lengths (n)]``, then
   ``armature (n)`` when it has one (rotor inertia added to ``M_jj``);
-* :data:`SEED` -- the dissertation's printed 2-link model (``params`` empty, or its two armatures);
-* :data:`SERIAL` -- any chain of revolute and prismatic joints (RNEA for ``C qdot``
-  and ``N``, CRBA for ``M``): ``params`` and its layout in :mod:`.serial`.
+* :class:`Seed` -- the dissertation's printed 2-link model (``params`` empty, or its two armatures);
+* :class:`Serial` -- any chain of revolute and prismatic joints (RNEA for ``C qdot``
+  and ``N``, CRBA for ``M``): ``params`` and its layout in :mod:`.serial` (its gravity vector is in
+  ``params``; the kind's ``gravity`` is ``|g|``, informative).
 
-The plant is ``(model, scale, viscous, coulomb, shift, drive, drives)``: ``scale = [1 + mass_error,
-1 + coriolis_error, 1 + gravity_error]`` applied to the model's ``M``, ``C
-qdot`` and ``N``, per-joint friction, ``shift`` (per joint, added to the scaled ``M_jj`` divided by
-``1 + mass_error``: ``(1 - scale_0) a_j / scale_0`` keeps a drive's reflected inertia ``a_j`` out of the
-mass error, as :class:`~robustarm.models.ScaledArm` does) and the drives (:mod:`.actuators`).
+The kind is a type to numba: :func:`arm_terms` and :func:`velocity_terms` compile, for a run, the kind its
+arm has and nothing else (:func:`.jit.kind_dispatch`). They write ``M`` into ``ws.matrix[MASS]`` and ``h = C
+qdot``, ``N`` into the rows ``H``, ``GRAV`` of ``ws.joint`` (:mod:`.scratch`).
+
+The plant is :class:`Plant` ``(arm, coefs, drive)``: ``coefs = [1 + mass_error, 1 + coriolis_error,
+1 + gravity_error, viscous (n), coulomb (n), shift (n)]`` -- the scales applied to the model's ``M``, ``C qdot``
+and ``N``, per-joint friction, and ``shift`` (per joint, added to the scaled ``M_jj`` divided by ``1 +
+mass_error``: ``(1 - scale_0) a_j / scale_0`` keeps a drive's reflected inertia ``a_j`` out of the mass error,
+as :class:`~robustarm.models.ScaledArm` does) -- and the drive (:mod:`.actuators`).
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
-from numba import njit
+from numba.extending import overload
 
 from ...models.manipulator import COULOMB_SMOOTHING
+from .jit import kernel, kind_dispatch
+from .scratch import COMPOSITES, FACTOR, FORCES, GRAV, H, LINK, MASS, MOTIONS, MU, PLACEMENTS, RATE, RHS, SUMS, \
+    COS, SIN
 from .serial import serial_terms, serial_velocity_terms
 
-PLANAR, SEED, SERIAL = 0, 1, 2
-"""Model kinds."""
+SCALE_MASS, SCALE_CORIOLIS, SCALE_GRAVITY, FRICTION = 0, 1, 2, 3
+"""Offsets in a plant's ``coefs``: the three scales, then viscous (n), Coulomb (n) and the shift (n)."""
+
+
+class Planar(NamedTuple):
+    """Model kind: the planar point-mass arm."""
+
+    gravity: float
+
+
+class Seed(NamedTuple):
+    """Model kind: the dissertation's printed 2-link model."""
+
+    gravity: float
+
+
+class Serial(NamedTuple):
+    """Model kind: a chain of revolute and prismatic joints (:mod:`.serial`)."""
+
+    gravity: float
+
+
+class Arm(NamedTuple):
+    """An arm on flat arrays: its kind and its parameters."""
+
+    kind: Planar | Seed | Serial
+    params: np.ndarray
+
+
+class Plant(NamedTuple):
+    """The true plant of one member (the module docstring)."""
+
+    arm: Arm
+    coefs: np.ndarray
+    drive: object
+
 
 FRICTION_SMOOTHING = COULOMB_SMOOTHING
 """rad/s: the Coulomb term is ``c tanh(qdot / FRICTION_SMOOTHING)``, the true plant's own (models.manipulator)."""
 
 
-@njit(cache=True)
-def model_workspace(n):
-    """Scratch of :func:`arm_terms` and :func:`plant_accel`.
-
-    ``(M, h, N, phi, mu, w, tmp, L, rhs, cos, sin, X, mot, frc, Yc)``: the
-    last four are :func:`.serial.serial_terms`' placements, motions, forces
-    and composite inertias (small; every kind gets them so the tuple's type is one).
-    """
-    return (np.empty((n, n)), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n),
-            np.empty((n, n)), np.empty((n, n)), np.empty(n), np.empty(n), np.empty(n),
-            np.empty((n, 12)), np.empty((n, 18)), np.empty((n, 12)), np.empty((n, 13)))
-
-
-@njit(cache=True, inline="always")
-def _seed_terms(p, g, q, qd, M, h, N):
+@kernel(forceinline=True)
+def _seed_terms(kind, p, q, qd, ws):
     """The printed model: ``M0``, ``V0 qdot`` (row 2 as printed, non-physical; see models/seed.py), ``N0``."""
+    M, h, N, g = ws.matrix[MASS], ws.joint[H], ws.joint[GRAV], kind.gravity
     c2 = math.cos(q[1])
     s2 = math.sin(q[1])
     M[0, 0] = 22.0 + 20.0 * c2
@@ -67,8 +97,8 @@ def _seed_terms(p, g, q, qd, M, h, N):
         M[1, 1] += p[1]
 
 
-@njit(cache=True)
-def _planar_terms(p, g, q, qd, M, h, N, phi, mu, w, tmp, cphi, sphi):
+@kernel
+def _planar_terms(kind, p, q, qd, ws):
     """Planar point-mass arm, ``p = [masses, lengths]``.
 
     With link angles ``phi_a = q_1 + ... + q_a``, link rates ``w_a``,
@@ -80,6 +110,9 @@ def _planar_terms(p, g, q, qd, M, h, N, phi, mu, w, tmp, cphi, sphi):
     addition theorems: 2n transcendental calls instead of 2n^2 + n, which
     dominated the 3-link arm's right-hand side.
     """
+    jv, g = ws.joint, kind.gravity
+    M, tmp, h, N, phi, mu, w, cphi, sphi = ws.matrix[MASS], ws.matrix[SUMS], jv[H], jv[GRAV], jv[LINK], jv[MU], \
+        jv[RATE], jv[COS], jv[SIN]
     n = q.shape[0]
     acc = 0.0
     accw = 0.0
@@ -123,31 +156,74 @@ def _planar_terms(p, g, q, qd, M, h, N, phi, mu, w, tmp, cphi, sphi):
             M[a, a] += p[2 * n + a]
 
 
-@njit(cache=True, inline="always")
-def arm_terms(model, q, qd, ws):
-    """Fill ``ws``'s ``M(q)``, ``h = C(q, qd) qd`` and ``N(q)`` for ``model = (kind, params, gravity)``."""
-    kind, p, g = model
-    if kind == SEED:
-        _seed_terms(p, g, q, qd, ws[0], ws[1], ws[2])
-    elif kind == SERIAL:
-        serial_terms(p, q, qd, ws[0], ws[1], ws[2], ws[11], ws[12], ws[13], ws[14])
-    else:
-        _planar_terms(p, g, q, qd, ws[0], ws[1], ws[2], ws[3], ws[4], ws[5], ws[6], ws[9], ws[10])
+@kernel(forceinline=True)
+def _serial_terms(kind, p, q, qd, ws):
+    ch = ws.chain
+    serial_terms(p, q, qd, ws.matrix[MASS], ws.joint[H], ws.joint[GRAV], ch[PLACEMENTS], ch[MOTIONS], ch[FORCES],
+                 ch[COMPOSITES])
 
 
-@njit(cache=True, inline="always")
-def velocity_terms(model, q, qd, ws):
-    """Fill ``ws``'s ``h = C(q, qd) qd`` (and, for some kinds, ``M`` and ``N``); a SERIAL model skips CRBA.
+@kernel(forceinline=True)
+def _serial_velocity_terms(kind, p, q, qd, ws):
+    ch = ws.chain
+    serial_velocity_terms(p, q, qd, ws.joint[H], ws.joint[GRAV], ch[PLACEMENTS], ch[MOTIONS], ch[FORCES])
+
+
+def arm_terms(kind, p, q, qd, ws):
+    """Fill ``ws``'s ``M(q)``, ``h = C(q, qd) qd`` and ``N(q)`` of the arm ``(kind, p)`` (compiled code only)."""
+    raise TypeError("compiled code only")
+
+
+def velocity_terms(kind, p, q, qd, ws):
+    """Fill ``ws``'s ``h = C(q, qd) qd`` (and, for some kinds, ``M`` and ``N``); a SERIAL arm skips CRBA.
 
     Afterwards ``ws``'s ``M`` need not be the model's at ``q``: call :func:`arm_terms` for all three.
     """
-    if model[0] == SERIAL:
-        serial_velocity_terms(model[1], q, qd, ws[1], ws[2], ws[11], ws[12], ws[13])
-    else:
-        arm_terms(model, q, qd, ws)
+    raise TypeError("compiled code only")
 
 
-@njit(cache=True, inline="always")
+kind_dispatch(arm_terms, {Planar: _planar_terms, Seed: _seed_terms, Serial: _serial_terms}, "arm")
+kind_dispatch(velocity_terms, {Planar: _planar_terms, Seed: _seed_terms, Serial: _serial_velocity_terms}, "arm")
+
+
+@kernel(entry=True)
+def terms_at(arm, q, qd, ws):
+    """:func:`arm_terms` of ``arm``, callable from Python (tests compare it with the models)."""
+    arm_terms(arm.kind, arm.params, q, qd, ws)
+
+
+@kernel(inline="always")
+def same_arm(a, b):
+    """True if two arms are the same (one kind, equal parameters and gravity)."""
+    return _same_kind(a.kind, b.kind) and a.kind.gravity == b.kind.gravity and _same_values(a.params, b.params)
+
+
+def _same_kind(a, b):
+    """True if ``a`` and ``b`` are kinds of one type (decided when compiled)."""
+    raise TypeError("compiled code only")
+
+
+@overload(_same_kind, inline="always")
+def _same_kind_typed(a, b):
+    same = a == b
+
+    def impl(a, b):
+        return same
+
+    return impl
+
+
+@kernel(inline="always")
+def _same_values(a, b):
+    if a.shape[0] != b.shape[0]:
+        return False
+    for i in range(a.shape[0]):
+        if a[i] != b[i]:
+            return False
+    return True
+
+
+@kernel(inline="always")
 def cholesky_solve(M, b, L, out):
     """Solve ``M out = b`` for symmetric positive definite ``M`` (``L`` is scratch; NaN if not SPD)."""
     n = b.shape[0]
@@ -172,23 +248,25 @@ def cholesky_solve(M, b, L, out):
         out[i] = s / L[i, i]
 
 
-@njit(cache=True, inline="always")
+@kernel(forceinline=True, entry=True)
 def plant_accel(plant, q, qd, tau, acc, ws, terms_ready):
     """``qdd = ((1+dm) M - dm diag(a))^-1 (tau - (1+dc) C qd - (1+dg) N - tau_f)`` of the scaled true plant into
-    ``acc`` (``a`` the drives' reflected inertia, through ``shift``).
+    ``acc`` (``a`` the drives' reflected inertia, through the shift).
 
     ``tau_f = viscous qd + coulomb tanh(qd / FRICTION_SMOOTHING)``. With
     ``terms_ready`` the model's ``M``, ``h``, ``N`` at ``(q, qd)`` are already
     in ``ws`` (the law just computed them on the same model and state).
     """
-    model, scale, visc, coul, shift = plant[0], plant[1], plant[2], plant[3], plant[4]   # the loop appends a flag
-    M, h, N, L, rhs = ws[0], ws[1], ws[2], ws[7], ws[8]
+    c = plant.coefs
+    M, L, h, N, rhs = ws.matrix[MASS], ws.matrix[FACTOR], ws.joint[H], ws.joint[GRAV], ws.joint[RHS]
     if not terms_ready:
-        arm_terms(model, q, qd, ws)
-    mf, cf, gf = scale[0], scale[1], scale[2]
-    for i in range(q.shape[0]):
-        fr = visc[i] * qd[i] + (coul[i] * math.tanh(qd[i] / FRICTION_SMOOTHING) if coul[i] != 0.0 else 0.0)
+        arm_terms(plant.arm.kind, plant.arm.params, q, qd, ws)
+    n = q.shape[0]
+    mf, cf, gf = c[SCALE_MASS], c[SCALE_CORIOLIS], c[SCALE_GRAVITY]
+    for i in range(n):
+        visc, coul, shift = c[FRICTION + i], c[FRICTION + n + i], c[FRICTION + 2 * n + i]
+        fr = visc * qd[i] + (coul * math.tanh(qd[i] / FRICTION_SMOOTHING) if coul != 0.0 else 0.0)
         rhs[i] = (tau[i] - cf * h[i] - gf * N[i] - fr) / mf
-        if shift[i] != 0.0:   # M is not read again in this right-hand side: the law used it already
-            M[i, i] += shift[i]
+        if shift != 0.0:   # M is not read again in this right-hand side: the law used it already
+            M[i, i] += shift
     cholesky_solve(M, rhs, L, acc)

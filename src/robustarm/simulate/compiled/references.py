@@ -1,30 +1,41 @@
-"""Reference trajectories by kind: ``reference = (kind, a, b, c, s, times, table)`` of float64 arrays.
+"""Reference trajectories on float64 arrays: :class:`Reference`, its ``shape`` a value.
 
-* :data:`COSINE`: ``q = a cos(b t) + c`` (amplitude, omega, offset);
-* :data:`CONSTANT`: ``q = a``;
-* :data:`QUINTIC`: from ``a`` (start) to ``b`` (goal) by ``s(tau) = 10 tau^3 -
-  15 tau^4 + 6 tau^5``, ``tau = (t - s[1]) / s[0]`` clipped to [0, 1];
-* :data:`TABLE`: the piecewise quintic Hermite of
+* :data:`COSINE` ``q = c0 cos(c1 t) + c2`` (amplitude, omega, offset: the rows of ``coefs``, (3, n));
+* :data:`CONSTANT` ``q = c0``;
+* :data:`QUINTIC` from ``c0`` (start) to ``c1`` (goal) by ``s(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5``,
+  ``tau = (t - t_start) / duration`` clipped to [0, 1];
+* :data:`TABLE` -- the piecewise quintic Hermite of
   :class:`~robustarm.references.task_space.TaskSpaceReference` through knots
   ``times`` (K,) with ``table`` (K, 3n) = ``[q | qdot | qddot]`` per knot; before
-  ``times[0]`` and after ``times[-1]`` the first and last ``q`` are held at rest.
+  ``times[0]`` and after ``times[-1]`` the first and last ``q`` are held at rest (its own compiled unit).
 
-``a``, ``b``, ``c`` are (n,) and ``s`` (2,); the kinds that do not use
-``times`` and ``table`` carry empty ones (shapes (0,) and (0, 3n)), so every
-kind has one compiled signature.
+One compiled kind serves the four (the others carry empty ``times`` and ``table``): as kinds, each would compile
+the loop once more for a few lines of its own.
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
-from numba import njit
+import numpy as np
+
+from .jit import kernel
 
 COSINE, CONSTANT, QUINTIC, TABLE = 0, 1, 2, 3
-"""Reference kinds."""
+"""The shapes of a :class:`Reference`."""
 
 
-@njit(cache=True, inline="always")
+class Reference(NamedTuple):
+    shape: int
+    coefs: np.ndarray
+    duration: float
+    t_start: float
+    times: np.ndarray
+    table: np.ndarray
+
+
+@kernel(inline="always")
 def quintic_time_law(t, dur, t_start):
     """``s, s', s''`` of the quintic time law at ``t``."""
     tau = (t - t_start) / dur
@@ -39,7 +50,7 @@ def quintic_time_law(t, dur, t_start):
     return s, ds, dds
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always", entry=True)
 def table_interval(times, t):
     """The interval ``k`` with ``times[k] <= t < times[k + 1]`` (the last one for ``t = times[-1]``).
 
@@ -65,9 +76,9 @@ def table_interval(times, t):
     return lo
 
 
-@njit(cache=True, inline="always")
-def _table(times, table, t, qd, vd, ad):
-    """:data:`TABLE` at ``t``: the quintic matching q, qdot, qddot at both knots of ``t``'s interval.
+@kernel
+def _tabled(times, table, t, qd, vd, ad):
+    """The :data:`TABLE` shape at ``t``: the quintic matching q, qdot, qddot at both knots of ``t``'s interval.
 
     The coefficients in ``u = (t - t_k) / h`` are formed in the operation order of
     ``task_space._hermite``, so the round-off they carry (large in ``qddot``,
@@ -98,29 +109,38 @@ def _table(times, table, t, qd, vd, ad):
         ad[i] = (2.0 * c2 + u * (6.0 * c3 + u * (12.0 * c4 + u * 20.0 * c5))) / (h * h)
 
 
-@njit(cache=True, inline="always")
+@kernel(forceinline=True)
 def evaluate(reference, t, qd, vd, ad):
     """Desired position, velocity and acceleration at ``t`` into ``qd``, ``vd``, ``ad``."""
-    kind, ra, rb, rc, rs, times, table = reference
+    c = reference.coefs
     n = qd.shape[0]
-    if kind == COSINE:
+    if reference.shape == TABLE:
+        _tabled(reference.times, reference.table, t, qd, vd, ad)
+    elif reference.shape == COSINE:
+        ph, cs, sn = math.nan, 0.0, 0.0
         for i in range(n):
-            ph = rb[i] * t
-            c = math.cos(ph)
-            qd[i] = ra[i] * c + rc[i]
-            vd[i] = -ra[i] * rb[i] * math.sin(ph)
-            ad[i] = -ra[i] * rb[i] * rb[i] * c
-    elif kind == CONSTANT:
+            a, w = c[0, i], c[1, i]
+            if w * t != ph:   # joints of one frequency (the dissertation's) share one cosine and sine
+                ph = w * t
+                cs, sn = math.cos(ph), math.sin(ph)
+            qd[i] = a * cs + c[2, i]
+            vd[i] = -a * w * sn
+            ad[i] = -a * w * w * cs
+    elif reference.shape == CONSTANT:
         for i in range(n):
-            qd[i] = ra[i]
+            qd[i] = c[0, i]
             vd[i] = 0.0
             ad[i] = 0.0
-    elif kind == TABLE:
-        _table(times, table, t, qd, vd, ad)
     else:
-        s, ds, dds = quintic_time_law(t, rs[0], rs[1])
+        s, ds, dds = quintic_time_law(t, reference.duration, reference.t_start)
         for i in range(n):
-            span = rb[i] - ra[i]
-            qd[i] = ra[i] + span * s
+            span = c[1, i] - c[0, i]
+            qd[i] = c[0, i] + span * s
             vd[i] = span * ds
             ad[i] = span * dds
+
+
+@kernel(entry=True)
+def evaluate_at(reference, t, qd, vd, ad):
+    """:func:`evaluate`, callable from Python (tests compare it with the references)."""
+    evaluate(reference, t, qd, vd, ad)

@@ -1,122 +1,205 @@
-"""The seed 2-link arm in closed form: a specialised member loop kept because it pays.
+"""The seed 2-link arm under its robust law in closed form: a closed-loop kind kept because it pays.
 
-Same contract as :func:`.loop.member_loop` (same groups, outputs, statuses
-and step control) for ``plant`` of kind :data:`.models.SEED`, with the state,
-stages and 2x2 algebra in scalars instead of arrays. Measured on the 10 s
-dissertation manoeuvre (``bench/run.py``, tests/test_batched.py checks the
-two loops agree to 1e-12 rad) the generic loop takes 2.3 ms (dopri5, rtol
-1e-6) and 4.1 ms (RK4, 1 ms) against 1.2 and 2.0 ms here (~100 against
-~65 ns per right-hand side evaluation, everything included). It took 20-50
-ms until the generic loop lost its reference counting (the note at
-:func:`.loop.member_loop`).
+:class:`SeedSystem` is the dissertation's printed model (:class:`~robustarm.models.SeedTwoLinkArm` without
+armature) under computed torque plus ``u = -K x`` (:class:`~robustarm.control.ComputedTorqueLaw`), with the
+true plant's scaled terms and friction, the torque limit and any reference. Its right-hand side is the law and
+the plant fused in scalars -- the 2x2 algebra written out, ``M^-1`` in closed form -- where the general
+:class:`.rhs.System` evaluates the law's terms, its matrix products and a Cholesky solve on arrays; and its
+steps (:func:`advance`: RK4, and adaptive Dormand-Prince with its dense output) are the general steppers'
+arithmetic in the same order on the state and the stages held in scalars (the tableaus' entries compile-time
+constants). The loop and its events are the one loop's (:mod:`.loop`). Measured on the 10 s dissertation
+manoeuvre (``bench/run.py``); tests/test_batched.py checks the two kinds agree to 1e-12 rad.
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
-from numba import njit
+import numpy as np
 
-from .loop import (DIVERGED, MAX_STEPS, MIN_STEP_RTOL, OK, STEP_UNDERFLOW, _at, _fill_after_stop, _next_event,
-                   _snapped_time)
-from .models import FRICTION_SMOOTHING
-from .references import CONSTANT, COSINE, quintic_time_law
-from .step_control import ERR_OLD_FLOOR, accepted_step, controller_exponents, initial_step, rejected_step
-from .tableau import DOPRI5
+from .events import MIN_STEP_RTOL, at_event, snapped_time
+from .jit import kernel
+from .models import FRICTION, FRICTION_SMOOTHING, SCALE_CORIOLIS, SCALE_GRAVITY, SCALE_MASS
+from .references import CONSTANT, COSINE, QUINTIC, evaluate, quintic_time_law
+from .scratch import (CMD, END, HELD_CMD, HELD_TAU, OUT_COMMAND, OUT_Q, OUT_Q_REF, OUT_QDOT, OUT_TAU, Q_REF,
+                      QD_REF, QDD_REF, STAGE, STATE, TAU)
+from .step_control import accepted_step, controller_exponents, initial_step, rejected_step
+from .tableau import DOPRI5, RK4
 
-# The tableaus' entries as compile-time constants (read from the same data as the generic loop).
+# The two tableaus' entries as compile-time constants (the same data the general steppers read as arrays).
 _C = tuple(float(v) for v in DOPRI5.c)
 _A = tuple(tuple(float(v) for v in row) for row in DOPRI5.A)
 _B = tuple(float(v) for v in DOPRI5.b)
 _E = tuple(float(v) for v in DOPRI5.e)
 _P = tuple(tuple(float(v) for v in row) for row in DOPRI5.P)
+_RK4_B = tuple(float(v) for v in RK4.b)
 
 
-@njit(cache=True, inline="always")
-def _ref2(rkind, rp, t):
-    """Reference of both joints at ``t``: ``(qr0, qr1, vr0, vr1, ar0, ar1)`` (as :func:`.references.evaluate`)."""
-    a0, a1, b0, b1, c0, c1, dur, tst = rp
-    if rkind == COSINE:
-        ph0 = b0 * t
-        cs0 = math.cos(ph0)
-        sn0 = math.sin(ph0)
-        ph1 = b1 * t
-        if ph1 == ph0:   # the dissertation's omegas are equal: one cos/sin pair serves both joints
-            cs1, sn1 = cs0, sn0
-        else:
-            cs1, sn1 = math.cos(ph1), math.sin(ph1)
-        return (a0 * cs0 + c0, a1 * cs1 + c1, -a0 * b0 * sn0, -a1 * b1 * sn1, -a0 * b0 * b0 * cs0,
-                -a1 * b1 * b1 * cs1)
-    if rkind == CONSTANT:
-        return (a0, a1, 0.0, 0.0, 0.0, 0.0)
-    s, ds, dds = quintic_time_law(t, dur, tst)
-    sp0 = b0 - a0
-    sp1 = b1 - a1
-    return (a0 + sp0 * s, a1 + sp1 * s, sp0 * ds, sp1 * ds, sp0 * dds, sp1 * dds)
+class SeedSystem(NamedTuple):
+    """The seed closed loop of one member: the gain ``K`` (2, 4), the printed model's gravity (m/s^2), the true
+    plant's ``coefs`` (:mod:`.models`: the three scales, then viscous and Coulomb friction per joint; no shift),
+    the reference and the torque limit."""
+
+    K: np.ndarray
+    gravity: float
+    coefs: np.ndarray
+    reference: object
+    limit: np.ndarray
 
 
-@njit(cache=True, inline="always")
-def _terms(g, q0, q1, v0, v1):
-    """Printed model: ``(M00, M01, h0, h1, N0, N1)``, ``M11 = 10`` (as :func:`.models.arm_terms`, kind SEED)."""
-    c2 = math.cos(q1)
-    f = -10.0 * math.sin(q1) * v1
-    c12 = math.cos(q0 + q1)
-    return (22.0 + 20.0 * c2, 10.0 * (1.0 + c2), f * (2.0 * v0 + v1), f * v0,
-            g * (12.0 * math.cos(q0) + 10.0 * c12), g * 10.0 * c12)
+# --- the closed form --------------------------------------------------------------------------------------------
+
+@kernel(forceinline=True)
+def _terms(g, y):
+    """Printed model at the state ``y``: ``(M00, M01, h0, h1, N0, N1)``, ``M11 = 10`` (as
+    :func:`.models.arm_terms`, kind Seed)."""
+    c2 = math.cos(y[1])
+    f = -10.0 * math.sin(y[1]) * y[3]
+    c12 = math.cos(y[0] + y[1])
+    return (22.0 + 20.0 * c2, 10.0 * (1.0 + c2), f * (2.0 * y[2] + y[3]), f * y[2],
+            g * (12.0 * math.cos(y[0]) + 10.0 * c12), g * 10.0 * c12)
 
 
-@njit(cache=True, inline="always")
-def _clip(s, lim):
-    return lim if s > lim else (-lim if s < -lim else s)
+@kernel(forceinline=True)
+def _reference(reference, t, ws):
+    """The reference of both joints at ``t``: ``(qr0, qr1, vr0, vr1, ar0, ar1)`` (as :func:`.references.evaluate`)."""
+    c = reference.coefs
+    if reference.shape == COSINE:   # the dissertation's omegas are equal: one cosine and sine serve both joints
+        ph0, ph1 = c[1, 0] * t, c[1, 1] * t
+        cs0, sn0 = math.cos(ph0), math.sin(ph0)
+        cs1, sn1 = (cs0, sn0) if ph1 == ph0 else (math.cos(ph1), math.sin(ph1))
+        a0, w0, a1, w1 = c[0, 0], c[1, 0], c[0, 1], c[1, 1]
+        return (a0 * cs0 + c[2, 0], a1 * cs1 + c[2, 1], -a0 * w0 * sn0, -a1 * w1 * sn1, -a0 * w0 * w0 * cs0,
+                -a1 * w1 * w1 * cs1)
+    if reference.shape == CONSTANT:
+        return (c[0, 0], c[0, 1], 0.0, 0.0, 0.0, 0.0)
+    if reference.shape == QUINTIC:
+        s, ds, dds = quintic_time_law(t, reference.duration, reference.t_start)
+        sp0, sp1 = c[1, 0] - c[0, 0], c[1, 1] - c[0, 1]
+        return (c[0, 0] + sp0 * s, c[0, 1] + sp1 * s, sp0 * ds, sp1 * ds, sp0 * dds, sp1 * dds)
+    jv = ws.joint   # a Cartesian path's table
+    evaluate(reference, t, jv[Q_REF], jv[QD_REF], jv[QDD_REF])
+    return (jv[Q_REF, 0], jv[Q_REF, 1], jv[QD_REF, 0], jv[QD_REF, 1], jv[QDD_REF, 0], jv[QDD_REF, 1])
 
 
-@njit(cache=True, inline="always")
-def _law(kk, lim, y, rr, tm):
-    """Computed-torque command and limited torque at state ``y``: ``(c0, c1, tau0, tau1)`` (as :mod:`.laws`)."""
+@kernel(forceinline=True)
+def _command(system, y, rr, tm):
+    """Computed-torque command at the state ``y`` and reference ``rr`` with the terms ``tm`` (as :mod:`.laws`), and
+    its limited torque: ``(c0, c1, tau0, tau1)``."""
+    K, lim = system.K, system.limit
     M00, M01, h0, h1, N0, N1 = tm
-    qr0, qr1, vr0, vr1, ar0, ar1 = rr
-    e0, e1, d0, d1 = qr0 - y[0], qr1 - y[1], vr0 - y[2], vr1 - y[3]
+    e0, e1, d0, d1 = rr[0] - y[0], rr[1] - y[1], rr[2] - y[2], rr[3] - y[3]
     u0 = 0.0
-    u0 -= kk[0] * e0 + kk[2] * d0
-    u0 -= kk[1] * e1 + kk[3] * d1
+    u0 -= K[0, 0] * e0 + K[0, 2] * d0
+    u0 -= K[0, 1] * e1 + K[0, 3] * d1
     u1 = 0.0
-    u1 -= kk[4] * e0 + kk[6] * d0
-    u1 -= kk[5] * e1 + kk[7] * d1
-    w0, w1 = ar0 - u0, ar1 - u1
-    s0 = h0 + N0
-    s0 += M00 * w0
-    s0 += M01 * w1
-    s1 = h1 + N1
-    s1 += M01 * w0
-    s1 += 10.0 * w1
-    return s0, s1, _clip(s0, lim[0]), _clip(s1, lim[1])
+    u1 -= K[1, 0] * e0 + K[1, 2] * d0
+    u1 -= K[1, 1] * e1 + K[1, 3] * d1
+    w0, w1 = rr[4] - u0, rr[5] - u1
+    c0 = h0 + N0
+    c0 += M00 * w0
+    c0 += M01 * w1
+    c1 = h1 + N1
+    c1 += M01 * w0
+    c1 += 10.0 * w1
+    return (c0, c1, lim[0] if c0 > lim[0] else (-lim[0] if c0 < -lim[0] else c0),
+            lim[1] if c1 > lim[1] else (-lim[1] if c1 < -lim[1] else c1))
 
 
-@njit(cache=True, inline="always")
-def _rhs(cont, held, y, t, pp, kk, lim, rkind, rp):
-    """Derivative of the scaled seed plant at ``(t, y)`` under the law (``cont``) or the ``held`` torque.
-
-    Returns the derivative (4-tuple); the 2x2 solve is closed form, ``det M = 120 - 100 cos(q2)^2 >= 20``.
-    """
-    g, mf, cf, gf, vi0, vi1, co0, co1 = pp
-    tm = _terms(g, y[0], y[1], y[2], y[3])
-    tau = held
+@kernel(forceinline=True)
+def _rhs(system, cont, held, y, t, ws):
+    """The state derivative at ``(t, y)`` (4-tuples) under the law (``cont``) or the ``held`` torque."""
+    tm = _terms(system.gravity, y)
+    tau0, tau1 = held
     if cont:
-        c0, c1, t0, t1 = _law(kk, lim, y, _ref2(rkind, rp, t), tm)
-        tau = (t0, t1)
+        _, _, tau0, tau1 = _command(system, y, _reference(system.reference, t, ws), tm)
     M00, M01, h0, h1, N0, N1 = tm
-    fr0 = vi0 * y[2] + (co0 * math.tanh(y[2] / FRICTION_SMOOTHING) if co0 != 0.0 else 0.0)
-    fr1 = vi1 * y[3] + (co1 * math.tanh(y[3] / FRICTION_SMOOTHING) if co1 != 0.0 else 0.0)
-    r0 = (tau[0] - cf * h0 - gf * N0 - fr0) / mf
-    r1 = (tau[1] - cf * h1 - gf * N1 - fr1) / mf
-    c = M01 * 0.1 - 1.0   # = cos(q2)
-    idet = 1.0 / (120.0 - 100.0 * c * c)
+    c = system.coefs
+    fr0 = c[FRICTION] * y[2] + (c[FRICTION + 2] * math.tanh(y[2] / FRICTION_SMOOTHING) if c[FRICTION + 2] != 0.0
+                                else 0.0)
+    fr1 = c[FRICTION + 1] * y[3] + (c[FRICTION + 3] * math.tanh(y[3] / FRICTION_SMOOTHING)
+                                    if c[FRICTION + 3] != 0.0 else 0.0)
+    r0 = (tau0 - c[SCALE_CORIOLIS] * h0 - c[SCALE_GRAVITY] * N0 - fr0) / c[SCALE_MASS]
+    r1 = (tau1 - c[SCALE_CORIOLIS] * h1 - c[SCALE_GRAVITY] * N1 - fr1) / c[SCALE_MASS]
+    cq2 = M01 * 0.1 - 1.0   # = cos(q2); det M = 120 - 100 cos(q2)^2 >= 20
+    idet = 1.0 / (120.0 - 100.0 * cq2 * cq2)
     return (y[2], y[3], (10.0 * r0 - M01 * r1) * idet, (M00 * r1 - M01 * r0) * idet)
 
 
-@njit(cache=True, inline="always")
+@kernel(forceinline=True)
+def _tuple(row):
+    return (row[0], row[1], row[2], row[3])
+
+
+@kernel(forceinline=True)
+def _store(row, y):
+    for i in range(4):
+        row[i] = y[i]
+
+
+@kernel(forceinline=True)
+def _held(ws):
+    return ws.joint[HELD_TAU, 0], ws.joint[HELD_TAU, 1]
+
+
+# --- the closed loop's functions (:mod:`.rhs`) -----------------------------------------------------------------
+
+@kernel(forceinline=True)
+def derivative(system, cont, t, y, k, s, ws):
+    _store(k[s], _rhs(system, cont, _held(ws), _tuple(y), t, ws))
+
+
+@kernel(forceinline=True)
+def _sampled(system, cont, t, y, ws):
+    """The reference, the command and the limited torque at state ``y`` (a 4-tuple) into their rows (the held
+    command and torque when not ``cont``)."""
+    jv = ws.joint
+    rr = _reference(system.reference, t, ws)
+    for j in range(2):
+        jv[Q_REF, j], jv[QD_REF, j], jv[QDD_REF, j] = rr[j], rr[2 + j], rr[4 + j]
+    if cont:
+        jv[CMD, 0], jv[CMD, 1], jv[TAU, 0], jv[TAU, 1] = _command(system, y, rr, _terms(system.gravity, y))
+    else:
+        for j in range(2):
+            jv[CMD, j] = jv[HELD_CMD, j]
+            jv[TAU, j] = jv[HELD_TAU, j]
+
+
+@kernel
+def controller_event(system, noise, noisy, t, k_ctrl, ws):
+    x = ws.x[STATE]
+    y = _tuple(x)
+    if noisy:
+        y = (x[0] + noise[0, k_ctrl, 0], x[1] + noise[0, k_ctrl, 1], x[2] + noise[1, k_ctrl, 0],
+             x[3] + noise[1, k_ctrl, 1])
+    jv = ws.joint
+    jv[HELD_CMD, 0], jv[HELD_CMD, 1], jv[HELD_TAU, 0], jv[HELD_TAU, 1] = _command(
+        system, y, _reference(system.reference, t, ws), _terms(system.gravity, y))
+
+
+@kernel
+def output_sample(system, cont, t, i_out, out, x, ws):
+    _sampled(system, cont, t, _tuple(x), ws)
+    jv = ws.joint
+    for j in range(2):
+        out[OUT_Q, i_out, j] = x[j]
+        out[OUT_QDOT, i_out, j] = x[2 + j]
+        out[OUT_Q_REF, i_out, j] = jv[Q_REF, j]
+        out[OUT_TAU, i_out, j] = jv[TAU, j]
+        out[OUT_COMMAND, i_out, j] = jv[CMD, j]
+
+
+@kernel
+def settle(system, cont, ws):
+    pass   # no drives
+
+
+# --- the steps, on the state in scalars ------------------------------------------------------------------------
+
+@kernel(forceinline=True)
 def _lin(y, h, coefs, ks):
-    """``y + h sum_j coefs_j ks_j`` on 4-tuples (the sum in the generic loop's order)."""
+    """``y + h sum_j coefs_j ks_j`` on 4-tuples (the sum in the general steppers' order)."""
     i0 = i1 = i2 = i3 = 0.0
     for j in range(len(coefs)):
         c = coefs[j]
@@ -128,20 +211,18 @@ def _lin(y, h, coefs, ks):
     return (y[0] + h * i0, y[1] + h * i1, y[2] + h * i2, y[3] + h * i3)
 
 
-@njit(cache=True, inline="always")
-def _dp_step(cont, held, y, k1, t, h, rtol, atol, args):
+@kernel(forceinline=True)
+def _dp_step(system, cont, held, y, k1, t, h, rtol, atol, ws):
     """A Dormand-Prince step of size ``h``: ``(y_new, stages, err)`` (``err`` as :func:`.step_control.error_norm`)."""
-    pp, kk, lim, rkind, rp = args
-    k2 = _rhs(cont, held, _lin(y, h, (_A[1][0],), (k1,)), t + _C[1] * h, pp, kk, lim, rkind, rp)
-    k3 = _rhs(cont, held, _lin(y, h, (_A[2][0], _A[2][1]), (k1, k2)), t + _C[2] * h, pp, kk, lim, rkind, rp)
-    k4 = _rhs(cont, held, _lin(y, h, (_A[3][0], _A[3][1], _A[3][2]), (k1, k2, k3)), t + _C[3] * h,
-              pp, kk, lim, rkind, rp)
-    k5 = _rhs(cont, held, _lin(y, h, (_A[4][0], _A[4][1], _A[4][2], _A[4][3]), (k1, k2, k3, k4)), t + _C[4] * h,
-              pp, kk, lim, rkind, rp)
-    k6 = _rhs(cont, held, _lin(y, h, (_A[5][0], _A[5][1], _A[5][2], _A[5][3], _A[5][4]), (k1, k2, k3, k4, k5)),
-              t + _C[5] * h, pp, kk, lim, rkind, rp)
+    k2 = _rhs(system, cont, held, _lin(y, h, (_A[1][0],), (k1,)), t + _C[1] * h, ws)
+    k3 = _rhs(system, cont, held, _lin(y, h, (_A[2][0], _A[2][1]), (k1, k2)), t + _C[2] * h, ws)
+    k4 = _rhs(system, cont, held, _lin(y, h, (_A[3][0], _A[3][1], _A[3][2]), (k1, k2, k3)), t + _C[3] * h, ws)
+    k5 = _rhs(system, cont, held, _lin(y, h, (_A[4][0], _A[4][1], _A[4][2], _A[4][3]), (k1, k2, k3, k4)),
+              t + _C[4] * h, ws)
+    k6 = _rhs(system, cont, held, _lin(y, h, (_A[5][0], _A[5][1], _A[5][2], _A[5][3], _A[5][4]),
+                                       (k1, k2, k3, k4, k5)), t + _C[5] * h, ws)
     yn = _lin(y, h, (_B[0], _B[1], _B[2], _B[3], _B[4], _B[5]), (k1, k2, k3, k4, k5, k6))
-    k7 = _rhs(cont, held, yn, t + _C[6] * h, pp, kk, lim, rkind, rp)
+    k7 = _rhs(system, cont, held, yn, t + _C[6] * h, ws)
     ks = (k1, k2, k3, k4, k5, k6, k7)
     acc = 0.0
     for i in range(4):
@@ -153,15 +234,7 @@ def _dp_step(cont, held, y, k1, t, h, rtol, atol, args):
     return yn, ks, math.sqrt(acc / 4)
 
 
-@njit(cache=True, inline="always")
-def _dense(y, h, ks, sigma):
-    """The dense output at ``sigma`` of the step ``h`` from ``y`` (as :func:`.loop._dense_samples`)."""
-    w = (_weight(0, sigma), _weight(1, sigma), _weight(2, sigma), _weight(3, sigma), _weight(4, sigma),
-         _weight(5, sigma), _weight(6, sigma))
-    return _lin(y, h, w, ks)
-
-
-@njit(cache=True, inline="always")
+@kernel(forceinline=True)
 def _weight(j, sigma):
     """Stage ``j``'s dense-output weight (as :func:`.loop._dense_weight`)."""
     w, pw = 0.0, sigma
@@ -171,156 +244,67 @@ def _weight(j, sigma):
     return w
 
 
-@njit(cache=True, inline="always")
-def _rk4_step(cont, held, y, k1, t, h, args):
-    """A classic RK4 step (the generic loop's tableau arithmetic): the new state."""
-    pp, kk, lim, rkind, rp = args
-    k2 = _rhs(cont, held, _lin(y, h, (0.5,), (k1,)), t + 0.5 * h, pp, kk, lim, rkind, rp)
-    k3 = _rhs(cont, held, _lin(y, h, (0.0, 0.5), (k1, k2)), t + 0.5 * h, pp, kk, lim, rkind, rp)
-    k4 = _rhs(cont, held, _lin(y, h, (0.0, 0.0, 1.0), (k1, k2, k3)), t + h, pp, kk, lim, rkind, rp)
-    return _lin(y, h, (1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0), (k1, k2, k3, k4))
+@kernel(forceinline=True)
+def _advance_fixed(system, steps, timing, cont, k_ctrl, n_ctrl, t, h, err_old, step_i, i_out, outputs, ws):
+    """One classic RK4 step (the general stepper's tableau arithmetic)."""
+    y, k1, held, dt = _tuple(ws.x[STATE]), _tuple(ws.k[0]), _held(ws), steps.dt
+    k2 = _rhs(system, cont, held, _lin(y, dt, (0.5,), (k1,)), t + 0.5 * dt, ws)
+    k3 = _rhs(system, cont, held, _lin(y, dt, (0.0, 0.5), (k1, k2)), t + 0.5 * dt, ws)
+    k4 = _rhs(system, cont, held, _lin(y, dt, (0.0, 0.0, 1.0), (k1, k2, k3)), t + dt, ws)
+    _store(ws.x[END], _lin(y, dt, _RK4_B, (k1, k2, k3, k4)))
+    step_i += 1
+    return snapped_time(step_i, dt, cont, timing.output_dt, timing.control_period), h, err_old, step_i, i_out, 1, 3
 
 
-@njit(cache=True, inline="always")
-def _sample(cont, y, to, i_out, held_cmd, held_tau, args, outputs):
-    """Output sample ``i_out`` at ``to`` (as the generic loop's)."""
-    pp, kk, lim, rkind, rp = args
-    rr = _ref2(rkind, rp, to)
-    cmd, tau = held_cmd, held_tau
-    if cont:
-        c0, c1, t0, t1 = _law(kk, lim, y, rr, _terms(pp[0], y[0], y[1], y[2], y[3]))
-        cmd, tau = (c0, c1), (t0, t1)
-    out_q, out_qd, out_qr, out_tau, out_cmd = outputs
-    for j in range(2):
-        out_q[i_out, j] = y[j]
-        out_qd[i_out, j] = y[2 + j]
-        out_qr[i_out, j] = rr[j]
-        out_tau[i_out, j] = tau[j]
-        out_cmd[i_out, j] = cmd[j]
-
-
-@njit(cache=True, inline="always")
-def _hold(y, t, k_ctrl, noise, args):
-    """Controller instant: the law at the sampled, noisy state; ``(command, torque)`` to hold."""
-    pp, kk, lim, rkind, rp = args
-    noise_q, noise_qd, has_noise = noise
-    m = y
-    if has_noise:
-        m = (y[0] + noise_q[k_ctrl, 0], y[1] + noise_q[k_ctrl, 1], y[2] + noise_qd[k_ctrl, 0],
-             y[3] + noise_qd[k_ctrl, 1])
-    c0, c1, t0, t1 = _law(kk, lim, m, _ref2(rkind, rp, t), _terms(pp[0], m[0], m[1], m[2], m[3]))
-    return (c0, c1), (t0, t1)
-
-
-
-
-@njit(cache=True, inline="always")
-def _groups(plant, control):
-    """The scalars of the seed loop: ``(pp, kk, lim, rkind, rp)`` from the generic groups.
-
-    A :data:`.references.TABLE` reference is not read here: :func:`.batch._member` sends it to the generic loop.
-    """
-    _, scale, visc, coul = plant
-    K, nominal, (rkind, ra, rb, rc, rs, _, _), limit = control[0][1], control[0][2], control[1], control[2]
-    pp = (nominal[2], scale[0], scale[1], scale[2], visc[0], visc[1], coul[0], coul[1])
-    kk = (K[0, 0], K[0, 1], K[0, 2], K[0, 3], K[1, 0], K[1, 1], K[1, 2], K[1, 3])
-    rp = (ra[0], ra[1], rb[0], rb[1], rc[0], rc[1], rs[0], rs[1])
-    return pp, kk, (limit[0], limit[1]), rkind, rp
-
-
-@njit(cache=True, inline="always")
-def _adaptive(cont, held, y, k1, t, t_next, h, err_old, timing, args):
-    """One attempt of a Dormand-Prince step toward ``t_next`` (as :func:`.loop._adaptive_step`).
-
-    Returns ``(y, ks, t, h, err_old, outcome)``, outcome 1 accepted (``ks`` the step's stages; FSAL: the
-    next ``k1`` is the last), 0 rejected (``ks[0]`` is ``k1``), -1 step-size underflow.
-    """
-    rtol, atol = timing[3], timing[4]
-    exponent, beta = controller_exponents(timing[5])
+@kernel(forceinline=True)
+def _advance_adaptive(system, steps, timing, cont, k_ctrl, n_ctrl, t, h, err_old, step_i, i_out, outputs, ws):
+    """One attempt of a Dormand-Prince step toward the next event, as :func:`.loop._adaptive_step`; the samples
+    inside an accepted step from its dense output, as :func:`.loop._dense_samples`."""
+    y, k1, held = _tuple(ws.x[STATE]), _tuple(ws.k[0]), _held(ws)
+    rtol, atol = steps.rtol, steps.atol
+    exponent, beta = controller_exponents(steps.pi_control)
     if h == 0.0:
         h = initial_step(y, k1, rtol, atol)
+    t_next = (timing.n_out - 1) * timing.output_dt
+    if not cont and k_ctrl < n_ctrl:
+        t_next = min(t_next, k_ctrl * timing.control_period)
     remaining = t_next - t
     clipped = h >= remaining * (1.0 - 1e-12)
     hh = remaining if clipped else h
-    ks0 = (k1, k1, k1, k1, k1, k1, k1)
     if hh < MIN_STEP_RTOL * max(1.0, t):
-        return y, ks0, t, h, err_old, -1
-    yn, ks, err = _dp_step(cont, held, y, k1, t, hh, rtol, atol, args)
+        return t, h, err_old, step_i, i_out, -1, 0
+    yn, ks, err = _dp_step(system, cont, held, y, k1, t, hh, rtol, atol, ws)
     if not (err <= 1e300):   # non-finite: retry far shorter
-        return y, ks0, t, 0.25 * hh, err_old, 0
+        return t, 0.25 * hh, err_old, step_i, i_out, 0, 6
     if err > 1.0:
-        return y, ks0, t, rejected_step(hh, err, exponent), err_old, 0
+        return t, rejected_step(hh, err, exponent), err_old, step_i, i_out, 0, 6
     h_new, err_old = accepted_step(hh, err, err_old, exponent, beta)
-    h_new = h if (clipped and h_new < h) else h_new   # a step shortened onto an event keeps the proposal
-    return yn, ks, (t_next if clipped else t + hh), h_new, err_old, 1
-
-
-@njit(cache=True)
-def seed_member_loop(plant, control, timing, outputs, x0):
-    """:func:`.loop.member_loop` for the seed arm (state from ``x0``); same returns.
-
-    The plant's gravity is the nominal model's (the printed model has no other parameter).
-    """
-    args = _groups(plant, control)
-    noise = (control[3], control[4], control[5])
-    adaptive, dt = timing[1], timing[2]
-    n_out, output_dt, ctrl_period, bound, max_steps = timing[6], timing[7], timing[8], timing[9], timing[10]
-    cont = ctrl_period <= 0.0
-    n_ctrl = 0 if cont else int(math.floor((n_out - 1) * output_dt / ctrl_period + 1e-9)) + 1
-    out_every = 0 if adaptive else int(round(output_dt / dt))
-    ctrl_every = 0 if (adaptive or cont) else int(round(ctrl_period / dt))
-    y = (x0[0], x0[1], x0[2], x0[3])
-    k1 = y
-    held_cmd = held = (0.0, 0.0)
-    status, i_out, k_ctrl, steps, step_i, rejected, rhs = OK, 0, 0, 0, 0, 0, 0
-    t, h, err_old, have_k1 = 0.0, 0.0, ERR_OLD_FLOOR, False
-    while True:
-        if not cont and k_ctrl < n_ctrl and _at(t, k_ctrl * ctrl_period):
-            held_cmd, held = _hold(y, t, k_ctrl, noise, args)
-            k_ctrl += 1
-            have_k1 = False
-        if i_out < n_out and _at(t, i_out * output_dt):
-            _sample(cont, y, i_out * output_dt, i_out, held_cmd, held, args, outputs)
-            i_out += 1
-        if i_out >= n_out:
-            break
-        if steps >= max_steps:
-            status = MAX_STEPS
-            break
-        if not have_k1:
-            k1 = _rhs(cont, held, y, t, args[0], args[1], args[2], args[3], args[4])
-            rhs += 1
-            have_k1 = True
-        if adaptive:
-            t_next = _next_event(i_out, n_out, output_dt, True, cont, k_ctrl, n_ctrl, ctrl_period)
-            y0, t0 = y, t
-            y, ks, t, h, err_old, outcome = _adaptive(cont, held, y, k1, t, t_next, h, err_old, timing, args)
-            k1 = ks[6]
-            if outcome < 0:
-                status = STEP_UNDERFLOW
+    if clipped and h_new < h:
+        h_new = h   # a step shortened to land on an event says nothing against the proposal
+    t_end = t_next if clipped else t + hh
+    _store(ws.x[END], yn)
+    _store(ws.k[6], ks[6])   # FSAL: the loop moves it to the next step's first stage
+    bound = timing.bound
+    if abs(yn[0]) <= bound and abs(yn[1]) <= bound and abs(yn[2]) <= bound and abs(yn[3]) <= bound:
+        xs = ws.x[STAGE]
+        while i_out < timing.n_out:   # the samples strictly inside the step
+            t_o = i_out * timing.output_dt
+            if t_o >= t_end or at_event(t_o, t_end):
                 break
-            rhs += 6
-            steps += 1
-            if outcome == 0:
-                rejected += 1
-                continue
-            if abs(y[0]) <= bound and abs(y[1]) <= bound and abs(y[2]) <= bound and abs(y[3]) <= bound:
-                while i_out < n_out:   # the samples inside the step, from its dense output
-                    to = i_out * output_dt
-                    if to >= t or _at(to, t):
-                        break
-                    _sample(cont, _dense(y0, t - t0, ks, (to - t0) / (t - t0)), to, i_out, held_cmd, held, args,
-                            outputs)
-                    i_out += 1
-        else:
-            y = _rk4_step(cont, held, y, k1, t, dt, args)
-            rhs += 3
-            step_i += 1
-            steps += 1
-            have_k1 = False
-            t = _snapped_time(step_i, dt, out_every, cont, ctrl_every, output_dt, ctrl_period)
-        if not (abs(y[0]) <= bound and abs(y[1]) <= bound and abs(y[2]) <= bound and abs(y[3]) <= bound):
-            status = DIVERGED
-            break
-    _fill_after_stop(outputs, i_out)
-    return status, i_out, steps, rejected, rhs
+            sigma = (t_o - t) / (t_end - t)
+            w = (_weight(0, sigma), _weight(1, sigma), _weight(2, sigma), _weight(3, sigma), _weight(4, sigma),
+                 _weight(5, sigma), _weight(6, sigma))
+            _store(xs, _lin(y, t_end - t, w, ks))
+            output_sample(system, cont, t_o, i_out, outputs, xs, ws)
+            i_out += 1
+    return t_end, h_new, err_old, step_i, i_out, 1, 6
+
+
+@kernel(forceinline=True)
+def advance(system, steps, timing, cont, k_ctrl, n_ctrl, t, h, err_old, step_i, i_out, outputs, ws):
+    """A step of the closed form (as :func:`.loop.advance`): RK4, or adaptive Dormand-Prince (the two tableaus
+    this kind runs, :func:`.batch._seed_closed_form`)."""
+    if steps.adaptive:
+        return _advance_adaptive(system, steps, timing, cont, k_ctrl, n_ctrl, t, h, err_old, step_i, i_out, outputs,
+                                 ws)
+    return _advance_fixed(system, steps, timing, cont, k_ctrl, n_ctrl, t, h, err_old, step_i, i_out, outputs, ws)

@@ -43,9 +43,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
-
 from ...errors import InputError
+from .jit import kernel
 
 REVOLUTE, PRISMATIC = 0.0, 1.0
 """Joint types (as stored in the float block)."""
@@ -56,7 +55,7 @@ _TYPE, _PARENT, _R, _P, _AXIS, _MASS, _FIRST, _INERTIA, _ARMATURE = 0, 1, 2, 11,
 _AXES = {"X": (1.0, 0.0, 0.0), "Y": (0.0, 1.0, 0.0), "Z": (0.0, 0.0, 1.0)}
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _placement(p, i, qi, X):
     """Joint ``i``'s pose in its parent's frame at coordinate ``qi`` into ``X[i] = [R (9), t (3)]``.
 
@@ -84,7 +83,7 @@ def _placement(p, i, qi, X):
                                                 + p[o + _R + 3 * r + 2] * az)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _motion_to_child(X, i, vx, vy, vz, wx, wy, wz):
     """``X_i^-1 (v, w)``: a parent-frame motion in joint ``i``'s frame, ``(R^T (v + w x t), R^T w)``."""
     tx, ty, tz = X[i, 9], X[i, 10], X[i, 11]
@@ -94,7 +93,7 @@ def _motion_to_child(X, i, vx, vy, vz, wx, wy, wz):
             X[i, 1] * wx + X[i, 4] * wy + X[i, 7] * wz, X[i, 2] * wx + X[i, 5] * wy + X[i, 8] * wz)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _force_to_parent(X, i, fx, fy, fz, nx, ny, nz):
     """``X_i^* (f, n)``: joint ``i``'s force in its parent's frame, ``(R f, R n + t x R f)``."""
     gx = X[i, 0] * fx + X[i, 1] * fy + X[i, 2] * fz
@@ -106,7 +105,7 @@ def _force_to_parent(X, i, fx, fy, fz, nx, ny, nz):
             X[i, 6] * nx + X[i, 7] * ny + X[i, 8] * nz + tx * gy - ty * gx)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _inertia_times(m, hx, hy, hz, I, io, vx, vy, vz, wx, wy, wz):
     """The force ``(m v + w x h, I_o w + h x v)`` of inertia ``(m, h, I_o = I[io:io+9])`` moving with ``(v, w)``."""
     return (m * vx + wy * hz - wz * hy, m * vy + wz * hx - wx * hz, m * vz + wx * hy - wy * hx,
@@ -115,27 +114,27 @@ def _inertia_times(m, hx, hy, hz, I, io, vx, vy, vz, wx, wy, wz):
             I[io + 6] * wx + I[io + 7] * wy + I[io + 8] * wz + hx * vy - hy * vx)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _axis_dot_row(p, o, f, fo):
     """``S^T f[fo:fo+6]`` for the joint whose block starts at ``o``."""
     off = fo if p[o + _TYPE] == PRISMATIC else fo + 3
     return p[o + _AXIS] * f[off] + p[o + _AXIS + 1] * f[off + 1] + p[o + _AXIS + 2] * f[off + 2]
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _store(row, at, t6):
     for k in range(6):
         row[at + k] = t6[k]
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _child_motion(X, i, row, at, pr, pat):
     """``row[at:at+6] = X_i^-1 pr[pat:pat+6]``."""
     _store(row, at, _motion_to_child(X, i, pr[pat], pr[pat + 1], pr[pat + 2], pr[pat + 3], pr[pat + 4],
                                      pr[pat + 5]))
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _add_joint_rate(p, o, row, vat, aat, rate, with_product):
     """``v += S rate`` at ``row[vat:]``; with ``with_product`` first ``a += v x (S rate)`` at ``row[aat:]``."""
     ax, ay, az = p[o + _AXIS] * rate, p[o + _AXIS + 1] * rate, p[o + _AXIS + 2] * rate
@@ -159,7 +158,7 @@ def _add_joint_rate(p, o, row, vat, aat, rate, with_product):
     row[off + 2] += az
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _placed_row(p, q, i, X, mot, width):
     """Place joint ``i`` (``X[i]``) and set ``mot[i, :width]`` to its parent's motions seen from it, zeros at the
     base; True for a joint on the base (the caller adds the base's acceleration by gravity)."""
@@ -175,7 +174,7 @@ def _placed_row(p, q, i, X, mot, width):
     return False
 
 
-@njit(cache=True)
+@kernel
 def _forward(p, q, qd, X, mot, frc):
     """The forward sweep: placements into ``X``; ``mot[i] = [v, a_c, a_g]``; body forces ``frc[i] = [f_c, f_g]``.
 
@@ -193,7 +192,7 @@ def _forward(p, q, qd, X, mot, frc):
         _body_forces(p, o, row, frc[i])
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _body_forces(p, o, row, fr):
     """``fr = [I a_c + v x* (I v), I a_g]`` for the body of the block at ``o`` moving as ``row``."""
     m, hx, hy, hz = p[o + _MASS], p[o + _FIRST], p[o + _FIRST + 1], p[o + _FIRST + 2]
@@ -211,7 +210,7 @@ def _body_forces(p, o, row, fr):
     _store(fr, 6, _inertia_times(m, hx, hy, hz, p, io, row[12], row[13], row[14], row[15], row[16], row[17]))
 
 
-@njit(cache=True)
+@kernel
 def _backward(p, X, frc, h, N):
     """From the tips inward: ``h_i = S_i^T f_c``, ``N_i = S_i^T f_g``, each joint's force added to its parent's."""
     n = h.shape[0]
@@ -229,7 +228,7 @@ def _backward(p, X, frc, h, N):
                     dst[at + k] += up[k]
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _composite_to_parent(X, i, Yc, par):
     """``Yc[par] += X_i Yc[i]``: joint ``i``'s composite inertia ``(m, h, I_o)`` moved to its parent's frame.
 
@@ -260,7 +259,7 @@ def _composite_to_parent(X, i, Yc, par):
             d[4 + 3 * r + c] += s
 
 
-@njit(cache=True)
+@kernel
 def _crba(p, X, Yc, M):
     """``M`` by the composite-rigid-body algorithm on the placements in ``X``, armature on the diagonal.
 
@@ -295,7 +294,7 @@ def _crba(p, X, Yc, M):
             _composite_to_parent(X, i, Yc, par)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _dot_axis(p, o, F):
     """``S^T F`` for a force given as a 6-tuple."""
     if p[o + _TYPE] == PRISMATIC:
@@ -303,14 +302,14 @@ def _dot_axis(p, o, F):
     return p[o + _AXIS] * F[3] + p[o + _AXIS + 1] * F[4] + p[o + _AXIS + 2] * F[5]
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def serial_terms(p, q, qd, M, h, N, X, mot, frc, Yc):
     """``M(q)``, ``h = C(q, qd) qd`` and ``N(q)`` of SERIAL model ``p``; ``X``, ``mot``, ``frc``, ``Yc``: scratch."""
     serial_velocity_terms(p, q, qd, h, N, X, mot, frc)
     _crba(p, X, Yc, M)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def serial_velocity_terms(p, q, qd, h, N, X, mot, frc):
     """``h = C(q, qd) qd`` and ``N(q)`` only (no ``M``): the recursive passes of :func:`serial_terms`."""
     _forward(p, q, qd, X, mot, frc)
@@ -445,7 +444,7 @@ PHI = 11
 order ``[m, m c (3), I_xx, I_xy, I_yy, I_xz, I_yz, I_zz]`` (about the joint frame's origin), then the armature."""
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _grad_add(g, go, w, B, bat, A, aat):
     """``g[go:go+10] += w d(B . I A)/d(m, h, I_xx, I_xy, I_yy, I_xz, I_yz, I_zz)`` for motions ``B``, ``A``.
 
@@ -465,7 +464,7 @@ def _grad_add(g, go, w, B, bat, A, aat):
     g[go + 9] += w * be2 * al2
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _cross_back(V, vat, U, uat, out):
     """``out = -(U x V)`` for motions ``U = (u_l, u_w)`` at ``uat`` and ``V = (v_l, v_w)`` at ``vat``:
     ``(v_l x u_w + v_w x u_l, v_w x u_w)`` -- so that ``V . (U x* f) = out . f``."""
@@ -479,7 +478,7 @@ def _cross_back(V, vat, U, uat, out):
     out[5] = vw0 * uw1 - vw1 * uw0
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def polarisation_scale(x, y):
     """``(both non-zero, c)`` with ``c = sqrt(|y| / |x|)``: ``B(c x, y / c) = B(x, y)`` at equal norms."""
     nx = 0.0
@@ -492,7 +491,7 @@ def polarisation_scale(x, y):
     return False, 1.0
 
 
-@njit(cache=True)
+@kernel(entry=True)
 def slotine_li_terms(p, q, qd, v, a, s, want_grad, tau, grad, X, mot, frc, tmp):
     """``tau = M(q) a + C(q, qd) v + g(q)`` of SERIAL model ``p``, and (``want_grad``) ``grad = Y^T s``.
 
@@ -564,7 +563,7 @@ def slotine_li_terms(p, q, qd, v, a, s, want_grad, tau, grad, X, mot, frc, tmp):
                 dst[k] += up[k]
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always", entry=True)
 def write_parameters(structure, phi, p):
     """``p`` = ``structure`` with each joint's mass, first moment, inertia and armature from ``phi``
     (:data:`PHI` each)."""

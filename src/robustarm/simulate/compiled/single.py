@@ -8,11 +8,13 @@ import numpy as np
 
 from ...errors import InputTypeError
 from ..closed_loop import SimulationOptions, SimulationResult, saturated_fraction
-from .batch import STATUS_DIVERGED, STATUS_MAX_STEPS, STATUS_OK, STATUS_STEP_UNDERFLOW, BatchSpec, simulate_batch, status_names
+from .batch import (STATUS_DIVERGED, STATUS_MAX_RHS, STATUS_MAX_STEPS, STATUS_OK, STATUS_STEP_UNDERFLOW, BatchSpec,
+                    simulate_batch, status_names)
 
 
 def simulate_one(batch: BatchSpec, member: int = 0, *, method: str = "rk4", dt: float = 1e-3, rtol: float = 1e-8,
-                 atol: float = 1e-10, step_control: str = "pi", **overrides) -> SimulationResult:
+                 atol: float = 1e-10, step_control: str = "pi", max_rhs_evaluations: int | None = None,
+                 **overrides) -> SimulationResult:
     """One member as a :class:`~robustarm.simulate.closed_loop.SimulationResult`.
 
     ``member`` picks the member of ``batch``; ``overrides`` replace its fields.
@@ -25,14 +27,20 @@ def simulate_one(batch: BatchSpec, member: int = 0, *, method: str = "rk4", dt: 
     batch = batch.member(member)
     if overrides:
         batch = dataclasses.replace(batch, **overrides)
-    res = simulate_batch(batch, method=method, dt=dt, rtol=rtol, atol=atol, step_control=step_control)
+    res = simulate_batch(batch, method=method, dt=dt, rtol=rtol, atol=atol, step_control=step_control,
+                         max_rhs_evaluations=max_rhs_evaluations)
     k = int(res.n_valid[0])
     status = status_names(res)[0]
     after = f"after t = {res.t_stop[0]:.6g} s"
+    start = np.abs(np.concatenate([batch.q0[0], batch.qdot0[0]]))
     message = {STATUS_OK: "reached t_final",
-               STATUS_DIVERGED: f"state left |x| <= {batch.divergence_bound:g} {after}",
+               STATUS_DIVERGED: f"state left |x| <= {batch.divergence_bound:g} {after}" if k else (
+                   f"the initial state is outside |x| <= divergence_bound = {batch.divergence_bound:g} (max |x(0)| = "
+                   f"{np.max(start):g}); no sample was kept"),   # the SciPy path's wording
                STATUS_MAX_STEPS: f"step budget exhausted {after}",
-               STATUS_STEP_UNDERFLOW: f"step size underflow {after}"}[int(res.status[0])]
+               STATUS_STEP_UNDERFLOW: f"step size underflow {after}",
+               STATUS_MAX_RHS: f"stopped after {max_rhs_evaluations} right-hand-side evaluations ({after})",
+               }[int(res.status[0])]
     t = res.t[:k]
     _, qdot_ref, _ = batch.reference.evaluate(t)
     qdot_ref = np.asarray(qdot_ref).reshape(k, batch.n_joints)

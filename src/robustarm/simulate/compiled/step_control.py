@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
+from .jit import kernel
 
 SAFETY = 0.9
 FACTOR_MIN, FACTOR_MAX = 0.2, 10.0
@@ -21,14 +21,14 @@ MAX_INITIAL_STEP = 1e-2
 """s: the first step is at most 10 ms, short against any output or controller period used."""
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def controller_exponents(pi_control):
     """``(exponent, beta)`` of the PI controller (``0.2 - 0.75 beta``, ``beta``) or the standard one (0.2, 0)."""
     beta = PI_BETA if pi_control else 0.0
     return 0.2 - 0.75 * beta, beta
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def error_norm(x, xn, k, e, h, rtol, atol):
     """Weighted RMS of the local error ``h sum_j e_j k_j`` over the scale ``atol + rtol max(|x|, |x_new|)``."""
     m = x.shape[0]
@@ -43,7 +43,7 @@ def error_norm(x, xn, k, e, h, rtol, atol):
     return math.sqrt(acc / m)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def initial_step(x, f0, rtol, atol):
     """First step of the adaptive loop: Hairer's heuristic ``0.01 |x| / |f|`` (its first part), capped."""
     m = len(x)   # arrays and tuples (the seed loop's state) alike
@@ -59,7 +59,7 @@ def initial_step(x, f0, rtol, atol):
     return min(h, MAX_INITIAL_STEP)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def accepted_step(h, err, err_old, exponent, beta):
     """Next step after an accepted step of size ``h`` with error ``err``: ``(h_new, err_old_new)``."""
     fac = err ** exponent / err_old ** beta / SAFETY
@@ -67,7 +67,7 @@ def accepted_step(h, err, err_old, exponent, beta):
     return h / fac, max(err, ERR_OLD_FLOOR)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def rejected_step(h, err, exponent):
     """Retry step after a rejected step of size ``h`` (error ``err > 1``): shrink by at most 5x."""
     return h / min(1.0 / FACTOR_MIN, err ** exponent / SAFETY)
