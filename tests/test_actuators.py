@@ -170,8 +170,8 @@ def test_the_compiled_planar_and_seed_kinds_add_the_armature():
     q, qd = np.array([0.4, -0.7]), np.array([0.3, 0.2])
     for arm in (PlanarArm((2.0, 10.0), (1.0, 1.0), armature=(0.5, 1.5)),
                 ra.SeedTwoLinkArm(armature=(0.5, 1.5))):
-        kind, params, g = model_group(arm)
-        M, h, N = _kernel_terms(kind, params, g, q, qd)
+        lowered = model_group(arm)
+        M, h, N = _kernel_terms(type(lowered.kind), lowered.params, lowered.kind.gravity, q, qd)
         np.testing.assert_allclose(M, arm.mass_matrix(q), **EXACT)
         np.testing.assert_allclose(N, arm.gravity(q), **EXACT)
 

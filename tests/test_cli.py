@@ -141,11 +141,14 @@ def test_reproduce_writes_report_and_results(capsys, tmp_path):
     # Issue 14: the chapter-4 designs on DC motors. The supply is never exceeded; the demand (an unlimited current
     # drive) of both designs is beyond the drive's 40 A, the run on it still tracks after the transient, and a
     # supply below the reference's back-EMF (12 V < 18.5 V) cannot follow.
+    # The voltage is clipped (exact); the armature current, integrated, follows a command clipped at 40 A, so it
+    # stays under it but for the integrator's error: rtol 1e-7 of |i| locally, its global error a few hundred
+    # times that (conftest.SIMULATION): 1e-5 relative, where an unclipped command would overshoot by amperes.
     motors = results["motors"]
     assert motors["drives"]["drive"] == "voltage" and motors["drives"]["voltage_limit"] == [48.0, 48.0]
     for design in motors["designs"].values():
         driven = design["with_motors"]
-        assert max(driven["peak_voltage"]) <= 48.0 * (1 + 1e-12) and max(driven["peak_current"]) <= 40.0 * (1 + 1e-12)
+        assert max(driven["peak_voltage"]) <= 48.0 * (1 + 1e-12) and max(driven["peak_current"]) <= 40.0 * (1 + 1e-5)
         assert design["within_ratings"] is (max(design["demand"]["peak_current"]) <= 40.0)
         assert driven["status"] == "success" and max(driven["max_error_after_settle"]) < 0.05
         sweep = design["supply_sweep"]

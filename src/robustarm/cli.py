@@ -3,6 +3,10 @@
 Exit status: 0 on success, 2 on bad input (one line on stderr), 1 when a
 simulation stopped early (its files are written, with the status) or on an
 internal failure.
+
+Each command imports what it needs when it runs (the figures and matplotlib,
+the compiled engine and numba, pyarrow, Panel), so ``robustarm design`` loads
+no more than the design does.
 """
 
 from __future__ import annotations
@@ -17,22 +21,17 @@ import traceback
 import warnings
 from importlib import resources
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from . import _validate, outputs, progress
 from .errors import ExecutorLost, InputError, NoCertifiedDesign, Status, UncertifiableBounds
 from .limits import VERIFY_SAMPLES
-from .pipeline import joint as joint_jobs
-from .pipeline.arm import design_scenario, design_summary, run_scenario, trajectory_columns
-from .pipeline.bounds import bounds_design_summary, scenario_bounds
-from .report import figures, io, joint_figures, pictures, verification_figures
-from .report.reproduce import write_reproduction
-from .scenario import JointScenario, Scenario, load_scenario, read_toml, read_toml_text
-from .studies.lmi import lmi_summary, optimize_lmi
-from .studies.reproduction import reproduce_all
-from .studies.strip import OBJECTIVES, optimize_strip
-from .studies.verify import verify_scenario
+from .report import io
+
+if TYPE_CHECKING:
+    from .scenario import JointScenario, Scenario
 
 
 class _UsageError(Exception):
@@ -67,6 +66,8 @@ def _check_out(args) -> None:
 
 
 def _parser() -> argparse.ArgumentParser:
+    from .studies.strip import OBJECTIVES  # imports the pipeline (and SciPy), which every command runs anyway
+
     parser = _Parser(prog="robustarm", description="Design, certify and simulate robust controllers for robot arms.")
     parser.add_argument("--version", action="version", version=f"robustarm {_version()}")
     parser.add_argument("--debug", action="store_true", help="show the traceback of an internal error")
@@ -128,6 +129,10 @@ def _parser() -> argparse.ArgumentParser:
     studio.add_argument("--no-browser", action="store_true", help="do not open a browser")
     repro = sub.add_parser("reproduce", help="reproduce the dissertation: report.html, results.json, figures")
     repro.add_argument("--out", type=_directory, required=True)
+    warm = sub.add_parser("warmup", help="compile the engine into numba's cache for the scenarios' runs (default: "
+                                         "every kind, from the shipped scenarios); share it with NUMBA_CACHE_DIR")
+    warm.add_argument("scenarios", type=Path, nargs="*")
+    warm.add_argument("--jobs", type=int, default=None, help="processes compiling at once (default: one per core)")
     return parser
 
 
@@ -160,10 +165,19 @@ def _print_joint_design(summary: dict, indent: str = "") -> None:
 
 
 def _cmd_design(args) -> int:
+    from .pipeline.arm import design_summary
+    from .pipeline.bounds import bounds_design_summary
+    from .scenario import JointScenario, load_scenario
+
     scenario = load_scenario(args.scenario)
     joint = isinstance(scenario, JointScenario)
     design = _design(scenario, args.scenario)
-    summary = joint_jobs.joint_design_summary(design) if joint else design_summary(design)
+    if joint:
+        from .pipeline.joint import joint_design_summary  # the PID stack and python-control: single joints only
+
+        summary = joint_design_summary(design)
+    else:
+        summary = design_summary(design)
     if not joint and scenario.bounds is not None:
         summary["from_uncertainty"] = bounds_design_summary(scenario, design)
     if args.json:
@@ -185,6 +199,9 @@ def _print_from_uncertainty(block: dict) -> None:
 
 
 def _cmd_bounds(args) -> int:
+    from .pipeline.bounds import scenario_bounds
+    from .scenario import read_toml
+
     try:
         scenario = _arm_scenario(args.scenario)
     except UncertifiableBounds as exc:   # bounds = "from_uncertainty" with delta_f >= 1: the bounds are the answer
@@ -212,6 +229,9 @@ def _cmd_bounds(args) -> int:
 
 
 def _simulate_joint(args, scenario: JointScenario) -> int:
+    from .pipeline import joint as joint_jobs
+    from .report import figures, joint_figures
+
     run = _run(scenario, args.scenario)
     header, columns = joint_jobs.joint_trajectory_columns(run.result)
     metrics = {"metrics": run.summary(),
@@ -237,6 +257,10 @@ def _simulate_joint(args, scenario: JointScenario) -> int:
 
 
 def _cmd_simulate(args) -> int:
+    from .pipeline.arm import design_summary, trajectory_columns
+    from .report import figures, pictures
+    from .scenario import JointScenario, load_scenario
+
     _check_animation(args.animate)
     scenario = load_scenario(args.scenario)
     if isinstance(scenario, JointScenario):
@@ -247,7 +271,7 @@ def _cmd_simulate(args) -> int:
         return _simulate_joint(args, scenario)
     run = _run(scenario, args.scenario)
     header, columns = trajectory_columns(run.result)
-    metrics = {"metrics": run.metrics.as_dict(), "design": design_summary(run.design),
+    metrics = {"engine": scenario.simulator, "metrics": run.metrics.as_dict(), "design": design_summary(run.design),
                "rhs_evaluations": run.result.rhs_evaluations,
                "provenance": io.provenance(_settings(args.scenario, scenario))}
     with io.atomic_output(args.out, "simulate") as out:
@@ -286,8 +310,11 @@ def _check_animation(fmt: str | None) -> None:
 
 
 def _settings(path: Path, scenario) -> dict:
-    """The scenario's path and parsed data, and what a URDF/DH arm was built from (its file's SHA-256)."""
+    """The scenario's path and parsed data, the engine it runs on (``[simulation] engine``, ``"auto"`` resolved)
+    and what a URDF/DH arm was built from (its file's SHA-256)."""
     out = {"scenario": str(path), "data": scenario.data}
+    if hasattr(scenario, "simulator"):
+        out["engine"] = scenario.simulator
     model = getattr(scenario, "nominal", None)
     if hasattr(model, "provenance"):
         out["model"] = model.provenance()
@@ -296,6 +323,8 @@ def _settings(path: Path, scenario) -> dict:
 
 def _design(scenario, path: Path):
     """The scenario's design; a design-time InputError names the file and [controller]."""
+    from .pipeline.arm import design_scenario
+
     try:
         return design_scenario(scenario)
     except InputError as exc:
@@ -304,6 +333,8 @@ def _design(scenario, path: Path):
 
 def _run(scenario, path: Path, design=None):
     """Design and simulate; an InputError from the engine names the file (its message names the key)."""
+    from .pipeline.arm import run_scenario
+
     design = _design(scenario, path) if design is None else design
     try:
         return run_scenario(scenario, design)
@@ -312,6 +343,8 @@ def _run(scenario, path: Path, design=None):
 
 
 def _arm_scenario(path: Path) -> Scenario:
+    from .scenario import Scenario, load_scenario
+
     scenario = load_scenario(path)
     if not isinstance(scenario, Scenario):
         raise InputError(f"{path}: [plant] model: this command needs an arm scenario "
@@ -320,6 +353,9 @@ def _arm_scenario(path: Path) -> Scenario:
 
 
 def _cmd_verify(args) -> int:
+    from .report import figures, verification_figures
+    from .studies.verify import verify_scenario
+
     scenario = _arm_scenario(args.scenario)
     _validate.integer("--samples", args.samples, 1, VERIFY_SAMPLES)
     if args.delta_w is not None and not (np.isfinite(args.delta_w) and args.delta_w > 0):
@@ -360,6 +396,11 @@ def _cmd_verify(args) -> int:
 
 
 def _cmd_optimize(args) -> int:
+    from .pipeline.arm import design_summary
+    from .pipeline.bounds import bounds_design_summary
+    from .studies.lmi import lmi_summary, optimize_lmi
+    from .studies.strip import optimize_strip
+
     scenario = _arm_scenario(args.scenario)
     if args.max_evaluations < 1:
         raise InputError(f"--max-evaluations: expected an integer >= 1, got {args.max_evaluations}")
@@ -461,12 +502,16 @@ def _cmd_compare(args) -> int:
 
 
 def _cmd_reproduce(args) -> int:
+    from .report.reproduce import write_reproduction
+    from .studies.reproduction import reproduce_all
+
     path = write_reproduction(reproduce_all(_progress), args.out, progress=_progress)
     print(f"wrote {path}")
     return 0
 
 
 def _cmd_studio(args) -> int:
+    from .scenario import read_toml, read_toml_text
     from .studio.serve import serve_studio
 
     if not 0 <= args.port <= 65535:
@@ -481,9 +526,22 @@ def _cmd_studio(args) -> int:
                         announce=lambda text: print(text, flush=True))
 
 
+def _cmd_warmup(args) -> int:
+    import time
+
+    from .pipeline.warmup import warmup
+    from .simulate.compiled.jit import cache_location
+
+    start = time.perf_counter()
+    done = warmup(args.scenarios or None, jobs=args.jobs, progress=_progress)
+    what = "1 combination" if len(done) == 1 else f"{len(done)} combinations"
+    print(f"compiled {what} of kinds in {time.perf_counter() - start:.1f} s into {cache_location()}")
+    return 0
+
+
 COMMANDS = {"design": _cmd_design, "simulate": _cmd_simulate, "verify": _cmd_verify, "optimize": _cmd_optimize,
             "campaign": _cmd_campaign, "compare": _cmd_compare, "reproduce": _cmd_reproduce,
-            "bounds": _cmd_bounds, "studio": _cmd_studio}
+            "bounds": _cmd_bounds, "studio": _cmd_studio, "warmup": _cmd_warmup}
 
 
 MESSAGE_CHARACTERS = 2000

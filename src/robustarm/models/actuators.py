@@ -34,6 +34,9 @@ DRIVES = ("current", "voltage")
 RK4_STABILITY = 2.785
 """Classic RK4's stability interval on the negative real axis: a fixed step ``dt`` integrates the
 armature's ``-R/L`` only while ``dt R / L`` stays below it."""
+DOPRI5_STABILITY = 3.3
+"""Dormand-Prince 5(4)'s stability interval on the negative real axis (Hairer & Wanner II, fig. IV.2.1,
+about 3.3): the longest step an adaptive explicit step can hold on the armature's ``-R/L``."""
 
 
 def _per_joint(name: str, value, n: int, *, allow_zero: bool = False, allow_inf: bool = False) -> tuple:
@@ -172,6 +175,13 @@ class Actuators:
         if self.drive != "voltage":
             return np.inf
         return float(RK4_STABILITY * np.min(self.inductance / self.resistance))
+
+    def explicit_steps(self, t_final: float) -> float:
+        """The fewest steps an explicit Runge-Kutta method (Dormand-Prince: :data:`DOPRI5_STABILITY` ``L / R`` a
+        step) takes over ``t_final`` s on the fastest armature; 0 for the current drive (no electrical state)."""
+        if self.drive != "voltage":
+            return 0.0
+        return float(t_final / (DOPRI5_STABILITY * np.min(self.inductance / self.resistance)))
 
     def rk4_step_refusal(self, dt: float) -> str:
         """Why a fixed RK4 step ``dt`` cannot integrate these drives ("" when it can): beyond

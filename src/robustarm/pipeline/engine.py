@@ -169,11 +169,12 @@ def simulate_law(scenario: Scenario, law) -> SimulationResult:
     Slotine-Li adaptive), the SciPy path any law. A sweep's other plants are
     other scenarios (:func:`robustarm.pipeline.arm.perturbed`).
     """
-    if scenario.engine in COMPILED_ENGINES:
+    if scenario.simulator in COMPILED_ENGINES:
         from ..simulate.compiled import simulate_one
 
-        return simulate_one(lower([scenario], law=law), method=scenario.engine, dt=scenario.dt,
-                            rtol=scenario.options.rtol, atol=scenario.options.atol)
+        return simulate_one(lower([scenario], law=law), method=scenario.simulator, dt=scenario.dt,
+                            rtol=scenario.options.rtol, atol=scenario.options.atol,
+                            max_rhs_evaluations=scenario.options.max_rhs_evaluations)
     return simulate(scenario.plant, law, scenario.reference, scenario.q0, scenario.qdot0, scenario.options)
 
 
@@ -194,7 +195,7 @@ def simulate_many(scenarios: Sequence[Scenario], K, *, method: str, rtol: float,
 
     batch = lower(scenarios, K)
     res = compiled.simulate_batch(batch, method=method, dt=scenarios[0].dt if dt is None else dt, rtol=rtol,
-                                 atol=atol)
+                                 atol=atol, max_rhs_evaluations=scenarios[0].options.max_rhs_evaluations)
     return batch_metrics(batch, res), compiled.status_names(res)
 
 

@@ -29,7 +29,16 @@ from .actuators import driven_arms, parse_actuators
 from ..analysis.uncertainty_bounds import UNCERTIFIABLE, UncertaintyBounds
 
 
-ENGINES = ("reference", "rk4", "dopri5")
+ENGINES = ("auto", "reference", "rk4", "dopri5")
+"""``[simulation] engine``: ``"auto"`` (the default) picks the compiled engine's Dormand-Prince wherever it applies
+and the SciPy path elsewhere (:func:`choose_engine`); the others ask for one."""
+REFERENCE_PATH_KEYS = ("method",)
+"""``[simulation]`` keys only the SciPy path reads: setting one asks for it (under ``"auto"``), and is refused with
+a compiled engine."""
+EXPLICIT_STEPS = 1_000_000
+"""The most steps ``"auto"`` lets the compiled (explicit) engine take for the voltage drives' armature currents:
+their stability bound, ~3.3 L/R a step for Dormand-Prince, may ask for more than the arm does (a stiff drive);
+beyond it the implicit SciPy path (Radau) runs instead."""
 
 
 @dataclass(frozen=True)
@@ -108,7 +117,7 @@ class Scenario:
     settle_time: float
     source: str
     data: dict
-    engine: str = "reference"
+    engine: str = "auto"
     dt: float = 1e-3
     compare: CompareSettings = CompareSettings()
     uncertainty: UncertaintySettings | None = None
@@ -120,12 +129,20 @@ class Scenario:
         return self.nominal.n_joints
 
     @property
+    def simulator(self) -> str:
+        """The engine that runs the scenario: ``engine`` itself, or for ``"auto"`` the one :func:`choose_engine`
+        picks for the scenario as it is now (its arm, reference, plant and options)."""
+        if self.engine != "auto":
+            return self.engine
+        return choose_engine(batched_engine_refuses(self.nominal, self.reference, self.plant), self.options)
+
+    @property
     def effects(self) -> Effects:
         """The real-arm effects the scenario states (the plant's and the options'), and the engine."""
         plant, o = self.plant, self.options
         scaled = isinstance(plant, ScaledArm)
         payload = plant.payload if scaled else Payload()
-        return Effects(engine=self.engine, dt=self.dt, control_period=o.control_period, noise_q=o.noise_q,
+        return Effects(engine=self.simulator, dt=self.dt, control_period=o.control_period, noise_q=o.noise_q,
                        noise_qdot=o.noise_qdot, noise_seed=o.noise_seed, payload=payload.mass,
                        payload_com=payload.com, payload_inertia=payload.inertia,
                        viscous=plant.viscous if scaled else 0.0, coulomb=plant.coulomb if scaled else 0.0)
@@ -279,9 +296,15 @@ def _options(table: Table, n: int, actuators=None) -> tuple[SimulationOptions, f
     settle = table.get("settle_time", 0.8 * options.t_final, kind=NUMBER)
     if not 0 <= settle <= options.t_final:
         raise table.error(f"expected a number in [0, t_final = {options.t_final:g}], got {settle!r}", "settle_time")
-    engine = table.get("engine", "reference", kind=str)
+    engine = table.get("engine", "auto", kind=str)
     if engine not in ENGINES:
         raise table.error(f"expected one of {list(ENGINES)}, got {engine!r}", "engine")
+    asked = [key for key in REFERENCE_PATH_KEYS if key in table.data]
+    if asked and engine in ("rk4", "dopri5"):
+        raise table.error(f"applies to engine = 'reference' (SciPy's solvers) only, not to engine = {engine!r}; "
+                          "remove it or choose engine = 'reference'", asked[0])
+    if engine == "auto" and asked:
+        engine = "reference"   # a SciPy solver option asks for the SciPy path
     dt = table.get("dt", 1e-3, kind=NUMBER)
     if not np.isfinite(dt) or dt <= 0:
         raise table.error(f"expected a finite number > 0, got {dt!r}", "dt")
@@ -301,6 +324,18 @@ def _options(table: Table, n: int, actuators=None) -> tuple[SimulationOptions, f
 
 
 ARM_MODELS = ("seed_two_link", "planar", "dh", "urdf")
+
+
+def choose_engine(refusal: str, options: SimulationOptions) -> str:
+    """``[simulation] engine = "auto"``: ``"dopri5"`` (the compiled engine, adaptive Dormand-Prince at the
+    scenario's rtol and atol) unless it cannot run the scenario (``refusal``, from
+    :func:`batched_engine_refuses`), the options ask for another SciPy solver than the default (``method``), or
+    the voltage drives would hold it to more than :data:`EXPLICIT_STEPS` steps; ``"reference"`` (SciPy) then."""
+    drives = options.actuators
+    if refusal or options.method != SimulationOptions.method or (
+            drives is not None and drives.explicit_steps(options.t_final) > EXPLICIT_STEPS):
+        return "reference"
+    return "dopri5"
 
 
 def batched_engine_refuses(nominal: ArmModel, reference: Reference, plant: ArmModel | None = None) -> str:
@@ -405,7 +440,7 @@ def parse_arm_scenario(data: Mapping[str, Any], *, source: str = "<scenario>") -
     initial.finish()
     options, settle, engine, dt = _options(Table(source, "simulation", data.get("simulation")), n, actuators)
     why = batched_engine_refuses(nominal, reference, true_plant)
-    if engine != "reference" and why:
+    if engine not in ("auto", "reference") and why:
         raise ScenarioError(f"{source}: [simulation] engine: {why}; use engine = 'reference'")
     compare = parse_compare(Table(source, "compare", data.get("compare"), required=False))
     uncertainty, bounds, margin = None, None, None

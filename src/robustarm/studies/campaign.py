@@ -160,7 +160,7 @@ def _simulate_chunk_batched(scenario: Scenario, design, params: Mapping[str, np.
     from ..pipeline.engine import simulate_many
 
     samples = _samples(scenario, params)
-    method = "rk4" if scenario.engine == "rk4" else "dopri5"  # the scenario's engine, Dormand-Prince by default
+    method = "rk4" if scenario.simulator == "rk4" else "dopri5"  # the scenario's engine, Dormand-Prince by default
     metrics, status = simulate_many(samples, design.K, method=method, rtol=BATCHED_RTOL, atol=BATCHED_ATOL)
     return _rows(metrics, status)
 
