@@ -61,14 +61,24 @@ def _linf_norm(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, tol: 
     if np.any(np.isclose(np.linalg.eigvals(A).astype(complex).real, 0.0)):  # a pole on the imaginary axis
         return float("inf")
     identity = np.eye(len(D))
+    n = len(A)
+    if not D.any():
+        # D = 0, every norm a design computes: the same Hamiltonian without the products by zero (A + 0, the
+        # identity's products and the inverse of gamma^2 I are exact), filled into one array.
+        H = np.empty((2 * n, 2 * n))
+        H[:n, :n], H[n:, :n], H[n:, n:] = A, -C.T @ C, -A.T
 
-    def hamiltonian(gamma: float) -> np.ndarray:
-        inv_r = np.linalg.inv(identity * gamma**2 - D.T @ D)
-        top_left = A + B @ inv_r @ D.T @ C
-        return np.block([[top_left, B @ inv_r @ B.T], [-C.T @ (identity + D @ inv_r @ D.T) @ C, -top_left.T]])
+        def hamiltonian(gamma: float) -> np.ndarray:
+            H[:n, n:] = (B * (1.0 / gamma**2)) @ B.T
+            return H
+    else:
+        def hamiltonian(gamma: float) -> np.ndarray:
+            inv_r = np.linalg.inv(identity * gamma**2 - D.T @ D)
+            top_left = A + B @ inv_r @ D.T @ C
+            return np.block([[top_left, B @ inv_r @ B.T], [-C.T @ (identity + D @ inv_r @ D.T) @ C, -top_left.T]])
 
     def on_axis(gamma: float) -> bool:  # gamma <= the norm: the Hamiltonian has an imaginary eigenvalue
-        return bool(np.any(np.isclose(np.linalg.eigvals(hamiltonian(gamma)).real, 0.0)))
+        return bool((np.abs(np.linalg.eigvals(hamiltonian(gamma)).real) <= 1e-8).any())   # np.isclose(., 0)
 
     lower = np.linalg.norm(D, ord=2)
     upper = max(1.0, 2.0 * lower)

@@ -51,6 +51,7 @@ def write_reproduction(results: ReproductionResults, out_dir: str | Path, *, pro
     """
     sections, figs, chapters = [], [], {}
     for number, render in CHAPTERS:
+        progress(f"report: rendering {_key(number)} (figures and tables)")
         chapter_sections, chapter_figs, chapter_results = render(getattr(results, _key(number)))
         sections += chapter_sections
         figs += chapter_figs

@@ -31,6 +31,7 @@ over a limit is penalised by how far (:meth:`Limits.penalty`).
 from __future__ import annotations
 
 import dataclasses
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -218,6 +219,15 @@ class _Search:
     solver_failed: list = dataclasses.field(default_factory=list)
     """Candidates (search coordinates) rejected because the Riccati solver failed on them, not a condition."""
 
+    @functools.cached_property
+    def candidates(self) -> Scenario:
+        """The scenario a candidate is simulated on: unsaturated, at :data:`SEARCH_RTOL`, on the scenario's
+        engine (the compiled engine's Dormand-Prince under ``"auto"``; on the SciPy path, LSODA)."""
+        options = dataclasses.replace(unsaturated(self.scenario.options), rtol=SEARCH_RTOL, atol=SEARCH_RTOL * 1e-2)
+        if self.scenario.simulator == "reference":
+            options = dataclasses.replace(options, method="LSODA")
+        return dataclasses.replace(self.scenario, options=options)
+
     def spec(self, z: np.ndarray) -> PoleClusteringSpec:
         """Unpack the search coordinates ``(a, log delta, logit f1, logit f2, log(r - 0.5), log q)``."""
         base = self.scenario.spec
@@ -255,9 +265,7 @@ class _Search:
             return np.inf, None, None
         if not design.certificate.holds:
             return np.inf, design, None
-        options = dataclasses.replace(unsaturated(self.scenario.options), rtol=SEARCH_RTOL,
-                                      atol=SEARCH_RTOL * 1e-2, method="LSODA")
-        run = run_scenario(dataclasses.replace(self.scenario, options=options), design)
+        run = run_scenario(self.candidates, design)
         if not run.result.ok:
             return np.inf, design, run
         if self.objective == "min_peak_torque":
