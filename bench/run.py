@@ -22,7 +22,12 @@
 
 Writes bench/results.md and bench/results.json (date, machine, versions) and
 prints the table. Run: make bench. ``python bench/run.py --only campaign,mujoco``
-prints only those cases (``kernels``, ``serial``, ``campaign``, ``mujoco``) and writes nothing.
+prints only those cases (``kernels``, ``serial``, ``campaign``, ``mujoco``, ``motors``, ``studio``,
+``coldstart``) and writes nothing.
+
+6. Cold and warm starts (``coldstart``): new processes of the ``robustarm`` command with ``NUMBA_CACHE_DIR`` an
+   empty folder (everything compiled) and then the same folder (loaded): ``simulate`` of the seed and the UR5,
+   ``design``, the import, ``warmup`` of every kind and ``reproduce`` after it.
 """
 
 from __future__ import annotations
@@ -33,6 +38,8 @@ import datetime
 import json
 import os
 import platform
+import resource
+import subprocess
 import sys
 import tempfile
 import time
@@ -479,7 +486,59 @@ def studio_rows(progress):
     return rows
 
 
-CASES = {"kernels": lambda progress: _kernels_only(progress),
+def _timed_command(argv, env, cwd):
+    """Wall and CPU (user + system) seconds of one new process running ``argv``."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    start = time.perf_counter()
+    done = subprocess.run(argv, env=env, cwd=cwd, capture_output=True, text=True)
+    wall = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if done.returncode != 0:
+        raise RuntimeError(f"{' '.join(map(str, argv))}: exit {done.returncode}: {done.stderr.strip()[-400:]}")
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+
+
+def coldstart_rows(progress):
+    """A newcomer's first results, each in a new process: cold (``NUMBA_CACHE_DIR`` an empty folder, so every
+    compiled unit is compiled) and warm (the same folder again), for the commands of the issue's budgets.
+
+    Rows are ``(case, seconds, None)``: wall seconds, except the import's CPU seconds.
+    """
+    cli = str(Path(sys.executable).with_name("robustarm"))
+    seed, ur5 = str(ROOT / "scenarios" / "seed_two_link.toml"), str(ROOT / "scenarios" / "ur5_circle.toml")
+    rows = []
+    with tempfile.TemporaryDirectory() as work:
+        work = Path(work)
+
+        def cache(name):
+            (work / name).mkdir()
+            return os.environ | {"NUMBA_CACHE_DIR": str(work / name)}
+
+        def row(label, argv, env):
+            progress(f"coldstart: {label}")
+            wall, cpu = _timed_command(argv, env, ROOT)
+            rows.append((label, wall, None))
+            return wall, cpu
+
+        seed_env = cache("seed")
+        row("cold: robustarm simulate seed_two_link.toml (empty cache, new process), wall",
+            [cli, "simulate", seed, "--out", str(work / "s1")], seed_env)
+        row("warm: robustarm simulate seed_two_link.toml, wall", [cli, "simulate", seed, "--out", str(work / "s2")],
+            seed_env)
+        row("warm: robustarm design seed_two_link.toml, wall", [cli, "design", seed], seed_env)
+        _, cpu = _timed_command([sys.executable, "-c", "import robustarm"], seed_env, ROOT)
+        rows.append(("warm: python -c 'import robustarm', CPU (user + system)", cpu, None))
+        row("cold: robustarm simulate ur5_circle.toml (empty cache, new process), wall",
+            [cli, "simulate", ur5, "--out", str(work / "u1")], cache("ur5"))
+        every = cache("every")
+        row("cold: robustarm warmup (every kind: the shipped scenarios, both steppers; empty cache), wall",
+            [cli, "warmup"], every)
+        row("warm (after warmup): robustarm reproduce --out DIR, wall", [cli, "reproduce", "--out", str(work / "r")],
+            every)
+    return rows
+
+
+CASES = {"kernels": lambda progress: _kernels_only(progress), "coldstart": coldstart_rows,
          "serial": serial_rows, "campaign": campaign_rows, "motors": motor_rows, "studio": studio_rows,
          "mujoco": lambda progress: _ur5_mujoco_only(progress)}
 
@@ -518,6 +577,7 @@ def main() -> None:
                 print(f"| {name} | {seconds * 1e3:.3f} | {'' if e is None else f'{e:.1e}'} |", flush=True)
         return
     scenario = _seed_scenario()
+    cold = coldstart_rows(progress)   # first: new processes, before this one's work warms anything
     rows = (design_rows(scenario) + simulation_rows(scenario, progress) + serial_rows(progress)
             + motor_rows(progress) + studio_rows(progress) + campaign_rows(progress))
     from general_arms import general_rows  # bench/ is on sys.path when run as a script
@@ -532,6 +592,12 @@ def main() -> None:
              "against Radau at rtol 1e-12. Times are per simulation, best of a few warm runs.", "",
              "| case | time (ms) | max \\|Δq\\| (rad) |", "| --- | ---: | ---: |"]
     lines += [f"| {name} | {seconds * 1e3:.3f} | {'' if e is None else f'{e:.1e}'} |" for name, seconds, e in rows]
+    lines += ["", "## Cold and warm starts", "",
+              "Each a new process; cold: `NUMBA_CACHE_DIR` an empty folder (every compiled unit compiled), warm: the "
+              "same folder again. Wall seconds, but the import's CPU seconds. The issue's budgets: seed simulate cold "
+              "20 s and warm 3 s, UR5 cold 45 s, warmup 3 min, reproduce warm 120 s, design 1.5 s, import 0.4 s.", "",
+              "| case | seconds |", "| --- | ---: |"]
+    lines += [f"| {name} | {seconds:.2f} |" for name, seconds, _ in cold]
     lines += ["", "## General arms", "",
               "Per call at one random state (best of 5 loops), against Pinocchio's own calls; the difference column "
               "is the largest entry-wise difference from the peer's result (for IK: the position error, m).", "",
@@ -539,7 +605,8 @@ def main() -> None:
     lines += [f"| {name} | {seconds * 1e6:.1f} | {'' if e is None else f'{e:.1e}'} |" for name, seconds, e in general]
     (HERE / "results.md").write_text("\n".join(lines) + "\n")
     (HERE / "results.json").write_text(json.dumps({"created": now, "machine": machine, "rows": [
-        {"case": name, "seconds": seconds, "max_q_error": e} for name, seconds, e in rows], "general_arms": [
+        {"case": name, "seconds": seconds, "max_q_error": e} for name, seconds, e in rows], "coldstart": [
+        {"case": name, "seconds": seconds} for name, seconds, _ in cold], "general_arms": [
         {"case": name, "seconds": seconds, "max_difference": e} for name, seconds, e in general]}, indent=2) + "\n")
     print("\n".join(lines))
 
