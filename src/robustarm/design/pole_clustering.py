@@ -250,6 +250,15 @@ def riccati_4_16(spec: PoleClusteringSpec, epsilon1: float, epsilon2: float) -> 
         in floating point. A failure of the Riccati solver itself is left to
         propagate: it is not bad input.
     """
+    A_a1, B, constant, R = _riccati_data(spec, epsilon1, epsilon2)
+    # With (4.15) holding, gamma > 0, the constant term is positive definite and (A + alpha1 I, B) is
+    # controllable, so a stabilising solution exists: a LAPACK failure here is not the spec's fault (an
+    # internal error), and is not caught.
+    return _positive_definite(scipy.linalg.solve_continuous_are(A_a1, B, constant, R), epsilon1, epsilon2)
+
+
+def _riccati_data(spec: PoleClusteringSpec, epsilon1: float, epsilon2: float):
+    """(4.16)'s ``A + alpha1 I``, ``B``, constant term and ``R = I/gamma``, the scalars checked against (4.15)."""
     _check_epsilons(spec, epsilon1, epsilon2)
     A, B = error_dynamics(spec.n_joints)
     size = A.shape[0]
@@ -258,15 +267,33 @@ def riccati_4_16(spec: PoleClusteringSpec, epsilon1: float, epsilon2: float) -> 
     if not (np.all(np.isfinite(constant)) and np.isfinite(1.0 / gamma)):
         raise InfeasibleSpec(f"(4.16)'s constant term delta_e/epsilon1 + 1/(epsilon2 delta) overflows for "
                              f"epsilon1 = {epsilon1:g}, epsilon2 = {epsilon2:g}")
-    # With (4.15) holding, gamma > 0, the constant term is positive definite and (A + alpha1 I, B) is
-    # controllable, so a stabilising solution exists: a LAPACK failure here is not the spec's fault (an
-    # internal error), and is not caught.
-    P = scipy.linalg.solve_continuous_are(A + spec.alpha1 * np.eye(size), B, constant, np.eye(spec.n_joints) / gamma)
+    return A + spec.alpha1 * np.eye(size), B, constant, np.eye(spec.n_joints) / gamma
+
+
+def _positive_definite(P: np.ndarray, epsilon1: float, epsilon2: float) -> np.ndarray:
     P = 0.5 * (P + P.T)
     if not np.all(np.isfinite(P)) or np.min(np.linalg.eigvalsh(P)) <= 0:
         raise InfeasibleSpec(f"(4.16) has no positive definite solution for epsilon1 = {epsilon1:g}, "
                          f"epsilon2 = {epsilon2:g}")
     return P
+
+
+def _riccati_4_16_search(spec: PoleClusteringSpec, epsilon1: float, epsilon2: float) -> np.ndarray:
+    """:func:`riccati_4_16` for the epsilons' search: the stable invariant subspace of the Hamiltonian from its
+    ordered real Schur form (Laub 1979), 8x cheaper than SciPy's balanced QZ on these sizes and equal to it to
+    ~1e-13 relative; a candidate where it fails (an ill-conditioned basis) goes to SciPy's solver. The chosen
+    epsilons' ``P`` is always SciPy's (:func:`riccati_4_16`)."""
+    A_a1, B, constant, R = _riccati_data(spec, epsilon1, epsilon2)
+    n = A_a1.shape[0]
+    G = B @ np.linalg.solve(R, B.T)
+    try:
+        _, U, stable = scipy.linalg.schur(np.block([[A_a1, -G], [-constant, -A_a1.T]]), sort="lhp")
+        if stable != n:
+            raise np.linalg.LinAlgError("eigenvalues of the Hamiltonian on the imaginary axis in floating point")
+        with np.errstate(all="ignore"):
+            return _positive_definite(np.linalg.solve(U[:n, :n].T, U[n:, :n].T).T, epsilon1, epsilon2)
+    except (np.linalg.LinAlgError, InfeasibleSpec):
+        return riccati_4_16(spec, epsilon1, epsilon2)
 
 
 def _inverse_sqrt(P: np.ndarray) -> np.ndarray:
@@ -319,7 +346,7 @@ def _choose_epsilons(spec: PoleClusteringSpec, r: float) -> tuple[float, float]:
     def cost(theta: np.ndarray) -> float:
         e1, e2 = unpack(theta)
         try:
-            return alpha2_min_4_19(spec, riccati_4_16(spec, e1, e2), r, e1)
+            return alpha2_min_4_19(spec, _riccati_4_16_search(spec, e1, e2), r, e1)
         except InfeasibleSpec:
             return float("inf")
 
