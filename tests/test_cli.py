@@ -245,7 +245,9 @@ def test_compare_runs_every_law_compiled_with_the_effects_as_the_reference_path_
     rows = {}
     for engine in ("reference", "dopri5"):
         path = tmp_path / f"{engine}.toml"
-        path.write_text(text.replace("control_period = 0.002\n", f'control_period = 0.002\nengine = "{engine}"\n'))
+        # The reference path on LSODA: an independent method, a quarter of Radau's time here.
+        solver = 'method = "LSODA"\n' if engine == "reference" else ""
+        path.write_text(text.replace("control_period = 0.002\n", f'control_period = 0.002\nengine = "{engine}"\n{solver}'))
         code, out, err = run_cli(capsys, "compare", path, "--json")
         assert code == 0, err
         rows[engine] = {c["name"]: c for c in json.loads(out)["controllers"]}

@@ -35,9 +35,12 @@ pin = pytest.importorskip("pinocchio")
 # only, measured <= 4e-16 of the largest entry on the UR5 and the Panda.
 TERMS_RTOL = 1e-12
 # The issue's bounds for a compiled run against the reference path. Both run at
-# rtol 1e-10 here; measured 1e-12 .. 5e-10 rad and <= 3e-9 relative torque.
+# rtol 1e-10 here, the reference path on LSODA (an independent multistep method, 4-8x
+# cheaper there than Radau at this tolerance on these arms): measured 1e-12 .. 3e-9 rad
+# (Radau: 1e-12 .. 5e-10) and <= 3e-9 relative torque.
 CLOSED_LOOP_Q = 1e-5
 CLOSED_LOOP_TAU_REL = 1e-4
+REFERENCE_METHOD = "LSODA"
 HORIZON = 2.0
 """s: long enough for every law's transient and the adaptation to act, short enough for the suite."""
 
@@ -151,8 +154,9 @@ def test_every_law_runs_compiled_as_on_the_reference_path(name):
                                     horizon=HORIZON)
     assert set(tuned) == set(tuning.CONTROLLER_NAMES)
     options = dataclasses.replace(scenario.options, t_final=HORIZON, rtol=1e-10, atol=1e-12)
-    reference = dataclasses.replace(scenario, options=options, engine="reference", settle_time=0.8 * HORIZON)
-    compiled = dataclasses.replace(reference, engine="dopri5")
+    compiled = dataclasses.replace(scenario, options=options, engine="dopri5", settle_time=0.8 * HORIZON)
+    reference = dataclasses.replace(compiled, engine="reference",
+                                    options=dataclasses.replace(options, method=REFERENCE_METHOD))
     for law_name, law in tuned.items():
         ref = simulate_law(reference, law)
         got = simulate_law(compiled, law)
@@ -171,10 +175,12 @@ def test_stateful_laws_under_a_zero_order_hold_with_noise_agree():
                                     horizon=HORIZON, names=("pid", "adaptive"))
     options = dataclasses.replace(scenario.options, t_final=HORIZON, rtol=1e-10, atol=1e-12, control_period=0.002,
                                   noise_q=1e-4, noise_qdot=1e-3, noise_seed=7)
-    reference = dataclasses.replace(scenario, options=options, engine="reference", settle_time=0.8 * HORIZON)
+    compiled = dataclasses.replace(scenario, options=options, engine="dopri5", settle_time=0.8 * HORIZON)
+    reference = dataclasses.replace(compiled, engine="reference",
+                                    options=dataclasses.replace(options, method=REFERENCE_METHOD))
     for law in tuned.values():
         ref = simulate_law(reference, law)
-        got = simulate_law(dataclasses.replace(reference, engine="dopri5"), law)
+        got = simulate_law(compiled, law)
         assert ref.ok and got.ok
         np.testing.assert_allclose(got.q, ref.q, rtol=0, atol=CLOSED_LOOP_Q)
         np.testing.assert_allclose(got.tau, ref.tau, rtol=0, atol=CLOSED_LOOP_TAU_REL * np.max(np.abs(ref.tau)))

@@ -56,8 +56,10 @@ def test_exact_model_gives_the_linear_error_dynamics(seed_spec):
 
 
 def test_default_tolerances_match_a_tight_reference(seed_run):
+    """The scenario's default engine and tolerances against SciPy's LSODA at 1e-12 (an independent multistep
+    method; within 5e-11 rad of DOP853 at 1e-12 here, which takes 40x as long)."""
     scenario = seed_run.scenario
-    tight = dataclasses.replace(scenario, options=dataclasses.replace(scenario.options, method="DOP853",
+    tight = dataclasses.replace(scenario, options=dataclasses.replace(scenario.options, method="LSODA",
                                                                       rtol=1e-12, atol=1e-12))
     reference = run_scenario(tight, seed_run.design)
     np.testing.assert_allclose(seed_run.result.q, reference.result.q, **SIMULATION)
