@@ -1,9 +1,15 @@
-"""The compiled closed-loop engine: one numba member loop, tableau-driven, over a batch of plants.
+"""The compiled closed-loop engine: numba kernels over a batch of plants, compiled per combination of kinds.
 
-Modules: :mod:`.tableau` (Butcher tableaus as data), :mod:`.step_control`,
-:mod:`.models`, :mod:`.laws`, :mod:`.references` (kinds dispatched on flat
-arrays), :mod:`.loop` (the member loop) and :mod:`.batch` (the Python API and
-the parallel driver). Metrics are not computed here: see
+A run compiles only the kinds it uses (``ARCHITECTURE.md``, "The compiled
+engine"): :mod:`.jit` (how a kernel is compiled and cached, the kind
+dispatch), :mod:`.tableau` (Butcher tableaus as data), :mod:`.step_control`,
+:mod:`.events`, :mod:`.scratch` (a member's named work rows), the kinds
+:mod:`.models`, :mod:`.laws`, :mod:`.references`, :mod:`.actuators` and
+:mod:`.serial` with :mod:`.lowering` (models and laws to their arrays), the
+closed loops :mod:`.rhs` and :mod:`.seed` (the dissertation arm in closed
+form), :mod:`.loop` (the member loop and its steppers), :mod:`.members` (the
+entry point), :mod:`.parallel` (blocks on threads) and :mod:`.batch` (the
+Python API). Metrics are not computed here: see
 :func:`robustarm.analysis.metrics.joint_metrics`.
 """
 

@@ -27,9 +27,9 @@ offset   size    meaning
 =======  ======  =========================================================
 
 The integer fields are stored as floats (exact for any arm size) so that a
-SERIAL model is the same ``(kind, params, gravity)`` tuple as every other
-kind and the one compiled loop serves them all; the tuple's scalar
-``gravity`` is ``|g|``, informative only (the kernel reads the vector). The
+SERIAL arm is, like every other, a :class:`~.models.Arm` of its kind
+(:class:`~.models.Serial`) and one float array; the kind's ``gravity`` is
+``|g|``, informative only (the kernel reads the vector). The
 inertia about the origin, with the first moment, makes a payload a sum
 (see :func:`add_payload`) and saves the parallel-axis work per call.
 
