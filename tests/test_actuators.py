@@ -30,9 +30,11 @@ MOTOR = DcMotor(resistance=0.365, inductance=0.161e-3, torque_constant=0.123, ba
 GEAR = 100.0
 K = np.hstack([np.diag([100.0, 100.0]), np.diag([20.0, 20.0])])
 REFERENCE = CosineReference(amplitude=(0.5, 0.4), omega=(2.0, 3.0), offset=(0.2, -0.3))
-# Radau at 1e-10/1e-12 on a 2 s run: global error ~1e-9 rad (a few hundred local tolerances);
+# At 1e-10/1e-12 on a 2 s run: global error ~1e-9 rad (a few hundred local tolerances);
 # two runs of the same equations by different paths agree to that.
-TIGHT = dict(rtol=1e-10, atol=1e-12)
+TIGHT = dict(rtol=1e-10, atol=1e-12, method="LSODA")
+"""The reference path's tight solve: LSODA, stiff-capable as the drives' armature lag needs, 5-11x faster here
+than Radau at this tolerance, and as close to the compiled engine (6e-9 rad, 1e-6 A on the drives' runs)."""
 SAME_EQUATIONS = dict(rtol=0.0, atol=1e-8)
 # The compiled engine (dopri5 at 1e-10/1e-12) against Radau on the same 2 s run: both ~1e-9 rad
 # from the exact solution; V and i are that times the drive's gains (K_b N ~ 12 V s/rad,
@@ -83,10 +85,13 @@ def test_current_drive_with_generous_limits_is_the_torque_source_with_armature_a
     arm = PlanarArm((2.0, 10.0), (1.0, 1.0), armature=(1.34, 1.34))
     torque_plant = ScaledArm(arm, viscous=0.2)
     law = ComputedTorqueLaw(arm, K)
-    source = simulate(torque_plant, law, REFERENCE, [0.2, -0.3], [0.0, 0.0], SimulationOptions(t_final=2.0, **TIGHT))
+    # Radau: the two runs' states differ in size (the drive's), and LSODA's steps on the two differ by 1.05e-8 A,
+    # just over this comparison's 1e-8; Radau's agree to 1e-9.
+    radau = TIGHT | {"method": "Radau"}
+    source = simulate(torque_plant, law, REFERENCE, [0.2, -0.3], [0.0, 0.0], SimulationOptions(t_final=2.0, **radau))
     _, plant = _arm_and_plant(drives)
     driven = simulate(plant, law, REFERENCE, [0.2, -0.3], [0.0, 0.0],
-                      SimulationOptions(t_final=2.0, actuators=drives, **TIGHT))
+                      SimulationOptions(t_final=2.0, actuators=drives, **radau))
     assert source.ok and driven.ok
     np.testing.assert_allclose(driven.q, source.q, **SAME_EQUATIONS)
     np.testing.assert_allclose(driven.tau, source.tau, rtol=0.0, atol=1e-6)   # N m: q's 1e-8 times the 1e2-1e3 gains
@@ -180,7 +185,8 @@ def test_motor_scenario_runs_on_both_engines_alike():
     scenario = ra.load_scenario(SCENARIOS / "seed_two_link_motors.toml")
     short = dataclasses.replace(scenario, options=dataclasses.replace(scenario.options, t_final=2.0),
                                 settle_time=1.6)
-    reference = run_scenario(reference_path(short))
+    lsoda = reference_path(dataclasses.replace(short, options=dataclasses.replace(short.options, method="LSODA")))
+    reference = run_scenario(lsoda)   # LSODA: the SciPy path's stiff solver, a fifth of Radau's time here
     compiled = run_scenario(dataclasses.replace(short, engine="dopri5"), reference.design)
     assert reference.result.ok and compiled.result.ok
     np.testing.assert_allclose(compiled.result.q, reference.result.q, rtol=0.0, atol=1e-4)
