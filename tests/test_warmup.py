@@ -46,14 +46,14 @@ def test_the_shipped_scenarios_cover_every_kind_of_the_engine():
 def test_warmup_compiles_once_and_a_second_run_loads_it(capsys):
     first = w.warmup([SEED], jobs=1)
     second = w.warmup([SEED], jobs=1)
-    assert [x.kinds for x in first] == [x.kinds for x in second] == ["SeedControl/Seed/ComputedTorque/Seed"]
+    assert [x.kinds for x in first] == [x.kinds for x in second] == ["SeedControl/Seed/Gains/Seed"]
     assert second[0].seconds < 1.0   # loaded (or already in this process): no compile
 
 
 def test_the_command_reports_each_combination_and_refuses_bad_input(capsys, tmp_path):
     code, out, err = run_cli(capsys, "warmup", SEED)
     assert code == 0 and out.startswith("compiled 1 combination of kinds in "), err
-    assert "seed_two_link.toml, robust: SeedControl/Seed/ComputedTorque/Seed" in err
+    assert "seed_two_link.toml, robust: SeedControl/Seed/Gains/Seed" in err
     code, _, err = run_cli(capsys, "warmup", tmp_path / "missing.toml")
     assert code == 2 and err.count("\n") == 1 and "missing.toml" in err
     code, _, err = run_cli(capsys, "warmup", SEED, "--jobs", "0")

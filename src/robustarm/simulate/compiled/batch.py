@@ -467,7 +467,8 @@ def _check_method(batch, method, dt, rtol, atol, step_control, max_steps) -> boo
 def _seed_closed_form(batch: BatchSpec, law, method: str, step_control: str) -> bool:
     """True if the seed arm's closed form (:mod:`.seed`) runs the batch: the seed arm without armature or drives,
     under the robust law (a fixed-step dopri5, an order check, takes the general closed loop)."""
-    return (isinstance(batch.nominal, SeedTwoLinkArm) and isinstance(law, laws.ComputedTorque)
+    return (isinstance(batch.nominal, SeedTwoLinkArm) and isinstance(law, laws.Gains)
+            and law.form == laws.COMPUTED_TORQUE
             and batch.control_law.nominal == batch.nominal and law.nominal.params.shape[0] == 0
             and batch.actuators is None and not (method == "dopri5" and step_control == "fixed"))
 
@@ -514,7 +515,7 @@ def simulate_batch(batch: BatchSpec, *, method: str = "rk4", dt: float = 1e-3, r
     t_out = batch.output_times()
     n_out, n, nb = len(t_out), batch.n_joints, batch.size
     plants = _plants(batch)
-    law, z0 = law_group(batch.control_law, n)
+    law, z0 = law_group(batch.control_law, n, model_group(batch.nominal))
     limit = np.full(n, np.inf) if batch.torque_limit is None else writable(batch.torque_limit)
     cp = batch.control_period
     n_ctrl = int(np.floor(t_out[-1] / cp + 1e-9)) + 1 if cp > 0 else 0

@@ -1,14 +1,17 @@
 """Control laws by kind, with their state; the law returns the torque command and the state's rate.
 
 A law is a NamedTuple of plain arrays, one class per kind; :func:`command` compiles the kind a run uses
-(:func:`.jit.kind_dispatch`):
+(:func:`.jit.kind_dispatch`). The three laws of gains alone are one kind, :class:`Gains`, whose ``form`` is
+branched on at run time: their code is a few lines beside the arm's terms, and as three kinds each would compile
+the whole member loop again (a third of a minute on the UR5) for those lines.
 
-* :class:`ComputedTorque` -- the dissertation's law on the nominal model,
+* :class:`Gains` of ``form`` :data:`COMPUTED_TORQUE` -- the dissertation's law on the nominal model,
   ``tau* = M0 (qdd_ref - u) + C0 qd + N0``, ``u = -K x``, ``x = [q_ref - q;
-  qdot_ref - qdot]`` (:class:`~robustarm.control.ComputedTorqueLaw`);
-* :class:`PdGravity` -- ``Kp e + Kd edot + g0(q)``, ``gains = [Kp, Kd]`` (:class:`~robustarm.control.PdGravityLaw`);
-* :class:`IndependentPid` -- ``kp e + ki z + kd edot``, ``z' = e``, ``gains = [kp, ki, kd]``
-  (:class:`~robustarm.control.IndependentJointPid`);
+  qdot_ref - qdot]``, ``gains = K`` (:class:`~robustarm.control.ComputedTorqueLaw`);
+* :class:`Gains` of ``form`` :data:`PD_GRAVITY` -- ``Kp e + Kd edot + g0(q)``, ``gains = [Kp, Kd]`` side by side
+  (:class:`~robustarm.control.PdGravityLaw`);
+* :class:`Gains` of ``form`` :data:`PID` -- ``kp e + ki z + kd edot``, ``z' = e``, ``gains = [kp; ki; kd]``
+  (:class:`~robustarm.control.IndependentJointPid`; its ``nominal`` is the batch's, never read);
 * :class:`SlidingMode` -- ``M0 qdd_r + C0(q, qd) qd_r + g0 + K_D s + k sat(s / phi)``, ``mats = [Lambda, K_D]``,
   ``vecs = [k, phi]`` (:class:`~robustarm.control.SlidingModeLaw`);
 * :class:`SlotineLi` -- ``Y(q, qd, qd_r, qdd_r) theta + K_D s``, ``theta' = Gamma Y^T s``, ``mats = [Lambda,
@@ -42,18 +45,16 @@ from .scratch import (FORCES, GRAD_ROW, GRAV, H, HX, MASS, MOTIONS, PARAMS_ROW, 
 from .serial import polarisation_scale, slotine_li_terms, write_parameters
 
 
-class ComputedTorque(NamedTuple):
-    K: np.ndarray
-    nominal: Arm
+COMPUTED_TORQUE, PD_GRAVITY, PID = 0, 1, 2
+"""The forms of :class:`Gains`."""
 
 
-class PdGravity(NamedTuple):
+class Gains(NamedTuple):
+    """Computed torque, PD + gravity or independent-joint PID (``form``), by their ``gains`` on ``nominal``."""
+
+    form: int
     gains: np.ndarray
     nominal: Arm
-
-
-class IndependentPid(NamedTuple):
-    gains: np.ndarray
 
 
 class SlidingMode(NamedTuple):
@@ -143,46 +144,37 @@ def _reference_rows(reference, t, ws):
 
 
 @kernel(forceinline=True)
-def _computed_torque(law, reference, t, q, qd, z, cmd, zdot, ws):
-    jv = ws.joint
+def _gains(law, reference, t, q, qd, z, cmd, zdot, ws):
     qr, vr, ar = _reference_rows(reference, t, ws)
-    v = jv[V]
-    arm_terms(law.nominal.kind, law.nominal.params, q, qd, ws)
-    K, M, h, N = law.K, ws.matrix[MASS], jv[H], jv[GRAV]
+    g, form = law.gains, law.form
     n = q.shape[0]
+    if form == PID:
+        for i in range(n):
+            e = qr[i] - q[i]
+            cmd[i] = g[0, i] * e + g[1, i] * z[i] + g[2, i] * (vr[i] - qd[i])
+            zdot[i] = e
+        return
+    jv = ws.joint
+    arm_terms(law.nominal.kind, law.nominal.params, q, qd, ws)
+    N = jv[GRAV]
+    if form == PD_GRAVITY:
+        for i in range(n):
+            s = N[i]
+            for j in range(n):
+                s += g[i, j] * (qr[j] - q[j]) + g[i, n + j] * (vr[j] - qd[j])
+            cmd[i] = s
+        return
+    v, M, h = jv[V], ws.matrix[MASS], jv[H]
     for i in range(n):
         u = 0.0
         for j in range(n):
-            u -= K[i, j] * (qr[j] - q[j]) + K[i, n + j] * (vr[j] - qd[j])
+            u -= g[i, j] * (qr[j] - q[j]) + g[i, n + j] * (vr[j] - qd[j])
         v[i] = ar[i] - u
     for i in range(n):
         s = h[i] + N[i]
         for j in range(n):
             s += M[i, j] * v[j]
         cmd[i] = s
-
-
-@kernel(forceinline=True)
-def _pd_gravity(law, reference, t, q, qd, z, cmd, zdot, ws):
-    qr, vr, _ = _reference_rows(reference, t, ws)
-    arm_terms(law.nominal.kind, law.nominal.params, q, qd, ws)
-    N, kp, kd = ws.joint[GRAV], law.gains[0], law.gains[1]
-    n = q.shape[0]
-    for i in range(n):
-        s = N[i]
-        for j in range(n):
-            s += kp[i, j] * (qr[j] - q[j]) + kd[i, j] * (vr[j] - qd[j])
-        cmd[i] = s
-
-
-@kernel(forceinline=True)
-def _independent_pid(law, reference, t, q, qd, z, cmd, zdot, ws):
-    qr, vr, _ = _reference_rows(reference, t, ws)
-    g = law.gains
-    for i in range(q.shape[0]):
-        e = qr[i] - q[i]
-        cmd[i] = g[0, i] * e + g[1, i] * z[i] + g[2, i] * (vr[i] - qd[i])
-        zdot[i] = e
 
 
 @kernel(forceinline=True)
@@ -226,8 +218,7 @@ def command(law, reference, t, q, qd, z, cmd, zdot, ws):
     raise TypeError("compiled code only")
 
 
-kind_dispatch(command, {ComputedTorque: _computed_torque, PdGravity: _pd_gravity, IndependentPid: _independent_pid,
-                        SlidingMode: _sliding_mode, SlotineLi: _slotine_li}, "law")
+kind_dispatch(command, {Gains: _gains, SlidingMode: _sliding_mode, SlotineLi: _slotine_li}, "law")
 
 
 def _printed_coriolis(kind):
@@ -242,7 +233,10 @@ def shares_terms(law, arm):
 
 @overload(shares_terms, inline="always")
 def _shares_terms(law, arm):
-    if getattr(law, "instance_class", None) in (ComputedTorque, PdGravity, SlidingMode):
+    kind = getattr(law, "instance_class", None)
+    if kind is Gains:   # PID computes no terms (its nominal is a stand-in)
+        return lambda law, arm: law.form != PID and same_arm(law.nominal, arm)
+    if kind is SlidingMode:
         return lambda law, arm: same_arm(law.nominal, arm)
     return lambda law, arm: False
 

@@ -1,8 +1,7 @@
 """Lowering models and control laws to the compiled engine's flat groups (:mod:`.models`, :mod:`.laws`).
 
 :func:`model_group` gives a nominal arm's ``(kind, params, gravity)``;
-:func:`law_group` a law's ``(kind, K, nominal, mats, vecs, gamma, structure,
-B, nz)`` and its initial state. A law or model the engine does not have is
+:func:`law_group` a law's group of its kind (:mod:`.laws`) and its initial state. A law or model the engine does not have is
 refused with an :class:`~robustarm.errors.InputError` naming it.
 """
 
@@ -71,17 +70,18 @@ def check_law(law, n: int) -> None:
         raise InputError(f"law: expected {n} joints (the nominal model's), got {law.n_joints}")
 
 
-def law_group(law, n: int):
+def law_group(law, n: int, nominal: models.Arm):
     """``(group, z0)``: the :mod:`.laws` NamedTuple of ``law`` (passed by :func:`check_law`) for ``n`` joints and
-    its initial state."""
+    its initial state. ``nominal`` (the batch's nominal arm, lowered) stands in for the nominal of a PID, which
+    has none: a PID is a :class:`.laws.Gains` like the laws on that arm, compiled with them."""
     w = writable
     z0 = np.zeros(0)
     if isinstance(law, ComputedTorqueLaw):
-        group = laws.ComputedTorque(w(law.K), model_group(law.nominal, "law.nominal"))
+        group = laws.Gains(laws.COMPUTED_TORQUE, w(law.K), model_group(law.nominal, "law.nominal"))
     elif isinstance(law, PdGravityLaw):
-        group = laws.PdGravity(w(np.stack([law.kp, law.kd])), model_group(law.nominal, "law.nominal"))
+        group = laws.Gains(laws.PD_GRAVITY, w(np.hstack([law.kp, law.kd])), model_group(law.nominal, "law.nominal"))
     elif isinstance(law, IndependentJointPid):
-        group, z0 = laws.IndependentPid(w(np.stack([law.kp, law.ki, law.kd]))), law.initial_state()
+        group, z0 = laws.Gains(laws.PID, w(np.stack([law.kp, law.ki, law.kd])), nominal), law.initial_state()
     elif isinstance(law, SlidingModeLaw):
         group = laws.SlidingMode(w(np.stack([law.lam, law.kd])), w(np.stack([law.k, law.phi])),
                                  model_group(law.nominal, "law.nominal"))

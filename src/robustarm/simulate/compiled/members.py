@@ -78,7 +78,7 @@ def _general(control, plant):
 @kernel(inline="always")
 def _closed_form(control, plant):
     law = control.law
-    return SeedSystem(law.K, law.nominal.kind.gravity, plant.coefs, control.reference, control.limit)
+    return SeedSystem(law.gains, law.nominal.kind.gravity, plant.coefs, control.reference, control.limit)
 
 
 def closed_loop(control, plant):
