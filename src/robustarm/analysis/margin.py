@@ -69,6 +69,7 @@ from .. import _validate
 from ..errors import InputTypeError
 from ..design.pole_clustering import PoleClusteringDesign, PoleClusteringSpec, error_dynamics
 from ..lti.hinf import hinf_norm
+from ..lti.spectrum import eigvals
 from .perturbations import ON_BOUND, _finite, _gain, _spec, adversarial_search, closed_loop_matrix
 
 NORM_INFLATION = 1e-6
@@ -200,7 +201,7 @@ def _edge_norm(shifted: np.ndarray, B: np.ndarray, Cz: np.ndarray, spec: PoleClu
 
 def _edge_scale(shifted: np.ndarray, B: np.ndarray, Cz: np.ndarray, spec: PoleClusteringSpec) -> float:
     """Certified scale of one strip edge: ``1 / min_d ||M||_inf`` (0 if the nominal loop breaks the edge)."""
-    if np.max(np.linalg.eigvals(shifted).real) >= 0:
+    if np.max(eigvals(shifted).real) >= 0:
         return 0.0
     grid = np.linspace(-12.0, 12.0, 25)
     values = [_edge_norm(shifted, B, Cz, spec, x) for x in grid]
@@ -276,7 +277,7 @@ def breaks(K, spec: PoleClusteringSpec, E: np.ndarray, F: np.ndarray) -> str | N
     beyond the norm's tolerance.
     """
     Ac = closed_loop_matrix(K, E, F)
-    real = np.linalg.eigvals(Ac).real
+    real = eigvals(Ac).real
     if not np.all(real < -spec.alpha1):
         return "right edge"
     if not np.all(real > -spec.alpha2):

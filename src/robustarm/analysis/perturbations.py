@@ -25,6 +25,7 @@ from .. import _validate
 from ..limits import VERIFY_SAMPLES
 from ..design.pole_clustering import PoleClusteringSpec, error_dynamics
 from ..lti.hinf import hinf_norm
+from ..lti.spectrum import eigvals
 
 FAMILIES = ("dense", "rank_one", "diagonal", "skew")
 """Structures of sampled perturbations: Gaussian, ``u v'``, diagonal, skew-symmetric."""
@@ -240,7 +241,7 @@ def _pack(E: np.ndarray, F: np.ndarray, delta_e: float, delta_f: float, rng: np.
 def _objective_value(objective: str, Ac: np.ndarray, B: np.ndarray) -> float:
     if objective == "hinf":
         return hinf_norm(Ac, B)
-    real = np.linalg.eigvals(Ac).real
+    real = eigvals(Ac).real
     return float(real.max()) if objective == "rightmost" else float(real.min())
 
 

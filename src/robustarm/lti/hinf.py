@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .spectrum import eigvals
+
 
 def hinf_norm(A: np.ndarray, B: np.ndarray, C: np.ndarray | None = None, D: np.ndarray | None = None,
               *, rtol: float = 1e-9) -> float:
@@ -45,7 +47,7 @@ def hinf_norm(A: np.ndarray, B: np.ndarray, C: np.ndarray | None = None, D: np.n
     n = A.shape[0]
     C = np.eye(n) if C is None else np.atleast_2d(np.asarray(C, dtype=float))
     D = np.zeros((C.shape[0], B.shape[1])) if D is None else np.atleast_2d(np.asarray(D, dtype=float))
-    if np.max(np.linalg.eigvals(A).real) >= 0:
+    if np.max(eigvals(A).real) >= 0:
         return float("inf")
     outputs, inputs = D.shape
     size = max(outputs, inputs)
@@ -58,7 +60,7 @@ def hinf_norm(A: np.ndarray, B: np.ndarray, C: np.ndarray | None = None, D: np.n
 def _linf_norm(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, tol: float) -> float:
     """``control.system_norm(control.ss(A, B, C, D), p="inf", tol=tol, method="scipy")`` of a continuous-time
     system with square ``D``: the bisection on the Hamiltonian's imaginary-axis eigenvalues."""
-    if np.any(np.isclose(np.linalg.eigvals(A).astype(complex).real, 0.0)):  # a pole on the imaginary axis
+    if np.any(np.isclose(eigvals(A).real, 0.0)):  # a pole on the imaginary axis
         return float("inf")
     identity = np.eye(len(D))
     n = len(A)
@@ -78,7 +80,7 @@ def _linf_norm(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, tol: 
             return np.block([[top_left, B @ inv_r @ B.T], [-C.T @ (identity + D @ inv_r @ D.T) @ C, -top_left.T]])
 
     def on_axis(gamma: float) -> bool:  # gamma <= the norm: the Hamiltonian has an imaginary eigenvalue
-        return bool((np.abs(np.linalg.eigvals(hamiltonian(gamma)).real) <= 1e-8).any())   # np.isclose(., 0)
+        return bool((np.abs(eigvals(hamiltonian(gamma)).real) <= 1e-8).any())   # np.isclose(., 0)
 
     lower = np.linalg.norm(D, ord=2)
     upper = max(1.0, 2.0 * lower)
