@@ -251,3 +251,23 @@ class StudioProcess:
         if self.process.poll() is None:
             self.process.kill()
             self.process.wait()
+
+
+# The suite's longest tests (a whole reproduction; the first compile of an arm's closed loop for every law kind;
+# a box's bounds derived), sent to the two workers first and alternately, each long test beside another that
+# compiles different code: with the long ones at the end of a worker's queue, the other worker sat idle for
+# half a minute. Only the order changes; every test runs.
+LONG_FIRST = (
+    "tests/test_cli.py::test_reproduce_writes_report_and_results",
+    "tests/test_compiled_laws.py::test_every_law_runs_compiled_as_on_the_reference_path[ur5_circle]",
+    "tests/test_cli.py::test_compare_runs_every_law_compiled_with_the_effects_as_the_reference_path_does",
+    "tests/test_actuators.py::test_a_ur5_with_a_motor_at_every_joint_runs_alike_on_both_engines",
+    "tests/test_uncertainty_bounds.py::test_a_campaign_over_the_box_confirms_the_guarantee_on_every_sample",
+    "tests/test_scenario.py::test_every_shipped_scenario_loads[ur5_circle_uncertainty.toml]",
+    "tests/test_cli_robustness.py::test_verify_json_and_out",
+)
+
+
+def pytest_collection_modifyitems(config, items):
+    rank = {nodeid: i for i, nodeid in enumerate(LONG_FIRST)}
+    items.sort(key=lambda item: rank.get(item.nodeid, len(rank)))   # stable: the rest in their order
