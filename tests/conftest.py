@@ -253,15 +253,17 @@ class StudioProcess:
             self.process.wait()
 
 
-# The suite's longest tests (a whole reproduction; the first compile of an arm's closed loop for every law kind;
-# a box's bounds derived), sent to the two workers first and alternately, each long test beside another that
-# compiles different code: with the long ones at the end of a worker's queue, the other worker sat idle for
-# half a minute. Only the order changes; every test runs.
+# The suite's longest tests, run first. `make test` hands the workers two tests at a time (xdist's
+# --maxschedchunk=2), so the first two go to one worker and the next two to the other: the whole reproduction
+# (which compiles the seed arm's closed form and the planar and SERIAL gain laws) on one; on the other the
+# comparison and every law on the UR5 (the seed arm's and the SERIAL arm's other law kinds), so the two compile
+# different code at the same time rather than one waiting on the other's compile lock. The rest follow longest
+# first, each to whichever worker is free, so neither sits idle at the end. Only the order changes.
 LONG_FIRST = (
     "tests/test_cli.py::test_reproduce_writes_report_and_results",
-    "tests/test_compiled_laws.py::test_every_law_runs_compiled_as_on_the_reference_path[ur5_circle]",
-    "tests/test_cli.py::test_compare_runs_every_law_compiled_with_the_effects_as_the_reference_path_does",
     "tests/test_actuators.py::test_a_ur5_with_a_motor_at_every_joint_runs_alike_on_both_engines",
+    "tests/test_cli.py::test_compare_runs_every_law_compiled_with_the_effects_as_the_reference_path_does",
+    "tests/test_compiled_laws.py::test_every_law_runs_compiled_as_on_the_reference_path[ur5_circle]",
     "tests/test_uncertainty_bounds.py::test_a_campaign_over_the_box_confirms_the_guarantee_on_every_sample",
     "tests/test_scenario.py::test_every_shipped_scenario_loads[ur5_circle_uncertainty.toml]",
     "tests/test_cli_robustness.py::test_verify_json_and_out",

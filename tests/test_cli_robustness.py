@@ -30,9 +30,9 @@ def test_verify_json_and_out(capsys, tmp_path):
     assert 1.0 <= margin["lower"] <= margin["upper"] <= 2.0  # 1/delta_f = 2: F = -I breaks it beyond
     assert len(margin["worst_E"]) == 2 and len(margin["worst_F"][0]) == 2
     assert json.loads((tmp_path / "v" / "verification.json").read_text())["margin"] == margin
-    again = json.loads(run_cli(capsys, "verify", SEED, "--samples", 60, "--seed", 3, "--delta-w", 10, "--json")[1])
-    assert again["max_real_part"] == data["max_real_part"]  # deterministic for a seed
-    assert again["margin"] == margin
+    # the settings reach the file; the same seed gives the same numbers (the sampling and the adversarial search:
+    # test_verification.py; the margin's search: test_margin.py), so no second run here
+    assert data["samples"] == 60 and data["seed"] == 3
 
 
 def test_verify_reports_a_plant_outside_the_bounds(capsys, tmp_path):

@@ -153,6 +153,15 @@ def test_margin_is_reproducible_json_and_drawn(seed_design, seed_margin):
     assert png_bytes(margin_figure(seed_margin))[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+def test_margin_is_deterministic_for_a_seed(seed_design):
+    """The margin's adversarial bisection is seeded: the same seed gives the same bracket and breaker (what
+    ``robustarm verify --seed`` relies on), and a budget this small still brackets."""
+    budget = dict(steps=2, starts=1, max_evaluations=80, hinf_evaluations=20)
+    first, second = (guaranteed_margin(seed_design, seed=5, **budget) for _ in range(2))
+    assert first.as_dict() == second.as_dict()
+    assert first.lower <= first.upper
+
+
 # --- other designs -----------------------------------------------------------------------------
 
 
