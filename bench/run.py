@@ -514,20 +514,22 @@ def coldstart_rows(progress):
             (work / name).mkdir()
             return os.environ | {"NUMBA_CACHE_DIR": str(work / name)}
 
-        def row(label, argv, env):
+        def row(label, argv, env, repeat=1):
+            """One run (a cold one compiles only once), or the best of ``repeat`` warm ones, as every other case."""
             progress(f"coldstart: {label}")
-            wall, cpu = _timed_command(argv, env, ROOT)
+            wall, cpu = min(_timed_command(argv, env, ROOT) for _ in range(repeat))
             rows.append((label, wall, None))
             return wall, cpu
 
         seed_env = cache("seed")
         row("cold: robustarm simulate seed_two_link.toml (empty cache, new process), wall",
             [cli, "simulate", seed, "--out", str(work / "s1")], seed_env)
-        row("warm: robustarm simulate seed_two_link.toml, wall", [cli, "simulate", seed, "--out", str(work / "s2")],
-            seed_env)
-        row("warm: robustarm design seed_two_link.toml, wall", [cli, "design", seed], seed_env)
-        _, cpu = _timed_command([sys.executable, "-c", "import robustarm"], seed_env, ROOT)
-        rows.append(("warm: python -c 'import robustarm', CPU (user + system)", cpu, None))
+        row("warm: robustarm simulate seed_two_link.toml (best of 3), wall",
+            [cli, "simulate", seed, "--out", str(work / "s2")], seed_env, repeat=3)
+        row("warm: robustarm design seed_two_link.toml (best of 3), wall", [cli, "design", seed], seed_env, repeat=3)
+        _, cpu = min((_timed_command([sys.executable, "-c", "import robustarm"], seed_env, ROOT) for _ in range(3)),
+                     key=lambda wall_cpu: wall_cpu[1])
+        rows.append(("warm: python -c 'import robustarm' (best of 3), CPU (user + system)", cpu, None))
         row("cold: robustarm simulate ur5_circle.toml (empty cache, new process), wall",
             [cli, "simulate", ur5, "--out", str(work / "u1")], cache("ur5"))
         every = cache("every")
