@@ -107,6 +107,21 @@ def test_design_command_loads_only_what_the_design_needs():
     assert loaded == [0, "scipy"]
 
 
+def test_a_compiled_simulation_loads_none_of_scipys_solvers(tmp_path):
+    """``robustarm simulate`` of the seed on the compiled engine (the default) needs SciPy's linear algebra (the
+    design) and the plotting, not SciPy's ODE solvers, optimizers or splines (together over a second of import):
+    those are imported by the functions that use them (the reference path, the searches, a Cartesian path)."""
+    loaded = _python(f"""if True:
+        import contextlib, io, json, sys
+        from robustarm import cli
+        with contextlib.redirect_stdout(io.StringIO()):
+            code = cli.main(["simulate", {str(SCENARIOS / "seed_two_link.toml")!r}, "--out", {str(tmp_path / "s")!r}])
+        print(json.dumps([code] + [m for m in ("scipy.integrate", "scipy.optimize", "scipy.interpolate", "control")
+                                   if m in sys.modules] + [m for m in ("matplotlib", "numba") if m not in sys.modules]))
+    """)
+    assert loaded == [0]
+
+
 @pytest.mark.parametrize("path", LAZY_INITS, ids=lambda p: str(p.relative_to(PACKAGE)))
 def test_lazy_names_are_the_names_type_checkers_see(path):
     """The ``if TYPE_CHECKING:`` imports of a lazy ``__init__`` and its ``_lazy.attach`` mapping agree."""

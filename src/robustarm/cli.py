@@ -66,7 +66,7 @@ def _check_out(args) -> None:
 
 
 def _parser() -> argparse.ArgumentParser:
-    from .studies.strip import OBJECTIVES  # imports the pipeline (and SciPy), which every command runs anyway
+    from .studies.strip import OBJECTIVES  # imports the pipeline, which every command runs anyway
 
     parser = _Parser(prog="robustarm", description="Design, certify and simulate robust controllers for robot arms.")
     parser.add_argument("--version", action="version", version=f"robustarm {_version()}")

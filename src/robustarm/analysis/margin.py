@@ -63,7 +63,6 @@ import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.optimize
 
 from .. import _validate
 from ..errors import InputTypeError
@@ -208,6 +207,7 @@ def _edge_scale(shifted: np.ndarray, B: np.ndarray, Cz: np.ndarray, spec: PoleCl
     i = int(np.argmin(values))
     best = values[i]
     if np.isfinite(best):
+        import scipy.optimize   # here: only a margin's search needs it
         out = scipy.optimize.minimize_scalar(lambda x: _edge_norm(shifted, B, Cz, spec, x),
                                              bounds=(grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]),
                                              method="bounded", options={"xatol": 1e-4})
@@ -231,6 +231,7 @@ def _hinf_scale(A0, B, Cz, spec: PoleClusteringSpec, cap: float, start: float) -
         return 0.0  # the nominal loop already misses delta: no D helps (N22 alone exceeds 1)
     log_d, k_best, target = np.zeros(2), 0.0, max(start, 1e-3 * cap)
     for _ in range(2):  # choose D at the target scale, then bisect k for that D; twice
+        import scipy.optimize   # here: only a margin's search needs it
         out = scipy.optimize.minimize(lambda x: _hinf_norm_n(A0, B, Cz, spec, target, x), log_d,
                                       method="Nelder-Mead", options={"xatol": 1e-3, "fatol": 1e-6, "maxfev": 150})
         log_d = out.x if out.fun <= _hinf_norm_n(A0, B, Cz, spec, target, log_d) else log_d

@@ -18,7 +18,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
-import scipy.optimize
 
 from ..errors import InputError, InputTypeError
 from .. import _validate
@@ -367,6 +366,7 @@ def _nelder_mead(search: _Search, x0: np.ndarray) -> None:
 
     for _ in range(4):
         simplex = np.vstack([x0, x0 + 0.3 * np.eye(len(x0))])
+        import scipy.optimize   # here: a scenario's bounds import this module, and only a search needs SciPy's optimizers
         out = scipy.optimize.minimize(cost, x0, method="Nelder-Mead",
                                       options={"initial_simplex": simplex, "maxfev": search.limit - search.count,
                                                "xatol": 1e-7, "fatol": 1e-12, "adaptive": True})

@@ -68,7 +68,6 @@ from dataclasses import dataclass, field
 from functools import lru_cache
 
 import numpy as np
-from scipy.optimize import minimize
 
 from .. import _validate
 from ..errors import InputError, InputTypeError, Status
@@ -600,6 +599,8 @@ def _local_max(problem: _Problem, k: int, z0: np.ndarray, lo: np.ndarray, hi: np
         z = z0.copy()
         z[free] = np.clip(x, lo[free], hi[free])
         return -problem.exact(z)[k]
+
+    from scipy.optimize import minimize   # here: only a derivation of bounds searches
 
     res = minimize(objective, z0[free], method="Powell", bounds=list(zip(lo[free], hi[free])),
                    options={"maxfev": evaluations, "xtol": 1e-6, "ftol": 1e-10})

@@ -19,7 +19,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg
-import scipy.optimize
 
 from ..errors import InfeasibleSpec, InputError
 from .. import _validate
@@ -353,6 +352,8 @@ def _choose_epsilons(spec: PoleClusteringSpec, r: float) -> tuple[float, float]:
     grid = np.linspace(-3.0, 3.0, 9)
     starts = [np.array([a, b]) for a in grid for b in grid]
     best = min(starts, key=cost)
+    import scipy.optimize   # here: a design with its epsilons given (the dissertation's) needs no search
+
     result = scipy.optimize.minimize(cost, best, method="Nelder-Mead",
                                      options={"xatol": 1e-4, "fatol": 1e-9, "maxiter": 400})
     theta = result.x if result.fun <= cost(best) else best

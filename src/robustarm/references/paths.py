@@ -15,7 +15,6 @@ from dataclasses import KW_ONLY, dataclass, field
 from typing import Protocol, runtime_checkable
 
 import numpy as np
-from scipy.interpolate import make_interp_spline
 
 from ..errors import InputError, InputTypeError
 from .. import _validate
@@ -271,6 +270,8 @@ class ViaPointPath:
         spline = None
         if self.profile == "smooth":
             rest = [(1, np.zeros(d)), (2, np.zeros(d))]
+            from scipy.interpolate import make_interp_spline   # here: 0.7 s to import, for via points only
+
             spline = make_interp_spline(times, np.array(rows), k=5, bc_type=(rest, rest), axis=0)
             spline = (spline, spline.derivative(1), spline.derivative(2))
         object.__setattr__(self, "_spline", spline)

@@ -44,11 +44,13 @@ at the samples, no rest at the ends, and needs a global solve.
 from __future__ import annotations
 
 from dataclasses import KW_ONLY, dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.polynomial.polynomial import polyval
-from scipy.interpolate import PPoly
-from scipy.optimize import brentq
+
+if TYPE_CHECKING:
+    from scipy.interpolate import PPoly
 
 from ..errors import InputError, InputTypeError
 from .. import _validate, progress
@@ -200,6 +202,8 @@ class TaskSpaceReference:
         h = np.diff(times)
         coeffs = np.array([_hermite(h[k], samples[k], samples[k + 1]) for k in range(len(h))])  # (K-1, 6, n)
         coeffs = coeffs / (h[:, None, None] ** np.arange(6)[None, :, None])  # powers of (t - t_k)
+        from scipy.interpolate import PPoly   # here: 0.7 s to import, for the scenarios with a Cartesian path
+
         poly = PPoly(np.transpose(coeffs, (1, 0, 2))[::-1].copy(), times, extrapolate=True)
         for key, value in (("times", times), ("joint_path", q), ("joint_rates", qd),
                            ("joint_accelerations", qdd), ("singular_values", np.array([s.sigma for s in samples]))):
@@ -353,6 +357,8 @@ class _Builder:
 
         def det(u: float) -> float:
             return float(np.linalg.det(self.task.jacobian(polyval(u, c))))
+
+        from scipy.optimize import brentq   # here: a joint-space scenario never needs it
 
         u = brentq(det, 0.0, 1.0, xtol=1e-12) if det(0.0) * det(1.0) < 0.0 else 0.5
         t, q = a.t + u * h, polyval(u, c)

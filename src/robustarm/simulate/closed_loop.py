@@ -9,10 +9,10 @@ status, rather than hanging or filling arrays with NaN. The default, Radau
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.integrate
 
 from ..errors import InputError
 from .. import _validate, progress
@@ -24,14 +24,34 @@ from ..models.manipulator import ArmModel, forward_dynamics, validate_arm
 from ..references.joint import Reference
 from .noise import measurement_noise
 
-METHODS = {
-    "Radau": scipy.integrate.Radau,
-    "BDF": scipy.integrate.BDF,
-    "LSODA": scipy.integrate.LSODA,
-    "RK45": scipy.integrate.RK45,
-    "DOP853": scipy.integrate.DOP853,
-}
-"""Solvers by name; Radau, BDF and LSODA are stiff-capable."""
+class _Solvers(Mapping):
+    """SciPy's ``OdeSolver`` classes by name, imported when one is looked up: ``scipy.integrate`` costs about
+    0.6 s to import (it imports ``scipy.optimize``), which a run on the compiled engine never needs."""
+
+    _NAMES = ("Radau", "BDF", "LSODA", "RK45", "DOP853")
+
+    def __getitem__(self, name: str):
+        if name not in self._NAMES:
+            raise KeyError(name)
+        import scipy.integrate
+
+        return getattr(scipy.integrate, name)
+
+    def __contains__(self, name) -> bool:   # a name checked without the import
+        return name in self._NAMES
+
+    def __iter__(self):
+        return iter(self._NAMES)
+
+    def __len__(self) -> int:
+        return len(self._NAMES)
+
+    def __repr__(self) -> str:
+        return f"{{{', '.join(f'{name!r}: scipy.integrate.{name}' for name in self._NAMES)}}}"
+
+
+METHODS = _Solvers()
+"""Solvers by name (a mapping to SciPy's classes); Radau, BDF and LSODA are stiff-capable."""
 
 SUCCESS, DIVERGED, MAX_EVALUATIONS, SOLVER_FAILED = (Status.SUCCESS, Status.DIVERGED, Status.MAX_EVALUATIONS,
                                                      Status.SOLVER_FAILED)

@@ -35,7 +35,6 @@ import functools
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.optimize
 
 from .. import _validate
 from ..analysis.metrics import TrackingMetrics
@@ -332,6 +331,8 @@ def optimize_strip(scenario: Scenario, *, objective: str = "min_peak_torque", to
         if progress is not None and count % 25 == 0:
             progress(f"optimize: {count} candidates, best {objective} cost {best['cost']:.6g}")
         return value
+
+    import scipy.optimize   # here: the CLI's parser reads OBJECTIVES, and every command builds the parser
 
     cost(z0)  # the starting design counts against the budget
     scipy.optimize.minimize(cost, z0, method="Nelder-Mead",
