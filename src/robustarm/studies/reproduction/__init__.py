@@ -19,6 +19,7 @@ from .motors import MotorsResults, motors
 from .general_arms import AlternativesResults, GeneralArmsResults, alternatives, general_arms
 from .robustness import RobustnessResults, robustness
 from .scenarios import packaged_scenario, seed_scenario
+from ...scenario.task import kept_paths
 
 __all__ = ["AlternativesResults", "CampaignResults", "Chapter2Results", "Chapter3Results", "Chapter4Results",
            "Comparison", "GeneralArmsResults", "MotorsResults", "ReproductionResults", "RobustnessResults", "STUDIES",
@@ -54,5 +55,12 @@ def reproduce_all(progress: Callable[[str], None] = print) -> ReproductionResult
     Returns
     -------
     ReproductionResults
+
+    Notes
+    -----
+    A Cartesian path's inverse kinematics is solved once and kept for the other chapters that read the same
+    arm, path and start (:func:`robustarm.scenario.task.kept_paths`): the UR5 circle of the bounds' chapter is
+    the one of the general arms.
     """
-    return ReproductionResults(**{key: study(progress=progress) for key, study in STUDIES})
+    with kept_paths({}):
+        return ReproductionResults(**{key: study(progress=progress) for key, study in STUDIES})
