@@ -161,3 +161,47 @@ def test_cli_a_cluster_without_workers_is_exit_1_within_the_timeout(capsys, tmp_
     assert code == 1 and err.count("\n") == 1, err
     assert "no dask worker connected" in err and "for 2 s" in err and "--resume continues" in err
     assert "internal error" not in err and time.monotonic() - start < 30
+
+
+# --- signals from the first instant of the command ------------------------------------------------------------
+
+def _catches(pid: int, sig: int) -> bool:
+    """Whether process ``pid`` has a handler for ``sig`` (/proc's SigCgt mask)."""
+    try:
+        for row in Path(f"/proc/{pid}/status").read_text().splitlines():
+            if row.startswith("SigCgt:"):
+                return bool(int(row.split()[1], 16) >> (sig - 1) & 1)
+    except OSError:
+        pass
+    return False
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+@pytest.mark.parametrize("sig, code, line", [(signal.SIGINT, 130, "robustarm: interrupted"),
+                                             (signal.SIGTERM, 143, "robustarm: terminated")])
+def test_a_signal_at_any_instant_of_start_up_is_one_line_and_its_status(sig, code, line):
+    """The console script handles SIGTERM (SIGINT: Python's own) before it imports the CLI: a signal at any
+    instant from then on ends the command with its status and one line, never a traceback (the old entry point,
+    the CLI module itself, printed a KeyboardInterrupt traceback or died of SIGTERM silently while importing);
+    one arriving after the design was printed leaves the command's own status (0). The instants are counted
+    from the moment the process catches SIGTERM (its first statement), so a loaded machine shifts nothing."""
+    script = Path(sys.executable).with_name("robustarm")   # the venv's console script, the one a user runs
+    assert script.exists(), f"no console script {script}: install the package (make venv)"
+    outcomes = []
+    for delay in (0.0, 0.05, 0.15, 0.3, 0.6):
+        proc = subprocess.Popen([str(script), "design", str(SCENARIOS / "seed_two_link.toml")],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        try:
+            _wait_for(lambda: _catches(proc.pid, signal.SIGTERM) or proc.poll() is not None, 60, "SIGTERM handler")
+            time.sleep(delay)
+            proc.send_signal(sig)
+            out, err = proc.communicate(timeout=60)
+        finally:
+            proc.kill()
+        assert "Traceback" not in err, (delay, err)
+        if proc.returncode == 0:   # done before the signal came: the design printed, nothing else said
+            assert "P =" in out and err == "", (delay, out, err)
+        else:
+            assert (proc.returncode, err) == (code, line + "\n"), delay
+        outcomes.append(proc.returncode)
+    assert outcomes[0] == code, outcomes   # at the first instant the CLI is still importing

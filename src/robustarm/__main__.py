@@ -1,5 +1,6 @@
-import sys
+"""``python -m robustarm``: the ``robustarm`` command (:mod:`robustarm._entry`)."""
 
-from .cli import main
+from ._entry import run
 
-sys.exit(main())
+if __name__ == "__main__":
+    run()

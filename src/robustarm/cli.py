@@ -16,7 +16,6 @@ import contextlib
 import os
 import signal
 import sys
-import threading
 import traceback
 import warnings
 from importlib import resources
@@ -26,6 +25,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from . import _validate, outputs, progress
+from ._entry import Terminated, sigterm_as_interrupt
 from .errors import ExecutorLost, InputError, NoCertifiedDesign, Status, UncertifiableBounds
 from .limits import VERIFY_SAMPLES
 from .report import io
@@ -579,28 +579,8 @@ def main(argv: list[str] | None = None) -> int:
     (SIGTERM, which cleans up as SIGINT does).
     """
     argv = sys.argv[1:] if argv is None else list(argv)
-    with _sigterm_as_interrupt():
+    with sigterm_as_interrupt():
         return _main(argv)
-
-
-class _Terminated(KeyboardInterrupt):
-    """SIGTERM, raised where SIGINT raises KeyboardInterrupt: the same clean-up runs (staging, pools)."""
-
-
-@contextlib.contextmanager
-def _sigterm_as_interrupt():
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-
-    def terminate(signum, frame):
-        raise _Terminated()
-
-    previous = signal.signal(signal.SIGTERM, terminate)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
 
 
 def _main(argv: list[str]) -> int:
@@ -624,7 +604,7 @@ def _main(argv: list[str]) -> int:
     except ExecutorLost as exc:
         print(f"robustarm: {_one_line(exc)}", file=sys.stderr)
         return 1
-    except _Terminated:
+    except Terminated:
         print("robustarm: terminated", file=sys.stderr)
         return 128 + signal.SIGTERM
     except KeyboardInterrupt:
