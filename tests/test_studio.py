@@ -6,6 +6,7 @@ import dataclasses
 import json
 import signal
 import tomllib
+import urllib.error
 import urllib.request
 
 import numpy as np
@@ -13,7 +14,7 @@ import pytest
 from conftest import EXACT, GAIN_EXACT, SCENARIOS, StudioProcess, run_cli, write_scenario
 
 from robustarm import design_pole_clustering, limits
-from robustarm.scenario import ScenarioError, parse_scenario
+from robustarm.scenario import ScenarioError, parse_scenario, read_toml
 from robustarm.studio import Control, Session
 
 R = Control("controller", "r")
@@ -235,12 +236,17 @@ def test_the_installed_command_serves_the_page_and_stops_cleanly_on_sigterm_and_
 
 def test_only_this_machines_pages_may_connect_to_the_default_address():
     """The live connection's allowed origins: this machine's for the default address (--port 0 picks the port
-    first, so they name it), the host's own for another, every origin only for a wildcard address."""
+    first, so they name it), the host's own for another; for a wildcard address this machine's names and
+    addresses, never every origin."""
+    import socket
+
     from robustarm.studio.serve import allowed_origins
 
     assert allowed_origins("127.0.0.1", 5006) == ["127.0.0.1:5006", "localhost:5006"]
-    assert allowed_origins("studio.lab", 80) == ["studio.lab:80"]
-    assert allowed_origins("0.0.0.0", 5006) == ["*"]
+    assert allowed_origins("studio.lab", 80) == ["studio.lab:80"]   # a name that resolves to nothing here
+    wildcard = allowed_origins("0.0.0.0", 5006)
+    assert "*" not in wildcard and f"{socket.gethostname()}:5006" in wildcard and "127.0.0.1:5006" in wildcard
+    assert all(origin.endswith(":5006") for origin in wildcard)
 
 
 def test_a_bad_scenario_names_its_file():
@@ -261,3 +267,89 @@ def test_an_uploaded_scenario_cannot_name_a_file_of_the_server():
     text = (SCENARIOS / "ur5_circle.toml").read_text().replace('robot = "ur5"', 'path = "/etc/hostname"')
     with pytest.raises(ScenarioError, match=r"^up\.toml: \[plant\] path: an uploaded scenario cannot name a file"):
         Session.from_text(text, "up.toml")
+
+
+def _status(url: str) -> int:
+    try:
+        with urllib.request.urlopen(url, timeout=30) as response:
+            return response.status
+    except urllib.error.HTTPError as exc:
+        return exc.code
+
+
+def test_off_loopback_every_request_needs_the_token_and_no_forged_session_is_accepted():
+    """--host 0.0.0.0: the URL printed carries a random token (as Jupyter's does); without it, or with another,
+    403; another site's page may not connect even with it; a session id the server did not sign is refused,
+    on 127.0.0.1 too. --token sets the token (asked for on loopback too when given; else loopback asks none,
+    as test_the_installed_command_serves_the_page_and_stops_cleanly_on_sigterm_and_ctrl_c loads it)."""
+    import re
+
+    studios = {"shared": StudioProcess("--host", "0.0.0.0"), "given": StudioProcess("--token", "a-long-token-1")}
+    try:
+        url = studios["shared"].url()
+        found = re.fullmatch(r"(http://127\.0\.0\.1:\d+/studio)\?token=([A-Za-z0-9_-]{32})", url)
+        assert found, url
+        page, token = found.groups()
+        assert _status(page) == 403 and _status(page + "?token=" + "x" * 32) == 403
+        assert _status(url) == 200
+        assert _websocket_status(url, "http://evil.example.com") == 403
+        assert _status(url + "&bokeh-session-id=forged") == 403   # signed session ids only
+
+        given = studios["given"].url()   # on 127.0.0.1, with a token asked for
+        assert given.endswith("?token=a-long-token-1") and _status(given) == 200
+        assert _status(given.split("?")[0]) == 403
+        assert _status(given + "&bokeh-session-id=forged") == 403   # on loopback too
+        for studio in studios.values():
+            assert studio.stop(signal.SIGTERM) == 0
+    finally:
+        for studio in studios.values():
+            studio.kill()
+
+
+def test_studio_refuses_a_bad_budget_and_token(capsys, never_serves):
+    code, _, err = run_cli(capsys, "studio", "--budget", "0", "--no-browser")
+    assert code == 2 and _one_error_line(err) == ("robustarm: error: --budget: expected a number of seconds in "
+                                                  "(0, 86400], got 0.0\n")
+    code, _, err = run_cli(capsys, "studio", "--token", "short", "--no-browser")
+    assert code == 2 and "--token: expected 8 to 256 printable ASCII characters" in _one_error_line(err)
+
+
+def test_a_job_computes_in_a_child_applies_its_outcome_unless_cancelled_and_is_killed_at_its_budget():
+    """studio.jobs.Job: the outcome (pickled back from the forked child) delivered once; a cancelled job's never,
+    its child killed at once; a job past its budget killed and 'stopped after N s'; a failure said as a
+    string; no child left behind."""
+    import time
+
+    from robustarm.studio.jobs import Job
+
+    def finish(job, within=30.0):
+        job.thread.join(within)
+        assert not job.thread.is_alive() and not job.process.is_alive()
+
+    got = []
+    deliver = lambda callback: callback()   # noqa: E731 - outside a server: at once, in the waiting thread
+    scenario = SCENARIOS / "seed_one_link_pid.toml"   # a python-control system holds lambdas: cloudpickle
+    finish(Job(lambda: Session(read_toml(scenario), "pid"), got.append, deliver, budget=60.0))
+    assert len(got) == 1 and isinstance(got[0].value, Session) and got[0].value.kind == "pid"
+
+    got.clear()
+    job = Job(lambda: time.sleep(60), got.append, deliver, budget=60.0)
+    start = time.monotonic()
+    job.cancel()
+    finish(job, 5.0)
+    assert got == [] and time.monotonic() - start < 5.0
+
+    job = Job(lambda: time.sleep(60), got.append, deliver, budget=0.5)
+    finish(job, 10.0)
+    assert len(got) == 1 and got[0].stopped == "stopped after 0.5 s" and got[0].value is None
+
+    got.clear()
+    finish(Job(lambda: 1 / 0, got.append, deliver, budget=30.0))
+    assert got[0].error == "ZeroDivisionError: division by zero"
+
+    from robustarm import progress
+
+    got.clear()
+    lines = []
+    finish(Job(lambda: (progress.note("half way"), 7)[1], got.append, deliver, budget=30.0, report=lines.append))
+    assert lines == ["half way"] and got[0].value == 7   # the child's progress lines reach the page's side

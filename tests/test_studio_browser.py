@@ -204,3 +204,76 @@ def test_the_single_joint_page_loads_without_errors(tab, pid_url):
     expect(tab.page.get_by_label("tuning", exact=True)).to_have_value("ziegler_nichols")
     tab.page.wait_for_load_state("networkidle")
     assert tab.errors == []
+
+
+def test_a_heavy_upload_freezes_no_other_page_stops_at_the_budget_and_sigterm_still_stops_the_server(browser,
+                                                                                                     tmp_path):
+    """The upload that froze the studio (the uncertainty scenario with max_cells = 10,000,000: minutes of
+    bounds): computed off the event loop, so meanwhile the server serves a new page and another page's edit
+    within 2 s each; stopped at the page's budget with the message; and SIGTERM while such a computation runs
+    stops the server within 5 s, exit 0."""
+    import signal
+    import time
+    import urllib.request
+
+    heavy = tmp_path / "heavy.toml"
+    heavy.write_text((SCENARIOS / "seed_two_link_uncertainty.toml").read_text().replace(
+        "[uncertainty]\n", "[uncertainty]\nmax_cells = 10000000\n"))
+    server = StudioProcess("--budget", "5")
+    pages = []
+    try:
+        url = server.url()
+        for _ in range(2):
+            pages.append(browser.new_context(viewport={"width": 1400, "height": 1800}).new_page())
+            pages[-1].goto(url)
+        first, second = pages
+        for page in pages:
+            expect(page.locator("#ra-gain td")).to_have_text(gain_cells(seed_K()), timeout=WAIT)
+        first.locator("input[type=file]").set_input_files(str(heavy))
+        expect(first.locator(".ra-status")).to_contain_text("computing", timeout=WAIT)
+
+        start = time.monotonic()   # while the heavy computation runs: a new page served, the other page's edit
+        with urllib.request.urlopen(url, timeout=30) as response:
+            assert response.status == 200 and "robustarm studio" in response.read().decode("utf-8")
+        served = time.monotonic() - start
+        box = second.get_by_label("r", exact=True)
+        box.fill("0.55")
+        start = time.monotonic()
+        box.press("Enter")
+        expect(second.locator("#ra-gain td")).to_have_text(gain_cells(seed_K(r=0.55)), timeout=WAIT)
+        edited = time.monotonic() - start
+        expect(first.locator(".ra-status")).to_contain_text("computing")   # still at the heavy one
+        assert served < 2.0 and edited < 2.0, (served, edited)
+
+        expect(first.locator(".ra-status")).to_contain_text("bounds: ", timeout=WAIT)   # its progress, as on stderr
+        expect(first.locator(".ra-status")).to_contain_text("stopped after 5 s: raise the budget", timeout=WAIT)
+        expect(first.locator("#ra-gain td")).to_have_text(gain_cells(seed_K()))   # the last valid design
+
+        again = tmp_path / "heavy_again.toml"   # another file (the same bytes would change nothing)
+        again.write_text(heavy.read_text() + "# again\n")
+        first.locator("input[type=file]").set_input_files(str(again))   # computing again, then SIGTERM
+        expect(first.locator(".ra-status")).to_contain_text("computing", timeout=WAIT)
+        start = time.monotonic()
+        server.process.send_signal(signal.SIGTERM)
+        assert server.process.wait(timeout=20) == 0
+        assert time.monotonic() - start < 5.0
+        assert server.stdout[-1] == "robustarm studio: stopped\n"
+    finally:
+        for page in pages:
+            page.context.close()
+        server.kill()
+
+
+def test_an_upload_over_the_size_limit_gets_its_message_on_the_page(tab, seed_url, tmp_path):
+    """20 MiB (over the 16 MiB scenario-file limit, under the live connection's message size): refused on
+    the page with the limit, the design on screen kept (it used to close the connection without a word)."""
+    from robustarm.limits import TOML_BYTES
+
+    big = tmp_path / "big.toml"
+    big.write_text("# " + "x" * (20 * 1024 * 1024) + "\n")
+    cells = _open(tab, seed_url)
+    tab.page.locator("input[type=file]").set_input_files(str(big))
+    expect(tab.page.locator(".ra-status")).to_contain_text(f"upload refused — big.toml: cannot read scenario: "
+                                                           f"larger than {TOML_BYTES} bytes", timeout=WAIT)
+    expect(cells).to_have_text(gain_cells(seed_K()))
+    assert tab.errors == []

@@ -13,29 +13,7 @@ import signal
 import sys
 import threading
 
-INTERRUPTED = 128 + signal.SIGINT
-TERMINATED = 128 + signal.SIGTERM
-
-
-class Terminated(KeyboardInterrupt):
-    """SIGTERM, raised where SIGINT raises KeyboardInterrupt: the same clean-up runs (staging, pools)."""
-
-
-def _terminate(signum, frame):
-    raise Terminated()
-
-
-@contextlib.contextmanager
-def sigterm_as_interrupt():
-    """Within the block (on the main thread), SIGTERM raises :class:`Terminated`; the previous handler after."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    previous = signal.signal(signal.SIGTERM, _terminate)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
+from ._signals import INTERRUPTED, TERMINATED, Terminated, sigterm_as_interrupt
 
 
 @contextlib.contextmanager

@@ -16,8 +16,10 @@ from bokeh.models import BoxAnnotation, ColumnDataSource, HoverTool, Span
 from bokeh.palettes import Category10_10
 from bokeh.plotting import figure
 
+from ..limits import TOML_BYTES, MIB
 from ..pipeline.arm import ScenarioRun
-from .session import Control, Session, parse_value
+from .jobs import DEFAULT_BUDGET, Finished, Job
+from .session import Control, Outcome, Session, parse_value
 
 COLOURS = Category10_10
 PLOT = dict(height=260, sizing_mode="stretch_width", toolbar_location="above",
@@ -65,16 +67,31 @@ def certificate_html(run: ScenarioRun) -> str:
                      [bool(r[3]) for r in rows]) + "</div>")
 
 
-class Studio:
-    """The page of one session; :attr:`layout` is what is served."""
+def _error(text: str) -> str:
+    return f'<span class="ra-error" style="color:#b3261e">{text}</span>'
 
-    def __init__(self, session: Session):
+
+class Studio:
+    """The page of one session; :attr:`layout` is what is served.
+
+    Every computation (an edit's design and run, an upload, the pole cloud, the margin) runs in a child process
+    (:class:`~.jobs.Job`) within ``budget`` seconds; the status says "computing..." meanwhile, and the next
+    computation of the page, or closing it, cancels the one before.
+    """
+
+    def __init__(self, session: Session, budget: float = DEFAULT_BUDGET):
         self.session = session
+        self.budget = float(budget)
+        self.job: Job | None = None
+        self.document = pn.state.curdoc   # None outside a server: outcomes are then applied in the worker
+        if self.document is not None and pn.state.curdoc.session_context is not None:
+            pn.state.on_session_destroyed(lambda context: self.cancel())
         self.status = pn.pane.Markdown("", sizing_mode="stretch_width", css_classes=["ra-status"])
         self.notes: dict[Control, pn.pane.Markdown] = {}
         self.widgets: dict[Control, pn.widgets.Widget] = {}
         self.cloud = None
-        self.upload = pn.widgets.FileInput(accept=".toml", name="upload a scenario (.toml)")
+        self.upload = pn.widgets.FileInput(accept=".toml", name=f"upload a scenario (.toml, at most "
+                                                                f"{TOML_BYTES // MIB} MiB)")
         self.upload.param.watch(self._uploaded, "value")
         self.download_toml = pn.widgets.FileDownload(callback=self._toml_file, filename="scenario.toml",
                                                      label="download scenario.toml", button_type="primary")
@@ -136,33 +153,95 @@ class Studio:
             return f'<span class="ra-error" style="color:#b3261e">{html.escape(error)}</span>'
         return html.escape(text)
 
+    # --- computing off the event loop ----------------------------------------------------------------
+
+    def cancel(self) -> None:
+        """The page's computation, if any, is no longer wanted (the page closed, or another one starts)."""
+        if self.job is not None:
+            self.job.cancel()
+            self.job = None
+
+    def _compute(self, what: str, work, done) -> None:
+        """``work()`` in a worker within the budget; ``done(Finished)`` on the page once it ends (if still wanted)."""
+        self.cancel()
+        self._what = f"computing... ({html.escape(what)}; at most {self.budget:g} s)"
+        self.status.object = self._what
+        self.job = Job(work, done, self._deliver, self.budget, report=self._progress)
+
+    def _progress(self, line: str) -> None:
+        """A progress line of the computation (the bounds' cells, a path's IK), under its "computing..."."""
+        self.status.object = f"{self._what}: {html.escape(line)}"
+
+    def _deliver(self, callback) -> None:
+        document = self.document
+        if document is None:
+            callback()
+            return
+        from panel.io.state import set_curdoc
+
+        def run():
+            with set_curdoc(document):
+                callback()
+
+        document.add_next_tick_callback(run)
+
+    def _trouble(self, finished: Finished) -> str | None:
+        """The status text of a computation that gave no value (stopped or failed), else None."""
+        if finished.stopped:
+            return (f"{finished.stopped}: raise the budget (robustarm studio --budget SECONDS) or ask for less "
+                    "(a smaller [uncertainty] max_cells, a shorter t_final)")
+        if finished.error:
+            return f"internal error: {finished.error}"
+        return None
+
     # --- events -----------------------------------------------------------------------------------
 
     def _edited(self, control: Control, value) -> None:
         if isinstance(value, str) and not self.session.choices(control):
             value = parse_value(value)
-        outcome = self.session.set(control, value)
+        candidate = self.session.copy()
+        self._compute(f"[{control.table}] {control.key}", lambda: (candidate, candidate.set(control, value)),
+                      lambda finished: self._edit_done(control, finished))
+
+    def _edit_done(self, control: Control, finished: Finished) -> None:
+        trouble = self._trouble(finished)
+        if trouble is not None:
+            outcome = Outcome(False, trouble, control)
+        else:
+            candidate, outcome = finished.value
+            if outcome.ok:
+                self.session = candidate
         for other, note in self.notes.items():
             note.object = self._note_text(other, outcome.message if (not outcome.ok and other == control) else "")
         if outcome.ok:
             self.status.object = f"**{html.escape(self.session.source)}**: {html.escape(outcome.message)}"
             self._draw()
-        else:
-            self.status.object = (f'<span class="ra-error" style="color:#b3261e">**not applied** — '
-                                  f'{html.escape(outcome.message)}</span>; the plots show the last valid design')
+        elif outcome.message:
+            self.status.object = (_error(f"**not applied** — {html.escape(outcome.message)}")
+                                  + "; the plots show the last valid design")
 
     def _uploaded(self, event) -> None:
         if not event.new:
             return
         name = self.upload.filename or "upload.toml"
-        try:
-            text = event.new.decode("utf-8")
-            session = Session.from_text(text, name)
-        except (UnicodeDecodeError, ValueError) as exc:
-            self.status.object = (f'<span class="ra-error" style="color:#b3261e">**upload refused** — '
-                                  f"{html.escape(str(exc))}</span>")
+        data = event.new
+
+        def work():
+            try:
+                return Session.from_text(data.decode("utf-8"), name)
+            except (UnicodeDecodeError, ValueError) as exc:   # bad input: its message (a str crosses back)
+                return str(exc)
+
+        self._compute(f"the upload {name}", work, self._upload_done)
+
+    def _upload_done(self, finished: Finished) -> None:
+        trouble = self._trouble(finished)
+        if trouble is None and not isinstance(finished.value, Session):
+            trouble = str(finished.value)
+        if trouble is not None:
+            self.status.object = _error(f"**upload refused** — {html.escape(trouble)}")
             return
-        self.session = session
+        self.session = finished.value
         self._build()
 
     def _toml_file(self):
@@ -273,18 +352,32 @@ class Studio:
         """300 sampled plants of the design's family and the adversarial search: their poles on the map."""
         from ..analysis.verification import verify_design
 
-        self.status.object = "sampling the perturbation family and searching for the worst plant..."
-        check = verify_design(run.design, samples=300, adversarial=True)
-        poles = np.ravel(check.poles)
+        self._compute("sampling the perturbation family and searching for the worst plant",
+                      lambda: verify_design(run.design, samples=300, adversarial=True), self._cloud_done)
+
+    def _cloud_done(self, finished: Finished) -> None:
+        trouble = self._trouble(finished)
+        if trouble is not None:
+            self.status.object = _error(html.escape(trouble))
+            return
+        poles = np.ravel(finished.value.poles)
         self.cloud_source.data = {"re": poles.real, "im": poles.imag}
-        self.status.object = html.escape(check.verdict)
+        self.status.object = html.escape(finished.value.verdict)
 
     def _margin(self, run: ScenarioRun) -> None:
         """How far the bounds may grow: the certified lower and the adversarial upper bound (analysis.margin)."""
         from ..analysis.margin import guaranteed_margin
 
         self.margin_text.object = "bracketing the guaranteed margin..."
-        margin = guaranteed_margin(run.design)
+        self._compute("bracketing the guaranteed margin", lambda: guaranteed_margin(run.design), self._margin_done)
+
+    def _margin_done(self, finished: Finished) -> None:
+        trouble = self._trouble(finished)
+        if trouble is not None:
+            self.margin_text.object = html.escape(trouble)
+            return
+        margin = finished.value
+        self.status.object = "the guaranteed margin, bracketed"
         self.margin_text.object = html.escape(margin.verdict) if hasattr(margin, "verdict") else (
             f"certified up to k = {margin.lower:.4g}, broken above k = {margin.upper:.4g}")
 
@@ -332,7 +425,8 @@ def _design_rows(design) -> list[tuple[str, object]]:
     return rows
 
 
-def studio_page(session: Session) -> pn.viewable.Viewable:
-    """The page of ``session`` (one per browser tab)."""
-    pn.extension()
-    return Studio(session).layout
+def studio_page(session: Session, budget: float = DEFAULT_BUDGET) -> pn.viewable.Viewable:
+    """The page of ``session`` (one per browser tab; its computations within ``budget`` seconds each)."""
+    pn.extension(disconnect_notification="The connection to the studio was lost (the server stopped, or an "
+                                         f"upload was over {TOML_BYTES // MIB} MiB): reload the page.")
+    return Studio(session, budget).layout

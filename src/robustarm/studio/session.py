@@ -122,6 +122,14 @@ class Session:
             message = outcome.message
             raise ScenarioError(message if message.startswith(source) else f"{source}: {message}")
 
+    def copy(self) -> "Session":
+        """Another session on the same document and results, without designing again (a new page starts from
+        the server's session; an edit is computed on a copy and applied only if it is still wanted)."""
+        other = object.__new__(Session)
+        other.source, other.document, other.results = self.source, copy.deepcopy(self.document), self.results
+        other._paths, other._bounds_scenario = self._paths, self._bounds_scenario   # the IK kept, shared
+        return other
+
     @classmethod
     def from_text(cls, text: str, source: str) -> "Session":
         """A session on an uploaded document's text (checked as a file is: size, nesting, TOML).
