@@ -66,6 +66,7 @@ def test_optimize_lmi_json(capsys):
     (["optimize", SEED, "--objective", "max_decay"], "needs a per-joint torque limit"),
     (["optimize", SEED, "--torque-limit", "-5"], "--torque-limit: expected a number > 0"),
     (["verify", SEED, "--samples", "0"], "--samples: expected an integer >= 1"),
+    (["verify", SEED, "--samples", "2", "--seed", "-1"], "--seed: expected an integer >= 0"),
     (["verify", SCENARIOS / "seed_one_link_pid.toml"], "needs an arm scenario"),
     (["optimize", SEED, "--objective", "fastest"], "invalid choice"),
 ])
@@ -98,3 +99,21 @@ def test_an_internal_fault_is_exit_1_not_bad_input(capsys, monkeypatch):
     assert code == 1 and err.startswith("robustarm: internal error: LinAlgError") and err.count("\n") == 1, err
     code, _, err = run_cli(capsys, "--debug", "design", SEED)
     assert code == 1 and "Traceback" in err
+
+
+def test_a_figure_that_fails_to_draw_keeps_the_data_files(capsys, tmp_path, monkeypatch):
+    """A figure whose drawing raises (matplotlib on extreme limits) discards nothing: trajectory.csv and
+    metrics.json are written, the other figures too, one line names the figure, exit status 1."""
+    import robustarm.report.figures as figures
+
+    def broken(result):
+        raise ValueError("arange: cannot compute length")
+
+    monkeypatch.setattr(figures, "torque_figure", broken)
+    scenario = tmp_path / "s.toml"
+    scenario.write_text(SEED.read_text().replace("t_final = 10.0", "t_final = 0.5"))
+    code, out, err = run_cli(capsys, "simulate", scenario, "--out", tmp_path / "out")
+    assert code == 1 and err.count("\n") == 1 and "torques.png" in err and "internal error" not in err, err
+    written = {p.name for p in (tmp_path / "out").iterdir()}
+    assert {"trajectory.csv", "metrics.json", "joint_angles.png", "errors.png"} <= written, written
+    assert "torques.png" not in written and "wrote" in out

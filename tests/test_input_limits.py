@@ -264,3 +264,75 @@ def test_thousands_of_levels_are_bad_input_not_a_recursion_error(capsys, tmp_pat
     scenario = write_scenario(tmp_path, text)
     code, _, err = run_cli(capsys, "design", scenario)
     _one_clear_line(code, err, f"{scenario}: ", f"nested deeper than {limits.TOML_DEPTH} levels")
+
+
+# --- issue 23: messages about what the user wrote ----------------------------------
+
+URDF_LINKS = """<?xml version="1.0"?>
+<robot name="two">
+  <link name="base"/>
+  <link name="l1"><inertial><origin xyz="0.5 0 0"/><mass value='{mass}'/>
+    <inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="l2"><inertial><origin xyz="0.5 0 0"/><mass value="1.0"/>
+    <inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><axis xyz="0 0 1"/>
+    <limit lower="-3" upper="3" effort="100" velocity="10"/></joint>
+  <joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/><origin xyz="1 0 0"/><axis xyz="0 0 1"/>
+    <limit lower="-3" upper="3" effort="100" velocity="10"/></joint>
+</robot>
+"""
+
+
+def test_a_bad_urdf_number_is_named_by_element_never_quoted_and_warns_nothing(capsys, tmp_path, recwarn):
+    """urdfdom warns (quoting the file) about a mass that is not a number and reads it as 0: robustarm names the
+    element and attribute instead, and no Python warning is raised."""
+    (tmp_path / "arm.urdf").write_text(URDF_LINKS.format(mass=SECRET))
+    code, _, err = run_cli(capsys, "design", write_scenario(tmp_path, _urdf_scenario("arm.urdf")))
+    _one_clear_line(code, err, "arm.urdf", "<mass>", "attribute value", "expected a finite number")
+    assert not [w for w in recwarn if issubclass(w.category, UserWarning)], [str(w.message) for w in recwarn]
+
+
+def test_an_echoed_value_is_clipped_to_80_characters(capsys, tmp_path):
+    long = "x" * 3000
+    for text in (SEED.replace('model = "seed_two_link"', f'model = "{long}"'),
+                 SEED.replace("[simulation]", f'[simulation]\nengine = "{long}"')):
+        code, _, err = run_cli(capsys, "design", write_scenario(tmp_path, text))
+        _one_clear_line(code, err, "(3002 characters)")
+        assert "x" * (_validate.SHOWN_CHARACTERS + 1) not in err and len(err) < 600, err
+
+
+@pytest.mark.parametrize("edit, key", [
+    (("mass = 0.4", "mass = 0.4\nviscous = 1e308"), r"\[plant.perturbation\] viscous"),
+    (('model = "seed_two_link"', 'model = "planar"\nmasses = [1e-300, 1e-300]\nlengths = [1.0, 1.0]'),
+     r"\[plant\] masses\[0\]"),
+])
+def test_values_past_a_physical_range_name_the_key(capsys, tmp_path, edit, key):
+    import re
+
+    code, _, err = run_cli(capsys, "design", write_scenario(tmp_path, SEED.replace(*edit, 1)))
+    _one_clear_line(code, err, "physical range")
+    assert re.search(key, err), err
+
+
+def test_a_voltage_limit_past_its_physical_range_names_the_key(capsys, tmp_path):
+    text = (SCENARIOS / "seed_two_link_motors.toml").read_text()
+    text = text.replace("voltage_limit = 48.0", "voltage_limit = 1e308", 1)
+    code, _, err = run_cli(capsys, "design", write_scenario(tmp_path, text))
+    _one_clear_line(code, err, "[actuators] voltage_limit", "physical range", f"{limits.VOLTAGE:g}] V")
+
+
+def test_public_functions_refuse_arguments_of_the_wrong_type():
+    import robustarm as ra
+    from robustarm.errors import InputTypeError
+
+    for call, name, expected in ((lambda: ra.design_pole_clustering({"n_joints": 2}), "spec", "PoleClusteringSpec"),
+                                 (lambda: ra.tracking_metrics("run", settle_time=1.0), "result", "SimulationResult"),
+                                 (lambda: ra.design_scenario("run"), "scenario", "Scenario"),
+                                 (lambda: ra.optimize_strip("run"), "scenario", "Scenario"),
+                                 (lambda: ra.riccati_4_16("spec", 1.0, 1.0), "spec", "PoleClusteringSpec"),
+                                 (lambda: ra.inverse_dynamics("arm", [0.0], [0.0], [0.0]), "model", "arm model"),
+                                 (lambda: ra.hinf_norm("A", "B"), "A", "array"),
+                                 (lambda: ra.parse_scenario("text"), "data", "mapping"),
+                                 (lambda: ra.load_scenario({"plant": {}}), "path", "path")):
+        with pytest.raises(InputTypeError, match=rf"^{name}: expected .*{expected}.*got"):
+            call()

@@ -210,7 +210,8 @@ def test_urdf_parser_messages_stay_off_the_terminal(capfd, tmp_path):
         "<child link='b'/><axis xyz='0 0 1'/></joint></robot>")
     with pytest.raises(ValueError) as info:
         PinocchioArm.from_urdf(tmp_path / "nolimit.urdf")
-    assert "Joint [j] is of type REVOLUTE but it does not specify limits" in str(info.value)
+    # what the parser quotes of the file (in brackets) is not repeated: no message quotes a file
+    assert "Joint [...] is of type REVOLUTE but it does not specify limits" in str(info.value)
     assert "model.cpp" not in str(info.value)
     assert capfd.readouterr().err == ""
 

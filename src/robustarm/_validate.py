@@ -35,7 +35,7 @@ def finite_number(name: str, value: object) -> float:
         raise InputTypeError(f"{name}: expected a number, got {shown(value)} ({type(value).__name__})")
     value = float(value)
     if not math.isfinite(value):
-        raise InputError(f"{name}: expected a finite number, got {value!r}")
+        raise InputError(f"{name}: expected a finite number, got {shown(value)}")
     return value
 
 
@@ -44,7 +44,7 @@ def positive_number(name: str, value: object, *, allow_zero: bool = False) -> fl
     value = finite_number(name, value)
     if value < 0 or (value == 0 and not allow_zero):
         need = ">= 0" if allow_zero else "> 0"
-        raise InputError(f"{name}: expected a number {need}, got {value!r}")
+        raise InputError(f"{name}: expected a number {need}, got {shown(value)}")
     return value
 
 
@@ -52,8 +52,37 @@ def number_in(name: str, value: object, low: float, high: float) -> float:
     """Return a finite float in the open interval (low, high)."""
     value = finite_number(name, value)
     if not low < value < high:
-        raise InputError(f"{name}: expected a number in ({low:g}, {high:g}), got {value!r}")
+        raise InputError(f"{name}: expected a number in ({low:g}, {high:g}), got {shown(value)}")
     return value
+
+
+def within(name: str, value: float, low: float, high: float, unit: str) -> float:
+    """``value`` if ``low <= value <= high`` (a physical range of :mod:`robustarm.limits`), else raise naming ``name``."""
+    if not low <= value <= high:
+        raise InputError(f"{name}: expected a number in [{low:g}, {high:g}] {unit} (robustarm's physical range), "
+                         f"got {shown(value)}")
+    return value
+
+
+def instance(name: str, value: object, kind: type | tuple[type, ...], expected: str | None = None) -> object:
+    """``value`` if it is an instance of ``kind``, else an :class:`InputTypeError` naming ``name``, the expected
+    type and what came (a public function's argument checked at its entry)."""
+    if not isinstance(value, kind):
+        kinds = kind if isinstance(kind, tuple) else (kind,)
+        wanted = expected or " or ".join(f"a {k.__name__}" for k in kinds)
+        raise InputTypeError(f"{name}: expected {wanted}, got {shown(value)} ({type(value).__name__})")
+    return value
+
+
+def float_array(name: str, value: object) -> np.ndarray:
+    """``value`` as a float array (a matrix, a vector), or an :class:`InputTypeError` naming ``name``."""
+    if isinstance(value, (str, bytes, dict)):
+        raise InputTypeError(f"{name}: expected an array of numbers, got {shown(value)} ({type(value).__name__})")
+    try:
+        return np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InputTypeError(f"{name}: expected an array of numbers, got {shown(value)} "
+                             f"({type(value).__name__})") from None
 
 
 def finite_vector(name: str, value: object, length: int | None = None) -> np.ndarray:
@@ -73,7 +102,7 @@ def positive_vector(name: str, value: object, length: int | None = None) -> np.n
     arr = finite_vector(name, value, length)
     for i, v in enumerate(arr.tolist()):
         if v <= 0:
-            raise InputError(f"{name}[{i}]: expected a number > 0, got {v!r}")
+            raise InputError(f"{name}[{i}]: expected a number > 0, got {shown(v)}")
     return arr
 
 
@@ -90,7 +119,7 @@ def state_vector(name: str, value: object, length: int) -> np.ndarray:
 def integer(name: str, value: object, minimum: int, maximum: int | None = None, *, advice: str = "") -> int:
     """Return ``value`` as an int in ``[minimum, maximum]``; past ``maximum`` (a limit) the message adds ``advice``."""
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise InputError(f"{name}: expected an integer >= {minimum}, got {value!r}")
+        raise InputError(f"{name}: expected an integer >= {minimum}, got {shown(value)}")
     if maximum is not None and value > maximum:
         raise InputError(f"{name}: expected an integer <= {maximum} (robustarm's limit), got {int(value)}"
                          + (f"; {advice}" if advice else ""))

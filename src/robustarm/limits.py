@@ -49,5 +49,23 @@ BOUND_CELLS = 10_000_000
 BATCH_OUTPUT_SAMPLES = 4_000_000
 """Most output samples of one compiled batch (a campaign chunk): members times ``t_final / output_dt + 1``."""
 
+# --- physical ranges: past these a number is not an arm's, and floating point overflows (or a matrix is
+# singular to working precision) long before it could mean anything
+
+MASS_KG = (1e-6, 1e6)
+"""Smallest and largest link mass, kg (``[plant] masses`` of a planar arm, ``[uncertainty] masses``); a
+payload (``payload``, ``[uncertainty] payload``) is at most the largest."""
+
+FRICTION = 1e6
+"""Largest joint friction coefficient: viscous N m s/rad, Coulomb N m (``[plant.perturbation]``,
+``[uncertainty]``)."""
+
+STATE_TUBE = 1e4
+"""Largest ``[uncertainty] state_tube`` entry, rad and rad/s (a tube of pi rad already holds every angle)."""
+
+VOLTAGE = 1e6
+"""Largest ``[actuators] voltage_limit``, V."""
+
 __all__ = ["BATCH_OUTPUT_SAMPLES", "BOUND_CELLS", "CAMPAIGN_CHUNKS", "CAMPAIGN_SAMPLES", "CONTROL_INSTANTS", "FIXED_STEPS",
-           "IK_SAMPLES", "JOINTS", "MIB", "OUTPUT_SAMPLES", "TOML_BYTES", "TOML_DEPTH", "URDF_BYTES", "VERIFY_SAMPLES"]
+           "FRICTION", "IK_SAMPLES", "JOINTS", "MASS_KG", "MIB", "OUTPUT_SAMPLES", "STATE_TUBE", "TOML_BYTES",
+           "TOML_DEPTH", "URDF_BYTES", "VERIFY_SAMPLES", "VOLTAGE"]

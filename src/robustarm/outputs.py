@@ -16,7 +16,7 @@ import shutil
 import stat
 import sys
 import tempfile
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from importlib import metadata
 from pathlib import Path
 
@@ -180,6 +180,25 @@ class OutputDir:
     def __init__(self, root: Path, staging: Path):
         self.root, self.staging = root, staging
         self.names: list[str] = []
+        self.failed: list[str] = []
+        """One line per figure that could not be drawn (:meth:`figure`): the rest of the folder is written."""
+
+    def figure(self, name: str, render: Callable[[], bytes | None]) -> None:
+        """Write ``render()``'s bytes as ``name`` (None: ``render`` wrote its own files); if drawing fails, say so
+        in :attr:`failed` and go on: a figure that cannot be drawn never discards the computed results."""
+        try:
+            data = render()
+            if data is not None:
+                self.path(name).write_bytes(data)
+        except Exception as exc:  # whatever the plotting library raises: the data files are what counts
+            text = " ".join(str(exc).split())
+            self.failed.append(f"{name}: {type(exc).__name__}: {text[:200]}")
+
+    def figure_failures(self) -> str:
+        """"" when every figure was drawn, else one line naming the figures not drawn and why."""
+        if not self.failed:
+            return ""
+        return (f"{len(self.failed)} figure(s) not drawn (the data files are written): " + "; ".join(self.failed))
 
     def path(self, name: str) -> Path:
         self.names.append(name)

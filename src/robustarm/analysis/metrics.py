@@ -308,6 +308,7 @@ def tracking_metrics(result: SimulationResult, *, settle_time: float) -> Trackin
     settle_time : float
         Start of the window for the ``*_after_settle`` figures, s (>= 0).
     """
+    _validate.instance("result", result, SimulationResult)
     m = result_metrics(result, settle_time=settle_time)
     fraction = _per_joint(m.saturated_fraction[0])
     drive_figures = {} if m.peak_voltage is None else {name: _per_joint(getattr(m, name)[0])

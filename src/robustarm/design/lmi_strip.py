@@ -398,6 +398,7 @@ def design_lmi_strip(spec: LmiStripSpec) -> LmiDesign:
     >>> d.certificate.holds
     True
     """
+    _validate.instance("spec", spec, LmiStripSpec)
     import cvxpy as cp
 
     d = _Data.of(spec)

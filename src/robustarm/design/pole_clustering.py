@@ -217,6 +217,7 @@ class PoleClusteringDesign:
 
 def error_dynamics(n_joints: int) -> tuple[np.ndarray, np.ndarray]:
     """``A = [[0, I], [0, 0]]`` and ``B = [0; I]`` of eq. (4.9)."""
+    _validate.integer("n_joints", n_joints, 1)
     eye, zero = np.eye(n_joints), np.zeros((n_joints, n_joints))
     return np.block([[zero, eye], [zero, zero]]), np.vstack([zero, eye])
 
@@ -249,6 +250,7 @@ def riccati_4_16(spec: PoleClusteringSpec, epsilon1: float, epsilon2: float) -> 
         in floating point. A failure of the Riccati solver itself is left to
         propagate: it is not bad input.
     """
+    _validate.instance("spec", spec, PoleClusteringSpec)
     A_a1, B, constant, R = _riccati_data(spec, epsilon1, epsilon2)
     # With (4.15) holding, gamma > 0, the constant term is positive definite and (A + alpha1 I, B) is
     # controllable, so a stabilising solution exists: a LAPACK failure here is not the spec's fault (an
@@ -401,6 +403,7 @@ def design_pole_clustering(spec: PoleClusteringSpec) -> PoleClusteringDesign:
     >>> np.round(d.K[0, [0, 2]], 4)
     array([950.1823, 985.7863])
     """
+    _validate.instance("spec", spec, PoleClusteringSpec)
     chosen = tuple(name for name in ("epsilon1", "epsilon2", "r") if getattr(spec, name) is None)
     r = R_MIN if spec.r is None else float(spec.r)
     if r < R_MIN:

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import _validate
 from .spectrum import eigvals
 
 
@@ -42,11 +43,11 @@ def hinf_norm(A: np.ndarray, B: np.ndarray, C: np.ndarray | None = None, D: np.n
     >>> round(hinf_norm(np.array([[-2.0]]), np.array([[1.0]])), 6)
     0.5
     """
-    A = np.atleast_2d(np.asarray(A, dtype=float))
-    B = np.atleast_2d(np.asarray(B, dtype=float))
+    A = np.atleast_2d(_validate.float_array("A", A))
+    B = np.atleast_2d(_validate.float_array("B", B))
     n = A.shape[0]
-    C = np.eye(n) if C is None else np.atleast_2d(np.asarray(C, dtype=float))
-    D = np.zeros((C.shape[0], B.shape[1])) if D is None else np.atleast_2d(np.asarray(D, dtype=float))
+    C = np.eye(n) if C is None else np.atleast_2d(_validate.float_array("C", C))
+    D = np.zeros((C.shape[0], B.shape[1])) if D is None else np.atleast_2d(_validate.float_array("D", D))
     if np.max(eigvals(A).real) >= 0:
         return float("inf")
     outputs, inputs = D.shape

@@ -13,8 +13,11 @@ import numpy as np
 
 from ..errors import InputError, InputTypeError
 from .. import _validate
+from ..limits import FRICTION
 from .payload import Payload
 from .planar import armature_values
+
+FRICTION_UNITS = {"viscous": "N m s/rad", "coulomb": "N m"}
 
 
 @runtime_checkable
@@ -48,6 +51,7 @@ def validate_arm(name: str, model: object) -> ArmModel:
 
 def inverse_dynamics(model: ArmModel, q: np.ndarray, qdot: np.ndarray, qddot: np.ndarray) -> np.ndarray:
     """Torque ``M q'' + C q' + N`` that produces acceleration ``qddot``."""
+    validate_arm("model", model)
     return model.mass_matrix(q) @ qddot + model.coriolis(q, qdot) @ qdot + model.gravity(q)
 
 
@@ -58,6 +62,7 @@ def forward_dynamics(model: ArmModel, q: np.ndarray, qdot: np.ndarray, tau: np.n
     :class:`ScaledArm` with friction); a model's own ``forward_dynamics``
     (e.g. ABA) is used when it has one.
     """
+    validate_arm("model", model)
     friction = getattr(model, "friction_torque", None)
     if friction is not None:
         tau = tau - friction(qdot)
@@ -132,10 +137,14 @@ class ScaledArm:
             if isinstance(value, (tuple, list, np.ndarray)):
                 arr = _validate.finite_vector(field, value, n)
                 if np.any(arr < 0):
-                    raise InputError(f"{field}: expected numbers >= 0, got {arr.tolist()}")
+                    raise InputError(f"{field}: expected numbers >= 0, got {_validate.shown(arr.tolist())}")
+                for i, v in enumerate(arr.tolist()):
+                    _validate.within(f"{field}[{i}]", v, 0.0, FRICTION, FRICTION_UNITS[field])
                 object.__setattr__(self, field, tuple(arr.tolist()))
             else:
-                object.__setattr__(self, field, _validate.positive_number(field, value, allow_zero=True))
+                object.__setattr__(self, field, _validate.within(
+                    field, _validate.positive_number(field, value, allow_zero=True), 0.0, FRICTION,
+                    FRICTION_UNITS[field]))
         object.__setattr__(self, "reflected_inertia", armature_values(self.reflected_inertia, n, "reflected_inertia"))
 
     @property

@@ -25,6 +25,7 @@ import numpy as np
 
 from .. import _validate
 from ..errors import InputError, InputTypeError
+from ..limits import MASS_KG
 
 INERTIA_RTOL = 1e-9
 """Relative slack (of the inertia's largest entry) for symmetry, positive semidefiniteness and the triangle
@@ -57,7 +58,8 @@ class Payload:
     inertia: tuple[tuple[float, float, float], ...] = ((0.0,) * 3,) * 3
 
     def __post_init__(self) -> None:
-        mass = _validate.positive_number("payload", self.mass, allow_zero=True)
+        mass = _validate.within("payload", _validate.positive_number("payload", self.mass, allow_zero=True), 0.0,
+                                MASS_KG[1], "kg")
         com = self.com
         if isinstance(com, (str, bytes)) or not isinstance(com, (list, tuple, np.ndarray)) or len(com) != 3:
             raise InputError(f"payload_com: expected 3 numbers (x, y, z in the tool frame, m), got {com!r}")

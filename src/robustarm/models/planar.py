@@ -29,6 +29,7 @@ import numpy as np
 
 from .. import _validate
 from ..errors import InputError
+from ..limits import MASS_KG
 from ..kinematics.dh import DhChain, DhLink
 from .payload import Payload
 
@@ -93,6 +94,8 @@ class PlanarArm(ChainKinematics):
 
     def __post_init__(self) -> None:
         masses = _validate.positive_vector("masses", self.masses)
+        for i, m in enumerate(masses.tolist()):
+            _validate.within(f"masses[{i}]", m, *MASS_KG, "kg")
         lengths = _validate.positive_vector("lengths", self.lengths, len(masses))
         g = _validate.positive_number("gravity_acceleration", self.gravity_acceleration, allow_zero=True)
         object.__setattr__(self, "masses", tuple(masses.tolist()))

@@ -15,12 +15,13 @@ need it.
 from __future__ import annotations
 
 import contextlib
+import math
+import re
 import functools
 import os
 import sys
 import tempfile
 import threading
-import warnings
 import xml.etree.ElementTree as ElementTree
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -80,9 +81,38 @@ def _native_stderr(lines: list[str]):
 
 
 def _parser_errors(lines: list[str]) -> str:
-    """urdfdom's messages without the C++ source locations, the first cause first."""
-    useful = [line for line in lines if not line.lower().startswith("at line ")]
+    """urdfdom's messages without the C++ source locations, the first cause first, and without what they quote
+    of the file (urdfdom puts it in brackets: ``mass [..] is not a float``): no message quotes a file."""
+    useful = [re.sub(r"\[[^\]]*\]", "[...]", line) for line in lines if not line.lower().startswith("at line ")]
     return "; ".join(useful[:2])
+
+
+URDF_NUMBERS = {"mass": ("value",), "inertia": ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"),
+                "limit": ("lower", "upper", "effort", "velocity"), "origin": ("xyz", "rpy"), "axis": ("xyz",)}
+"""The numeric attributes of a URDF's elements robustarm reads (``xyz``, ``rpy``: three numbers)."""
+
+
+def check_urdf_numbers(root, label: str) -> None:
+    """Raise naming the element and attribute (never its value) where a number of :data:`URDF_NUMBERS` is not one.
+
+    urdfdom only warns about some of these (and reads them as 0); its warnings quote the file.
+    """
+    counts: dict[str, int] = {}
+    for element in root.iter():
+        counts[element.tag] = counts.get(element.tag, 0) + 1
+        for attribute in URDF_NUMBERS.get(element.tag, ()):
+            text = element.get(attribute)
+            if text is None:
+                continue
+            try:
+                values = [float(v) for v in text.split()]
+            except ValueError:
+                values = []
+            wanted = 3 if attribute in ("xyz", "rpy") else 1
+            if len(values) != wanted or not all(math.isfinite(v) for v in values):
+                what = "three finite numbers" if wanted == 3 else "a finite number"
+                raise InputError(f"{label}: <{element.tag}> element {counts[element.tag]} (in file order), attribute "
+                                 f"{attribute}: expected {what}, got a value that is not")
 
 
 @dataclass(frozen=True)
@@ -214,9 +244,10 @@ def build_urdf_model(text: str, label: str, gravity=None, locked_joints=()):
     if not isinstance(text, str):
         raise InputTypeError(f"urdf: expected the URDF text as str, got {type(text).__name__}")
     try:
-        ElementTree.fromstring(text)
+        root = ElementTree.fromstring(text)
     except ElementTree.ParseError as exc:
         raise InputError(f"{label}: not a well-formed XML file ({exc})") from None
+    check_urdf_numbers(root, label)
     pin = pinocchio_module()
     said: list[str] = []
     try:
@@ -225,8 +256,8 @@ def build_urdf_model(text: str, label: str, gravity=None, locked_joints=()):
     except (ValueError, RuntimeError) as exc:
         detail = _parser_errors(said) or str(exc)
         raise InputError(f"{label}: Pinocchio could not read it as a URDF model ({detail})") from None
-    if said:  # warnings of a file that did parse: pass them on, once, as Python warnings
-        warnings.warn(f"{label}: the URDF parser said: {_parser_errors(said)}", UserWarning, stacklevel=3)
+    # what the parser said of a file that did parse is not passed on: its warnings quote the file, and what
+    # robustarm needs of it (the numbers, the joints) is checked by name above and below
     model = lock_joints(model, locked_joints, label)
     if gravity is not None:
         model.gravity = pin.Motion(gravity_vector("gravity", gravity), np.zeros(3))

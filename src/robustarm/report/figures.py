@@ -135,6 +135,8 @@ def legend_or_note(ax, note: str, **kwargs) -> bool:
 def png_bytes(fig) -> bytes:
     """Render and close a figure."""
     buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=110)
-    plt.close(fig)
+    try:
+        fig.savefig(buffer, format="png", dpi=110)
+    finally:   # a figure that fails to draw is closed too
+        plt.close(fig)
     return buffer.getvalue()

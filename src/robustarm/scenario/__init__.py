@@ -11,10 +11,12 @@ the file, the table and the key.
 from __future__ import annotations
 
 import tomllib
+import os
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from .._validate import shown
 from .. import _validate, limits
 from ..errors import InputError
 from ._tables import ScenarioError
@@ -32,6 +34,7 @@ from .joint import (
 
 def parse_scenario(data: Mapping[str, Any], *, source: str = "<scenario>") -> Scenario | JointScenario:
     """Validate a parsed TOML document; the plant's model picks the kind of scenario."""
+    _validate.instance("data", data, Mapping, "a mapping (a parsed TOML document)")
     if "campaign" in data:
         parse_campaign(data, source)
         data = {k: v for k, v in data.items() if k != "campaign"}
@@ -41,7 +44,7 @@ def parse_scenario(data: Mapping[str, Any], *, source: str = "<scenario>") -> Sc
         return parse_joint_scenario(data, source=source)
     if model in ARM_MODELS or not isinstance(model, str):
         return parse_arm_scenario(data, source=source)  # also reports a missing/ill-typed [plant] model
-    raise ScenarioError(f"{source}: [plant] model: unknown model {model!r}; "
+    raise ScenarioError(f"{source}: [plant] model: unknown model {shown(model)}; "
                         f"expected one of {list(ARM_MODELS + JOINT_MODELS)}")
 
 
@@ -108,6 +111,7 @@ def load_scenario(path: str | Path) -> Scenario | JointScenario:
         If the file cannot be read, is not TOML (the message gives the line),
         or fails validation.
     """
+    _validate.instance("path", path, (str, os.PathLike), "a path (str or os.PathLike)")
     return parse_scenario(read_toml(path), source=str(path))
 
 
@@ -138,6 +142,7 @@ def load_arm(path: str | Path, *, true_plant: bool = False):
     >>> puma.n_joints, puma.jacobian([0.0] * 6, frame="local").shape
     (6, (6, 6))
     """
+    _validate.instance("path", path, (str, os.PathLike), "a path (str or os.PathLike)")
     return parse_arm(read_toml(path), source=str(path), true_plant=true_plant)
 
 

@@ -58,7 +58,7 @@ class Table:
     def finish(self, allowed_tables: tuple[str, ...] = ()) -> None:
         unknown = sorted(set(self.data) - self.used - set(allowed_tables))
         if unknown:
-            raise self.error(f"unknown key {unknown[0]!r}; expected one of {sorted(self.used)}")
+            raise self.error(f"unknown key {shown(unknown[0])}; expected one of {sorted(self.used)}")
 
 
 def _as_tuple(kind):

@@ -27,6 +27,7 @@ import dataclasses
 
 import numpy as np
 
+from .._validate import shown
 from ..models.actuators import Actuators, armature_of, with_armature
 from ..models.dc_motor import MOTORS, DcMotor
 from ..models.manipulator import ScaledArm
@@ -45,7 +46,7 @@ def _values(table: Table, key: str, n: int, default=...):
             raise table.error(f"expected one number or {n} (one per joint), got {len(value)} entries", key)
         for item in value:
             if isinstance(item, bool) or not isinstance(item, (int, float)):
-                raise table.error(f"expected numbers, got {item!r}", key)
+                raise table.error(f"expected numbers, got {shown(item)}", key)
         return [float(v) for v in value]
     return value
 
@@ -58,10 +59,10 @@ def _motors(table: Table, n: int) -> tuple[DcMotor, ...]:
         names = table.get("motor", kind=(str, list))
         names = [names] * n if isinstance(names, str) else names
         if len(names) != n or not all(isinstance(v, str) for v in names):
-            raise table.error(f"expected a motor name or {n} (one per joint), got {names!r}", "motor")
+            raise table.error(f"expected a motor name or {n} (one per joint), got {shown(names)}", "motor")
         unknown = [v for v in names if v not in MOTORS]
         if unknown:
-            raise table.error(f"unknown motor {unknown[0]!r}; expected one of {sorted(MOTORS)}", "motor")
+            raise table.error(f"unknown motor {shown(unknown[0])}; expected one of {sorted(MOTORS)}", "motor")
         return tuple(MOTORS[v] for v in names)
     values = {key: _values(table, key, n) for key in MOTOR_KEYS[:5] if key != "back_emf_constant"}
     values["back_emf_constant"] = _values(table, "back_emf_constant", n, table.data.get("torque_constant"))

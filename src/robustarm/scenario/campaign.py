@@ -10,6 +10,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from .._validate import shown
 from ._tables import NUMBER, ScenarioError, Table
 
 ARM_PARAMETERS = ("mass", "coriolis", "gravity", "q0_offset", "payload", "viscous", "coulomb", "noise_q")
@@ -103,18 +104,18 @@ def _range(table: Table, key: str, default: Any = ..., *, above: float | None = 
     if value is None:
         return default
     if len(value) != 2:
-        raise table.error(f"expected a two-number list [low, high], got {value!r}", key)
+        raise table.error(f"expected a two-number list [low, high], got {shown(value)}", key)
     for i, v in enumerate(value):
         if isinstance(v, bool) or not isinstance(v, NUMBER):
-            raise table.error(f"expected a number, got {v!r}", f"{key}[{i}]")
+            raise table.error(f"expected a number, got {shown(v)}", f"{key}[{i}]")
         if not math.isfinite(v):
-            raise table.error(f"expected a finite number, got {v!r}", f"{key}[{i}]")
+            raise table.error(f"expected a finite number, got {shown(v)}", f"{key}[{i}]")
     low, high = float(value[0]), float(value[1])
     if low > high:
-        raise table.error(f"expected low <= high, got [{low!r}, {high!r}]", key)
+        raise table.error(f"expected low <= high, got [{shown(low)}, {shown(high)}]", key)
     if above is not None and low <= above:
         what = {-1.0: "relative errors > -1", 0.0: "numbers > 0"}.get(above, "numbers >= 0")
-        raise table.error(f"expected {what}, got low = {low!r}", key)
+        raise table.error(f"expected {what}, got low = {shown(low)}", key)
     return low, high
 
 
@@ -123,7 +124,7 @@ def _positive(table: Table, key: str, default: float | None) -> float | None:
     if value is None:
         return None
     if not (math.isfinite(value) and value > 0):
-        raise table.error(f"expected a finite number > 0, got {value!r}", key)
+        raise table.error(f"expected a finite number > 0, got {shown(value)}", key)
     return float(value)
 
 
@@ -143,15 +144,15 @@ def parse_campaign(data: Mapping[str, Any], source: str = "<scenario>") -> Campa
         if key in table.data:
             raise table.error("the payload's body is the scenario's [plant.perturbation] payload_com and "
                               "payload_inertia (its inertia scales with the sampled mass); [campaign] samples the "
-                              f"mass only (payload = [low, high]), got {key} = {table.data[key]!r}", key)
+                              f"mass only (payload = [low, high]), got {key} = {shown(table.data[key])}", key)
     for key, why in FIXED_DRIVE_KEYS.items():
         if key in table.data:
-            raise table.error(f"cannot be sampled: {why}; got {key} = {table.data[key]!r}", key)
+            raise table.error(f"cannot be sampled: {why}; got {key} = {shown(table.data[key])}", key)
     if "actuators" not in data:
         for key in (*DRIVE_PARAMETERS, "pass_peak_voltage"):
             if key in table.data:
                 raise table.error(f"needs an [actuators] table in the scenario (the drives it is about); got "
-                                  f"{key} = {table.data[key]!r} and no [actuators]", key)
+                                  f"{key} = {shown(table.data[key])} and no [actuators]", key)
     ranges = {key: _range(table, key, above=-1.0) for key in ("mass", "coriolis", "gravity")}
     q0_offset = _range(table, "q0_offset", (0.0, 0.0))
     effects = {key: _range(table, key, (0.0, 0.0), above=-1e-300) for key in ENGINE_ONLY}
@@ -161,7 +162,7 @@ def parse_campaign(data: Mapping[str, Any], source: str = "<scenario>") -> Campa
     pass_voltage = _positive(table, "pass_peak_voltage", None)
     chunk_size = table.get("chunk_size", 100, kind=int)
     if chunk_size < 1:
-        raise table.error(f"expected an integer >= 1, got {chunk_size!r}", "chunk_size")
+        raise table.error(f"expected an integer >= 1, got {shown(chunk_size)}", "chunk_size")
     table.finish()
     return CampaignSpec(q0_offset=q0_offset, pass_max_error_after_settle=pass_error, pass_peak_torque=pass_torque,
                         pass_peak_voltage=pass_voltage, chunk_size=chunk_size, **ranges, **effects, **drives)

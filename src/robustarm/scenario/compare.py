@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._validate import shown
 from .. import _validate
 from ..errors import InputError
 from ..control.tuning import CONTROLLER_NAMES
@@ -47,7 +48,7 @@ class CompareSettings:
             raise InputError("controllers: expected at least one controller name, got none")
         for name in names:
             if name not in CONTROLLERS:
-                raise InputError(f"controllers: unknown controller {name!r}; expected some of {list(CONTROLLERS)}")
+                raise InputError(f"controllers: unknown controller {shown(name)}; expected some of {list(CONTROLLERS)}")
         if len(set(names)) != len(names):
             raise InputError(f"controllers: expected each name once, got {list(names)}")
         object.__setattr__(self, "controllers", names)
@@ -56,7 +57,7 @@ class CompareSettings:
             values = _validate.finite_vector(f"sweep[{i}]", row)  # names the entry: sweep[0][0], not NumPy
             if values.shape != (3,) or np.any(values <= -1):
                 raise InputError(f"sweep[{i}]: expected [mass, coriolis, gravity] relative errors, each > -1, "
-                                 f"got {row!r}")
+                                 f"got {shown(row)}")
             sweep.append(tuple(values.tolist()))
         if not sweep:
             raise InputError("sweep: expected at least one [mass, coriolis, gravity] row, got none")
@@ -66,7 +67,7 @@ class CompareSettings:
             if value is None:
                 continue
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value) or value <= 0:
-                raise InputError(f"{key}: expected a number > 0, got {value!r}")
+                raise InputError(f"{key}: expected a number > 0, got {shown(value)}")
             object.__setattr__(self, key, float(value))
 
 

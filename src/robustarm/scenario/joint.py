@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .._validate import shown
 from .. import _validate
 from ..errors import InputError
 from ..simulate.closed_loop import DIVERGENCE_BOUND
@@ -123,16 +124,16 @@ def _plant(table: Table) -> tuple[control.StateSpace, control.TransferFunction]:
 def _pid(table: Table) -> PidSettings:
     tuning = table.get("tuning", kind=str)
     if tuning not in PID_TUNINGS:
-        raise table.error(f"unknown tuning {tuning!r}; expected one of {list(PID_TUNINGS)}", "tuning")
+        raise table.error(f"unknown tuning {shown(tuning)}; expected one of {list(PID_TUNINGS)}", "tuning")
     gains = None
     if tuning == "manual":
         gains = tuple(float(table.get(k, kind=NUMBER)) for k in ("Kp", "Ki", "Kd"))
     anti_windup = table.get("anti_windup", "none", kind=str)
     if anti_windup not in ANTI_WINDUP:
-        raise table.error(f"expected one of {list(ANTI_WINDUP)}, got {anti_windup!r}", "anti_windup")
+        raise table.error(f"expected one of {list(ANTI_WINDUP)}, got {shown(anti_windup)}", "anti_windup")
     derivative_on = table.get("derivative_on", "error", kind=str)
     if derivative_on not in ("error", "measurement"):
-        raise table.error(f"expected 'error' or 'measurement', got {derivative_on!r}", "derivative_on")
+        raise table.error(f"expected 'error' or 'measurement', got {shown(derivative_on)}", "derivative_on")
     limit = table.get("output_limit", None, kind=NUMBER)
     try:
         n_filter = _validate.positive_number("derivative_filter", table.get("derivative_filter", 100.0))
@@ -154,16 +155,16 @@ def _poles(table: Table) -> tuple[complex, ...]:
         elif isinstance(p, NUMBER) and not isinstance(p, bool):
             poles.append(complex(float(p)))
         else:
-            raise table.error(f"expected a number or a [re, im] pair, got {p!r}", f"poles[{i}]")
+            raise table.error(f"expected a number or a [re, im] pair, got {shown(p)}", f"poles[{i}]")
         if not np.isfinite(poles[-1]):
-            raise table.error(f"expected a finite pole, got {p!r}", f"poles[{i}]")
+            raise table.error(f"expected a finite pole, got {shown(p)}", f"poles[{i}]")
     return tuple(poles)
 
 
 def _state_feedback(table: Table) -> StateFeedbackSettings:
     method = table.get("method", "canonical", kind=str)
     if method not in ("canonical", "ackermann"):
-        raise table.error(f"expected 'canonical' or 'ackermann', got {method!r}", "method")
+        raise table.error(f"expected 'canonical' or 'ackermann', got {shown(method)}", "method")
     return StateFeedbackSettings(poles=_poles(table), integral=table.get("integral", False, kind=bool), method=method,
                                  scale=table.get("scale", True, kind=bool),
                                  prefilter=table.get("prefilter", True, kind=bool))
@@ -172,10 +173,10 @@ def _state_feedback(table: Table) -> StateFeedbackSettings:
 def _noise(table: Table, order: int) -> NoiseSettings:
     model = table.get("model", "process", kind=str)
     if model not in NOISE_MODELS:
-        raise table.error(f"expected one of {list(NOISE_MODELS)}, got {model!r}", "model")
+        raise table.error(f"expected one of {list(NOISE_MODELS)}, got {shown(model)}", "model")
     gain = table.get("gain", "zero", kind=str)
     if gain not in NOISE_GAINS:
-        raise table.error(f"expected one of {list(NOISE_GAINS)}, got {gain!r}", "gain")
+        raise table.error(f"expected one of {list(NOISE_GAINS)}, got {shown(gain)}", "gain")
     F = vector(table, "F", order, per=" (one per plant state)")
     try:
         amplitude = _validate.positive_number("amplitude", table.get("amplitude"))
@@ -201,7 +202,7 @@ def parse_joint_scenario(data: Mapping[str, Any], *, source: str = "<scenario>")
     kind = controller.get("type", kind=str)
     parsers = {"pid": _pid, "state_feedback": _state_feedback}
     if kind not in parsers:
-        raise controller.error(f"unknown type {kind!r}; expected one of {sorted(parsers)} for a single joint", "type")
+        raise controller.error(f"unknown type {shown(kind)}; expected one of {sorted(parsers)} for a single joint", "type")
     settings = parsers[kind](controller)
     controller.finish()
     ref = Table(source, "reference", data.get("reference"))
@@ -209,7 +210,7 @@ def parse_joint_scenario(data: Mapping[str, Any], *, source: str = "<scenario>")
         raise ref.error(f"unknown type {ref.data['type']!r}; expected 'step' for a single joint", "type")
     value = ref.get("value", kind=NUMBER)
     if not np.isfinite(value):
-        raise ref.error(f"expected a finite number, got {value!r}", "value")
+        raise ref.error(f"expected a finite number, got {shown(value)}", "value")
     ref.finish()
     sim = Table(source, "simulation", data.get("simulation"))
     try:
@@ -222,7 +223,7 @@ def parse_joint_scenario(data: Mapping[str, Any], *, source: str = "<scenario>")
     except InputError as exc:
         raise ScenarioError(f"{source}: [simulation] {exc}") from None
     if output_dt > t_final:
-        raise sim.error(f"expected a number <= t_final = {t_final:g}, got {output_dt!r}", "output_dt")
+        raise sim.error(f"expected a number <= t_final = {t_final:g}, got {shown(output_dt)}", "output_dt")
     sim.finish()
     noise = None
     if "noise" in data:

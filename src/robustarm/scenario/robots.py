@@ -39,6 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._validate import shown
 from ..kinematics.dh import DhChain, DhLink, xyz_rpy
 from ..limits import JOINTS
 from ._tables import NUMBER, ScenarioError, Table, vector
@@ -70,7 +71,7 @@ def _link(source: str, index: int, data: object) -> DhLink:
     link = table.build(DhLink, **values)
     unknown = sorted(set(table.data) - set(DH_LINK_KEYS))
     if unknown:
-        raise table.error(f"unknown key {unknown[0]!r}; expected one of {list(DH_LINK_KEYS)}")
+        raise table.error(f"unknown key {shown(unknown[0])}; expected one of {list(DH_LINK_KEYS)}")
     return link
 
 
@@ -93,7 +94,7 @@ def _transform(table: Table, key: str):
         return value    # DhChain checks the matrix (rigid, 4x4), naming the key
     if not isinstance(value, dict):
         raise table.error(f"expected a table {{ xyz = [x, y, z], rpy = [roll, pitch, yaw] }} or a 4x4 matrix "
-                          f"(4 rows of 4 numbers), got {value!r}", key)
+                          f"(4 rows of 4 numbers), got {shown(value)}", key)
     sub = Table(table.source, f"{table.name}.{key}", value)
     pose = xyz_rpy(vector(sub, "xyz", 3, np.zeros(3), per=" (x, y, z in m)"),
                    vector(sub, "rpy", 3, np.zeros(3), per=" (roll, pitch, yaw in rad)"))
@@ -162,7 +163,7 @@ def urdf_arm(table: Table):
     locked = table.get("locked_joints", None, kind=list)
     if locked is not None:
         if any(not isinstance(name, str) for name in locked):
-            raise table.error(f"expected a list of joint names, got {locked!r}", "locked_joints")
+            raise table.error(f"expected a list of joint names, got {shown(locked)}", "locked_joints")
         options["locked_joints"] = tuple(locked)  # [] unlocks a robot's default locks (the Panda's fingers)
     if robot is not None:
         try:
@@ -177,6 +178,6 @@ def urdf_arm(table: Table):
         return _regular(table, _armature(table, table.build(PinocchioArm.from_urdf, path=file, **options)), "path",
                         _urdf_advice)
     except FileNotFoundError:
-        raise table.error(f"no URDF file at {str(file)!r}", "path") from None
+        raise table.error(f"no URDF file at {shown(str(file))}", "path") from None
     except ImportError as exc:
         raise ScenarioError(f"{table.source}: [plant] {exc}") from None

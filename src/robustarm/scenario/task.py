@@ -34,6 +34,7 @@ import contextlib
 
 import numpy as np
 
+from .._validate import shown
 from ..errors import InputError
 from ._tables import NUMBER, ScenarioError, Table, vector
 
@@ -50,7 +51,7 @@ def _dimension(table: Table, key: str) -> int:
     length = len(value[0]) if key == "points" and isinstance(value, list) and value and isinstance(value[0], list) \
         else (len(value) if isinstance(value, list) else 0)
     if length not in (2, 3):
-        raise table.error(f"expected 2 (x, y) or 3 (x, y, z) coordinates in m, got {value!r}", key)
+        raise table.error(f"expected 2 (x, y) or 3 (x, y, z) coordinates in m, got {shown(value)}", key)
     return length
 
 
@@ -97,7 +98,7 @@ def task_reference(table: Table, model, q0: np.ndarray):
                           f"got {type(model).__name__}", "type")
     orientation = table.get("orientation", None, kind=str)
     if orientation not in (None, "hold"):
-        raise table.error(f"expected 'hold' (or no key for position only), got {orientation!r}", "orientation")
+        raise table.error(f"expected 'hold' (or no key for position only), got {shown(orientation)}", "orientation")
     rate = table.get("samples_per_second", 200.0, kind=NUMBER)
     if kind == "line":
         dim = _dimension(table, "goal")
@@ -128,7 +129,7 @@ def task_reference(table: Table, model, q0: np.ndarray):
         points = table.get("points", kind=list)
         for i, point in enumerate(points):
             if not isinstance(point, list) or len(point) != dim:
-                raise table.error(f"expected {dim} coordinates (m) like points[0], got {point!r}", f"points[{i}]")
+                raise table.error(f"expected {dim} coordinates (m) like points[0], got {shown(point)}", f"points[{i}]")
         times = vector(table, "times", len(points), per=" (one per point, s)")
         path = table.build(ViaPointPath, points=(tuple(_tip(model, q0, dim).tolist()), *map(tuple, points)),
                            times=(0.0, *times.tolist()), profile=table.get("profile", "smooth", kind=str))

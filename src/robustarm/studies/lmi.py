@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import _validate
 from ..errors import InfeasibleSpec, NoCertifiedDesign
 from ..analysis.metrics import TrackingMetrics, tracking_metrics
 from ..design.lmi_strip import LmiDesign, LmiStripSpec, design_lmi_strip
@@ -109,6 +110,7 @@ def optimize_lmi(scenario: Scenario, *, objective: str = "min_peak_torque", torq
     NoCertifiedDesign
         An infeasible requirement (the LMIs have no solution), or a limit no LMI design meets.
     """
+    _validate.instance("scenario", scenario, Scenario, "an arm Scenario (from load_scenario)")
     limits = search_limits(scenario, objective, torque_limit, voltage_limit)
     if objective == "max_decay":
         return _max_decay(scenario, limits)

@@ -304,6 +304,7 @@ def optimize_strip(scenario: Scenario, *, objective: str = "min_peak_torque", to
     NoCertifiedDesign
         When no certified design meets the requirement (not bad input: a search that found nothing).
     """
+    _validate.instance("scenario", scenario, Scenario, "an arm Scenario (from load_scenario)")
     if objective not in OBJECTIVES:
         raise InputError(f"objective: expected one of {list(OBJECTIVES)}, got {objective!r}")
     limits = search_limits(scenario, objective, torque_limit, voltage_limit)
