@@ -5,12 +5,14 @@ from __future__ import annotations
 import csv
 import dataclasses
 import json
+import re
 
 import numpy as np
 import pytest
 from scipy.integrate import trapezoid
 
 import robustarm as ra
+from robustarm import progress
 from robustarm.control.computed_torque import ComputedTorqueLaw
 from robustarm.models.actuators import Actuators, armature_of
 from robustarm.models.dc_motor import CTMS_MOTOR, MOTORS, DcMotor, ctms_motor
@@ -295,3 +297,53 @@ def test_the_drives_shortfall_joins_the_plants_w():
     gap = np.linalg.norm(np.linalg.solve(plant.mass_matrix(run.q[0]), short))
     assert use["cut"].w_norm[0] >= gap - use["source"].w_norm[0]   # the triangle inequality: w carries the shortfall
     assert use["cut"].w_norm[0] > 10 * use["source"].w_norm[0]
+
+
+# --- a drive too stiff for the explicit engines (issue 23) ------------------------------------------------------
+
+def _stiff(inductance: float, engine: str | None, t_final: float = 1.0) -> dict:
+    data = _with({"actuators": {"inductance": inductance}, "simulation": {"t_final": t_final, "output_dt": 0.01}})
+    if engine is not None:
+        data["simulation"]["engine"] = engine
+    return data
+
+
+def test_a_drive_too_stiff_for_dopri5_is_refused_at_once_naming_the_inductance(capsys, tmp_path):
+    """1 pH: L/R = 2.7 ps, which Dormand-Prince's ~3.3 L/R steps would take 1e11 of over 1 s, past the steps its
+    right-hand-side budget holds. Refused before anything runs, naming the key, the bound and the way out; the
+    bound it states is the edge: just above it the scenario reads, just below it is refused."""
+    path = tmp_path / "stiff.toml"
+    text = (SCENARIOS / "seed_two_link_motors.toml").read_text().replace("inductance = 0.161e-3", "inductance = 1e-12")
+    path.write_text(text.replace("t_final = 10.0", 't_final = 1.0\nengine = "dopri5"'))
+    code, out, err = run_cli(capsys, "simulate", path, "--out", tmp_path / "sim")
+    assert code == 2 and out == "" and err.count("\n") == 1, err
+    assert "[actuators] inductance: expected an armature time constant L/R >= " in err
+    assert "got L/R = 2.74e-12 s" in err and "engine = 'reference'" in err
+    assert not (tmp_path / "sim").exists()
+    with pytest.raises(ScenarioError, match=r"\[actuators\] inductance: .*L/R >= (\S+) s") as info:
+        parse_scenario(_stiff(1e-9, "dopri5"))
+    edge = float(re.search(r"L/R >= (\S+) s", str(info.value))[1])
+    resistance = MOTOR.resistance
+    assert parse_scenario(_stiff(1.01 * edge * resistance, "dopri5")).simulator == "dopri5"
+    with pytest.raises(ScenarioError, match=r"\[actuators\] inductance"):
+        parse_scenario(_stiff(0.99 * edge * resistance, "dopri5"))
+    # a larger right-hand-side budget holds more steps: the same drive then reads
+    data = _stiff(0.99 * edge * resistance, "dopri5")
+    data["simulation"]["max_rhs_evaluations"] = 4_000_000
+    assert parse_scenario(data).simulator == "dopri5"
+
+
+def test_auto_runs_a_stiff_drive_on_the_reference_path_and_says_so():
+    """``engine = "auto"`` does not hand the compiled Dormand-Prince a drive it cannot integrate: SciPy's Radau
+    runs it, and the progress sink is told why."""
+    from robustarm.pipeline.engine import simulate_gain
+
+    scenario = parse_scenario(_stiff(1e-12, None, t_final=0.02))
+    assert scenario.engine == "auto" and scenario.simulator == "reference"
+    assert parse_scenario(_stiff(MOTOR.inductance, None)).simulator == "dopri5"   # the shipped drive: compiled
+    lines = []
+    with progress.reporting(lines.append):
+        result = simulate_gain(scenario, K)
+    assert result.ok, result.message
+    assert any(line.startswith("[simulation] engine = 'auto' runs the SciPy reference path") and
+               "[actuators] inductance" in line for line in lines), lines

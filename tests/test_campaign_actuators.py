@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import math
+import time
 import tomllib
 import warnings
 
@@ -19,6 +20,7 @@ import pytest
 import threadpoolctl
 
 from conftest import SCENARIOS, run_cli
+from robustarm import progress
 from robustarm.analysis.metrics import ACTUATOR_METRICS, ROW_METRICS, result_metrics, run_figures
 from robustarm.pipeline.arm import run_scenario
 from robustarm.pipeline.engine import reference_path
@@ -267,6 +269,46 @@ def test_a_sampled_armature_too_fast_for_the_rk4_step_is_refused_before_anything
     with pytest.raises(ValueError, match=refusal) as info:
         run_campaign(data, samples=2, executor="serial", out_dir=tmp_path / "out")
     assert "\n" not in str(info.value) and not (tmp_path / "out").exists()
+
+
+STIFF = {"inductance": [1e-12, 1e-11]}
+"""Armatures of picoseconds: Dormand-Prince would need ~1e11 steps a run."""
+
+
+def test_sampled_drives_too_stiff_for_dopri5_are_refused_before_anything_is_written(tmp_path, capsys):
+    """The range's low end is checked up front by the scenario's own check: with the batched engine asked for
+    (or the scenario's engine = 'dopri5') the campaign is refused within a second, naming the key."""
+    start = time.monotonic()
+    fastest = STIFF["inductance"][0] / DRIVE_RANGES["resistance"][1]   # the lowest L over the highest R
+    with pytest.raises(ValueError, match=r"--engine batched: \[campaign\] ranges' stiffest member: \[actuators\] "
+                                         rf"inductance: expected an armature time constant L/R >= .* got L/R = {fastest:.3g} s"
+                       ) as info:
+        run_campaign(_data(**STIFF), samples=2, executor="serial", out_dir=tmp_path / "out", simulator="batched")
+    assert "\n" not in str(info.value) and not (tmp_path / "out").exists()
+    data = _data(**STIFF)
+    data["simulation"]["engine"] = "dopri5"
+    with pytest.raises(ValueError, match=r"\[campaign\] actuators: .*\[actuators\] inductance: expected an armature"):
+        run_campaign(data, samples=2, executor="serial", out_dir=tmp_path / "out2")
+    path = tmp_path / "c.toml"
+    path.write_text(MOTORS.read_text().replace("t_final = 10.0", 't_final = 1.0\nengine = "dopri5"')
+                    + "\n[campaign]\nmass = [0.0, 0.4]\ncoriolis = [0.0, 0.0]\ngravity = [0.0, 0.0]\n"
+                      "pass_max_error_after_settle = 1.0\ninductance = [1e-12, 1e-11]\n")
+    code, _, err = run_cli(capsys, "campaign", path, "--samples", 2, "--out", tmp_path / "out3")
+    assert code == 2 and err.count("\n") == 1 and "[actuators] inductance" in err, err
+    assert time.monotonic() - start < 10.0 and not (tmp_path / "out3").exists()
+
+
+def test_auto_runs_a_stiff_campaign_on_the_reference_path_and_says_so(tmp_path):
+    lines = []
+    data = _data(**STIFF)
+    data["simulation"]["t_final"] = 0.05
+    data["simulation"]["settle_time"] = 0.04
+    with progress.reporting(lines.append):
+        result = run_campaign(data, samples=2, executor="serial", out_dir=tmp_path / "out")
+    assert json.loads((tmp_path / "out" / "campaign.json").read_text())["simulator"] == "reference"
+    assert lines[0].startswith("campaign: --engine auto runs the reference path") and "[actuators] inductance" in \
+        lines[0], lines
+    assert set(result.table.column("status").to_pylist()) == {"success"}
 
 
 # --- existing campaigns are unchanged --------------------------------------------------------------------

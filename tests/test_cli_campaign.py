@@ -59,3 +59,19 @@ def test_batched_engine_rows_match_the_reference_path(tmp_path):
     for metric in ("max_error", "final_error", "rms_error", "max_error_after_settle"):
         np.testing.assert_allclose(np.asarray(tables[1][metric]), np.asarray(tables[0][metric]), rtol=0, atol=1e-6)
     np.testing.assert_allclose(np.asarray(tables[1]["peak_torque"]), np.asarray(tables[0]["peak_torque"]), rtol=1e-6)
+
+
+def test_campaign_shows_progress_from_its_first_chunk(capsys, tmp_path, monkeypatch):
+    """Said at once (the chunks to run), then each chunk while it runs (a notice, after progress.INTERVAL: 0 here),
+    then the bar after each chunk: a long first chunk is not silent."""
+    from robustarm import progress
+
+    monkeypatch.setattr(progress, "INTERVAL", 0.0)
+    code, _, err = run_cli(capsys, "campaign", _short(tmp_path), "--samples", 4, "--executor", "serial",
+                           "--out", tmp_path / "c")
+    assert code == 0, err
+    lines = [line.removeprefix("robustarm: ") for line in err.splitlines()]
+    assert lines[0].startswith("campaign: 1 of 1 chunks to run (4 samples"), lines
+    running = lines.index("campaign: chunk 1/1 running (samples 0..3)")
+    bar = next(i for i, line in enumerate(lines) if line.endswith("4/4 samples"))
+    assert running < bar, lines

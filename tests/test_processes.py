@@ -158,9 +158,10 @@ def test_cli_a_cluster_without_workers_is_exit_1_within_the_timeout(capsys, tmp_
     start = time.monotonic()
     code, _, err = run_cli(capsys, "campaign", _scenario(tmp_path, 1.0, 1), "--samples", 2, "--engine", "reference",
                            "--executor", f"dask://{cluster['address']}", "--out", tmp_path / "out")
-    assert code == 1 and err.count("\n") == 1, err
-    assert "no dask worker connected" in err and "for 2 s" in err and "--resume continues" in err
-    assert "internal error" not in err and time.monotonic() - start < 30
+    *said, last = err.splitlines()   # what it set out to do (progress), then the one line of what happened
+    assert code == 1 and all(line.startswith("robustarm: campaign: ") for line in said), err
+    assert "no dask worker connected" in last and "for 2 s" in last and "--resume continues" in last
+    assert "internal error" not in err and "Traceback" not in err and time.monotonic() - start < 30
 
 
 # --- signals from the first instant of the command ------------------------------------------------------------

@@ -85,3 +85,44 @@ def test_cli_shows_progress_of_the_path_and_the_run(tmp_path, capsys, monkeypatc
     run, totals = _parsed(lines, "simulate (reference path)")
     assert len(ik) > 3 and np.all(np.diff(ik) > 0)
     assert totals == {1.5} and len(run) > 1
+
+
+def test_design_reports_the_bounds_it_derives_while_reading_the_scenario(tmp_path, capsys, monkeypatch):
+    """``bounds = "from_uncertainty"`` derives the bounds while the scenario is read, in every command: their
+    progress reaches the CLI's sink (stderr) like any other long work, from the first update on."""
+    monkeypatch.setattr(progress, "INTERVAL", 0.0)
+    text = (SCENARIOS / "seed_two_link_uncertainty.toml").read_text()
+    path = tmp_path / "s.toml"
+    path.write_text(text.replace("[uncertainty]\n", "[uncertainty]\nmax_cells = 5000\n"))
+    code, _, err = run_cli(capsys, "design", path)
+    assert code == 0, err
+    lines = [line.removeprefix("robustarm: ") for line in err.splitlines()]
+    rows = [re.match(r"bounds: (\d+) of 15000 cells \(\d+ %\); (.*)$", line) for line in lines]
+    assert all(rows) and len(rows) > 3, lines
+    assert rows[0][2].startswith("sampling the box") and np.all(np.diff([int(r[1]) for r in rows]) >= 0)
+    assert any(r[2].startswith("delta_e in [") for r in rows)
+
+
+def test_a_note_is_said_at_once_and_only_to_a_sink():
+    progress.note("nothing listens")
+    lines = []
+    with progress.reporting(lines.append):
+        progress.note("engine = 'auto' chose the reference path")
+    assert lines == ["engine = 'auto' chose the reference path"]
+
+
+def test_a_task_appends_its_detail_computed_only_when_a_report_is_due(monkeypatch):
+    calls = []
+
+    def detail():
+        calls.append(1)
+        return "delta_f in [0.1, 0.2]"
+
+    lines = []
+    with progress.reporting(lines.append):
+        quiet = progress.task("bounds", 10, "cells")
+        quiet.update(1, detail)              # within the first INTERVAL: not due, detail not computed
+        monkeypatch.setattr(progress, "INTERVAL", 0.0)
+        loud = progress.task("bounds", 10, "cells")
+        loud.update(5, detail)
+    assert lines == ["bounds: 5 of 10 cells (50 %); delta_f in [0.1, 0.2]"] and len(calls) == 1

@@ -8,11 +8,14 @@ the box and the tube through eq. (4.6)'s one definition, ``_perturbation_terms``
 from __future__ import annotations
 
 import json
+import re
+import time
 
 import numpy as np
 import pytest
 
 from conftest import EXACT, SCENARIOS, run_cli, write_scenario
+from robustarm import progress
 from robustarm import (
     ConstantReference,
     CosineReference,
@@ -196,6 +199,55 @@ def test_a_search_out_of_budget_says_so_and_keeps_a_sound_number():
     assert coarse.delta_f.upper == np.inf and not coarse.certifiable and coarse.status == "max_evaluations"
 
 
+def test_a_derivation_out_of_time_says_so_and_keeps_sound_upper_bounds():
+    """The same box with a budget of cells it would take seconds to spend, stopped by a time limit of 0.3 s: the
+    status and the verdict say the time ran out, each bound's method too, and every upper bound is still above
+    everything dense sampling finds."""
+    family = UncertainArm(PlanarArm((2.0, 1.0), (0.8, 0.6)), **PLANAR_FAMILY)
+    reference = QuinticReference((0.0, 1.0), (1.0, 1.5), 2.0)
+    start = time.monotonic()
+    bounds = uncertainty_bounds(family, reference, 3.0, tube_q=0.05, tube_qdot=0.2, max_cells=10**6, samples=100,
+                                time_limit=0.3)
+    assert time.monotonic() - start < 3.0    # the limit, not the million cells, ended it
+    assert bounds.status == "time_limit" and "time limit (0.3 s) ran out" in bounds.verdict
+    assert bounds.cells < 3 * 10**6
+    sampled = _dense(_Problem(family, reference, 3.0, 0.05, 0.2), 400, np.random.default_rng(5)).max(axis=0)
+    for k, name in enumerate(("delta_f", "delta_e", "delta_w")):
+        pair = getattr(bounds, name)
+        assert sampled[k] <= pair.upper and pair.lower <= pair.upper, name
+        assert "time limit" in pair.method, pair.method
+    with pytest.raises(InputError, match="time_limit"):
+        uncertainty_bounds(family, reference, 3.0, tube_q=0.05, tube_qdot=0.2, time_limit=0.0)
+
+
+def test_the_derivation_reports_through_the_progress_sink_from_the_start(monkeypatch):
+    """No callable passed: the lines go to the enclosing ``progress.reporting`` sink (the CLI's, the studio's),
+    each naming the bound being derived and its interval, the cells increasing."""
+    monkeypatch.setattr(progress, "INTERVAL", 0.0)
+    family = UncertainArm(PlanarArm((2.0, 1.0), (0.8, 0.6)), **PLANAR_FAMILY)
+    lines = []
+    with progress.reporting(lines.append):
+        uncertainty_bounds(family, QuinticReference((0.0, 1.0), (1.0, 1.5), 2.0), 3.0, tube_q=0.05, tube_qdot=0.2,
+                           max_cells=600, samples=20)
+    assert lines[0].startswith("bounds: 0 of 1800 cells (0 %); sampling the box"), lines[0]
+    cells = [int(m[1]) for m in (re.match(r"bounds: (\d+) of 1800 cells", line) for line in lines) if m]
+    assert len(cells) == len(lines) and np.all(np.diff(cells) >= 0) and cells[-1] > 1200
+    assert {name for name in ("delta_f", "delta_e", "delta_w") if any(f"; {name} in [" in x for x in lines)} == {
+        "delta_f", "delta_e", "delta_w"}
+
+
+def test_uncertainty_time_limit_is_a_scenario_key(tmp_path, capsys):
+    text = _with(SEED, "[uncertainty]\nmass = [0.0, 0.4]\ncoriolis = [-0.2, 0.2]\nviscous = [0.0, 0.5]\n"
+                       "state_tube = [0.5, 2.0]\nmax_cells = 10000000\ntime_limit = 0.5\n")
+    start = time.monotonic()
+    code, out, err = run_cli(capsys, "bounds", write_scenario(tmp_path, text), "--json")
+    assert code == 0 and time.monotonic() - start < 10.0, err
+    data = json.loads(out)
+    assert data["status"] == "time_limit" and "time limit (0.5 s) ran out" in data["verdict"]
+    with pytest.raises(ScenarioError, match=r"\[uncertainty\] time_limit: expected a finite number > 0 .*got -1"):
+        load_scenario(write_scenario(tmp_path, _with(SEED, "[uncertainty]\nmass = [0.0, 0.4]\ntime_limit = -1\n")))
+
+
 def test_a_constant_reference_with_no_tube_is_bounded_tightly():
     """At one state (a set-point, no tube) only the parameters vary: the bounds close to the exact sup."""
     family = UncertainArm(SeedTwoLinkArm(), mass=(0.0, 0.4), coriolis=(-0.2, 0.2), gravity=(-0.2, 0.2))
@@ -299,7 +351,8 @@ def test_from_uncertainty_refuses_given_deltas_and_an_uncertifiable_range(tmp_pa
 # --- the command --------------------------------------------------------------------------------------
 
 
-def test_bounds_json_prints_each_bound_with_upper_lower_and_worst(tmp_path, capsys):
+def test_bounds_json_prints_each_bound_with_upper_lower_and_worst(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(progress, "INTERVAL", 0.0)   # every progress update reported
     text = _with(SEED, "[uncertainty]\nmass = [0.0, 0.4]\ncoriolis = [-0.2, 0.2]\nstate_tube = [0.2, 0.5]\n")
     code, out, err = run_cli(capsys, "bounds", write_scenario(tmp_path, text), "--json")
     assert code == 0, err
@@ -309,7 +362,7 @@ def test_bounds_json_prints_each_bound_with_upper_lower_and_worst(tmp_path, caps
         assert set(data["worst"][name]) == {"value", "t", "q", "qdot", "parameters"}
     assert data["delta_f"]["upper"] == pytest.approx(0.4 / 1.4, rel=2 * ROUNDING)
     assert data["certifiable"] is True and "provenance" in data
-    assert "robustarm: bounds" in err    # progress on stderr
+    assert re.search(r"^robustarm: bounds: \d+ of 120000 cells \(\d+ %\); delta_\w in \[", err, re.M), err
 
 
 def test_bounds_without_an_uncertainty_table_is_exit_2(tmp_path, capsys):
@@ -423,3 +476,73 @@ def test_bounds_shows_an_uncertifiable_from_uncertainty_box_that_design_refuses(
     data = json.loads(out)
     assert data["certifiable"] is False and data["delta_f"]["lower"] >= 1 and UNCERTIFIABLE in data["verdict"]
     assert len(data["worst"]["delta_f"]["q"]) == 3 and data["provenance"]["settings"]["scenario"] == str(path)
+
+
+SEED_FROM_UNCERTAINTY = (SCENARIOS / "seed_two_link_uncertainty.toml").read_text()
+
+
+def _uncertainty(body: str) -> str:
+    """The seed from_uncertainty scenario with its [uncertainty] table's body replaced (small budgets: cheap)."""
+    head, rest = SEED_FROM_UNCERTAINTY.split("[uncertainty]\n", 1)
+    return head + "[uncertainty]\n" + body + "\n[controller]" + rest.split("\n[controller]", 1)[1]
+
+
+@pytest.mark.parametrize("body, keys, derived", [
+    ("mass = [0.0, 0.0]\nmax_cells = 50\n", "mass", "delta_f derived from them is 0"),
+    ("max_cells = 50\n", r"mass, masses, payload \(none given\)", "delta_f derived from them is 0"),
+    ("coulomb = [0.0, 1.0]\nmax_cells = 50\n", r"mass, masses, payload \(none given\)", "delta_f derived from them is 0"),
+    ("mass = [0.0, 0.4]\ncoriolis = [-0.2, 0.2]\nstate_tube = [0.5, 2.0]\nmax_cells = 1\n",
+     "mass, coriolis, state_tube, max_cells", "delta_e derived from them is inf 1/s"),
+])
+def test_a_derived_bound_no_design_can_use_names_its_uncertainty_keys(tmp_path, capsys, body, keys, derived):
+    """delta_f = 0 (no range of M) and delta_e = inf (a budget of one cell) name the [uncertainty] keys they came
+    from and the derived number, not a [controller] key; `bounds` still prints what it derived (exit 0)."""
+    path = write_scenario(tmp_path, _uncertainty(body))
+    code, _, err = run_cli(capsys, "design", path)
+    assert code == 2 and err.count("\n") == 1 and "[controller] delta" not in err, err
+    assert re.search(rf"\[uncertainty\] {keys}: {derived}", err), err
+    code, out, err = run_cli(capsys, "bounds", path)
+    assert code == 0 and "delta_f: upper" in out and "delta_e: upper" in out, err
+
+
+@pytest.mark.parametrize("line, key", [
+    ("masses = [[1e-300, 1e-300], [1e-300, 1e-300], [1e-300, 1e-300]]", r"masses\[0\]"),
+    ("payload = [0.0, 1e308]", "payload"),
+    ("viscous = [0.0, 1e308]", "viscous"),
+    ("state_tube = [1e308, 1e308]", "state_tube"),
+])
+def test_uncertainty_values_past_the_physical_ranges_are_refused_naming_the_key(tmp_path, capsys, line, key):
+    """Past limits.py's physical ranges a value is exit 2 naming the key (once: LinAlgError, SVD did not converge,
+    'qdot: expected finite entries' or 'found nan')."""
+    text = (SCENARIOS / "planar_three_link_uncertainty.toml").read_text()
+    head, rest = text.split("[uncertainty]\n", 1)
+    name = line.split(" = ")[0]
+    body = [existing for existing in rest.splitlines() if not existing.startswith(name + " ")]
+    text = head + f"[uncertainty]\n{line}\nmax_cells = 50\n" + "\n".join(body)
+    code, _, err = run_cli(capsys, "bounds", write_scenario(tmp_path, text))
+    assert code == 2 and err.count("\n") == 1 and "physical range" in err, err
+    assert re.search(rf"\[uncertainty\] {key}: expected a number in \[", err), err
+
+
+def test_a_bound_pair_is_never_nan():
+    """An overflow (inf - inf) is no number: the sound upper bound is then inf and the best found 0."""
+    from robustarm.analysis.uncertainty_bounds import BoundPair
+
+    pair = BoundPair(float("nan"), float("nan"), "test")
+    assert pair.upper == np.inf and pair.lower == 0.0
+
+
+def test_uncertainty_is_checked_before_a_cartesian_paths_inverse_kinematics(tmp_path, monkeypatch):
+    """A bad [uncertainty] value of a Cartesian scenario is refused before any IK runs (the IK would take 15-45 s)."""
+    import robustarm.scenario.task as task
+
+    def no_ik(*args, **kwargs):
+        raise AssertionError("the inverse kinematics ran before [uncertainty] was checked")
+
+    monkeypatch.setattr(task, "_joint_reference", no_ik)
+    text = (SCENARIOS / "ur5_circle_uncertainty.toml").read_text().replace("coulomb = [0.0, 1.0]", "coulomb = [1.0, 0.0]")
+    with pytest.raises(ScenarioError, match=r"\[uncertainty\] coulomb: expected lo <= hi"):
+        load_scenario(write_scenario(tmp_path, text))
+    text = (SCENARIOS / "ur5_circle_uncertainty.toml").read_text().replace("alpha1 = 60.0", "alpha1 = -1.0")
+    with pytest.raises(ScenarioError, match=r"\[controller\] alpha1"):
+        load_scenario(write_scenario(tmp_path, text))

@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from . import _validate, outputs, progress
-from ._entry import Terminated, sigterm_as_interrupt
+from ._signals import Terminated, sigterm_as_interrupt
 from .errors import ExecutorLost, InputError, NoCertifiedDesign, Status, UncertifiableBounds
 from .limits import VERIFY_SAMPLES
 from .report import io
@@ -127,6 +127,10 @@ def _parser() -> argparse.ArgumentParser:
     studio.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1: this machine only)")
     studio.add_argument("--port", type=int, default=5006, help="port (default 5006; 0 picks a free one)")
     studio.add_argument("--no-browser", action="store_true", help="do not open a browser")
+    studio.add_argument("--budget", type=float, default=None,
+                        help="seconds a page's computation may take before it is stopped (default 10)")
+    studio.add_argument("--token", default=None, help="the token every request needs (default: a random one off "
+                                                      "loopback, printed in the URL; none on 127.0.0.1)")
     repro = sub.add_parser("reproduce", help="reproduce the dissertation: report.html, results.json, figures")
     repro.add_argument("--out", type=_directory, required=True)
     warm = sub.add_parser("warmup", help="compile the engine into numba's cache for the scenarios' runs (default: "
@@ -204,7 +208,7 @@ def _cmd_bounds(args) -> int:
 
     try:
         scenario = _arm_scenario(args.scenario)
-    except UncertifiableBounds as exc:   # bounds = "from_uncertainty" with delta_f >= 1: the bounds are the answer
+    except UncertifiableBounds as exc:   # from_uncertainty, bounds no design can use: the bounds are the answer
         bounds = exc.bounds
         settings = {"scenario": str(args.scenario), "data": read_toml(args.scenario)}
         if hasattr(bounds.family.nominal, "provenance"):
@@ -242,9 +246,10 @@ def _simulate_joint(args, scenario: JointScenario) -> int:
         out.write_text("trajectory.csv", io.csv_text(header, columns))
         out.write_text("metrics.json", io.dumps(metrics))
         if len(run.result.t) > 1:
-            out.path("response.png").write_bytes(figures.png_bytes(joint_figures.step_figure(
+            out.figure("response.png", lambda: figures.png_bytes(joint_figures.step_figure(
                 {"y": run.result}, title="Step response", limit=limit)))
-            out.path("states.png").write_bytes(figures.png_bytes(joint_figures.states_figure(run.result)))
+            out.figure("states.png", lambda: figures.png_bytes(joint_figures.states_figure(run.result)))
+    drawn = _figures_drawn(out)
     m, peaks = run.metrics, metrics["metrics"]
     figures_text = (f"overshoot {m.overshoot_percent:.3g} %, 2 % settling {m.settling_time:.4g} s, "
                     f"steady-state error {m.steady_state_error:.3g}, ") if m is not None else ""
@@ -253,7 +258,15 @@ def _simulate_joint(args, scenario: JointScenario) -> int:
     if run.result.status != "success":
         print(f"robustarm: simulation stopped early ({run.result.status}): {run.result.message}", file=sys.stderr)
         return 1
-    return 0
+    return 0 if drawn else 1
+
+
+def _figures_drawn(out) -> bool:
+    """False (after one line on stderr) when a figure of ``out`` could not be drawn; its data files are written."""
+    failures = out.figure_failures()
+    if failures:
+        print(f"robustarm: {_one_line(failures)}", file=sys.stderr)
+    return not failures
 
 
 def _cmd_simulate(args) -> int:
@@ -278,12 +291,14 @@ def _cmd_simulate(args) -> int:
         out.write_text("trajectory.csv", io.csv_text(header, columns))
         out.write_text("metrics.json", io.dumps(metrics))
         if len(run.result.t) > 1:
-            out.path("joint_angles.png").write_bytes(figures.png_bytes(figures.tracking_figure(run.result)))
-            out.path("errors.png").write_bytes(figures.png_bytes(figures.error_figure(run.result)))
-            out.path("torques.png").write_bytes(figures.png_bytes(figures.torque_figure(run.result)))
+            out.figure("joint_angles.png", lambda: figures.png_bytes(figures.tracking_figure(run.result)))
+            out.figure("errors.png", lambda: figures.png_bytes(figures.error_figure(run.result)))
+            out.figure("torques.png", lambda: figures.png_bytes(figures.torque_figure(run.result)))
             if run.result.voltage is not None:
-                out.path("drives.png").write_bytes(figures.png_bytes(figures.drive_figure(run.result)))
-            pictures.write_pictures(out, scenario, run.result, animate=args.animate)
+                out.figure("drives.png", lambda: figures.png_bytes(figures.drive_figure(run.result)))
+            out.figure("arm.png" + (f", motion.{args.animate}" if args.animate else ""),
+                       lambda: pictures.write_pictures(out, scenario, run.result, animate=args.animate))
+    drawn = _figures_drawn(out)
     m = run.metrics
     drives = "" if not m.peak_voltage else (
         "; peak |V| = " + ", ".join(f"{v:.4g}" for v in m.peak_voltage) + " V, peak |i| = "
@@ -294,7 +309,7 @@ def _cmd_simulate(args) -> int:
     if not run.result.ok:
         print(f"robustarm: simulation stopped early ({run.result.status}): {run.result.message}", file=sys.stderr)
         return 1
-    return 0
+    return 0 if drawn else 1
 
 
 def _check_animation(fmt: str | None) -> None:
@@ -358,6 +373,7 @@ def _cmd_verify(args) -> int:
 
     scenario = _arm_scenario(args.scenario)
     _validate.integer("--samples", args.samples, 1, VERIFY_SAMPLES)
+    _validate.integer("--seed", args.seed, 0)
     if args.delta_w is not None and not (np.isfinite(args.delta_w) and args.delta_w > 0):
         raise InputError(f"--delta-w: expected a number > 0, got {args.delta_w}")
     design = _design(scenario, args.scenario)
@@ -372,9 +388,10 @@ def _cmd_verify(args) -> int:
         with io.atomic_output(args.out, "verify") as out:
             out.write_text("verification.json", io.dumps(summary | {"provenance": io.provenance(
                 _settings(args.scenario, scenario) | {"samples": args.samples, "seed": args.seed})}))
-            out.path("pole_cloud.png").write_bytes(figures.png_bytes(verification_figures.pole_cloud_figure(check)))
-            out.path("bound_use.png").write_bytes(figures.png_bytes(verification_figures.bound_use_figure(use)))
-            out.path("margin.png").write_bytes(figures.png_bytes(verification_figures.margin_figure(verified.margin)))
+            out.figure("pole_cloud.png", lambda: figures.png_bytes(verification_figures.pole_cloud_figure(check)))
+            out.figure("bound_use.png", lambda: figures.png_bytes(verification_figures.bound_use_figure(use)))
+            out.figure("margin.png", lambda: figures.png_bytes(verification_figures.margin_figure(verified.margin)))
+    drawn = args.out is None or _figures_drawn(out)
     if args.json:
         print(io.dumps(summary | {"provenance": io.provenance(_settings(args.scenario, scenario)
                                                   | {"samples": args.samples, "seed": args.seed})}), end="")
@@ -392,7 +409,7 @@ def _cmd_verify(args) -> int:
     result = verified.run.result
     if not result.ok:
         print(f"robustarm: simulation stopped early ({result.status}): {result.message}", file=sys.stderr)
-    return 0 if verified.confirmed else 1
+    return 0 if verified.confirmed and drawn else 1
 
 
 def _cmd_optimize(args) -> int:
@@ -512,10 +529,18 @@ def _cmd_reproduce(args) -> int:
 
 def _cmd_studio(args) -> int:
     from .scenario import read_toml, read_toml_text
+    from .studio.jobs import DEFAULT_BUDGET
     from .studio.serve import serve_studio
 
     if not 0 <= args.port <= 65535:
         raise InputError(f"--port: expected an integer in [0, 65535], got {args.port}")
+    budget = DEFAULT_BUDGET if args.budget is None else args.budget
+    if not (np.isfinite(budget) and 0 < budget <= 86400):
+        raise InputError(f"--budget: expected a number of seconds in (0, 86400], got {args.budget!r}")
+    if args.token is not None and not (8 <= len(args.token) <= 256 and args.token.isascii()
+                                       and args.token.isprintable() and " " not in args.token):
+        raise InputError("--token: expected 8 to 256 printable ASCII characters without spaces, got "
+                         f"{len(args.token)} characters")
     if args.scenario is None:
         source = "robustarm/data/seed_two_link.toml"
         data = read_toml_text(resources.files("robustarm.data").joinpath("seed_two_link.toml").read_text("utf-8"),
@@ -523,7 +548,7 @@ def _cmd_studio(args) -> int:
     else:
         source, data = str(args.scenario), read_toml(args.scenario)
     return serve_studio(data, source, host=args.host, port=args.port, open_browser=not args.no_browser,
-                        announce=lambda text: print(text, flush=True))
+                        announce=lambda text: print(text, flush=True), budget=budget, token=args.token)
 
 
 def _cmd_warmup(args) -> int:
@@ -562,7 +587,7 @@ def _quiet():
     stack.enter_context(warnings.catch_warnings())
     warnings.simplefilter("ignore", RuntimeWarning)
     # matplotlib's (legends, layouts), which it attributes to the first caller outside it: the report layer.
-    # A URDF parser's warnings (models) still reach the user.
+    # A URDF parser's warnings are not passed on (models.robots checks what it needs by name).
     for module in (r"matplotlib(\.|$)", r"robustarm\.report(\.|$)"):
         warnings.filterwarnings("ignore", category=UserWarning, module=module)
     return stack

@@ -33,9 +33,10 @@ class ScenarioError(InputError):
 
 
 class UncertifiableBounds(ScenarioError):
-    """``bounds = "from_uncertainty"`` whose derived ``delta_f`` reaches 1: no design of the family exists.
+    """``bounds = "from_uncertainty"`` whose derived bounds no design can use: ``delta_f`` reaches 1 (no design of
+    the family exists), is 0 (no range of ``M``: the design needs ``delta_f > 0``) or ``delta_e`` is not finite.
 
-    ``bounds`` holds the derived :class:`~robustarm.analysis.uncertainty_bounds.UncertaintyBounds`, so that
+    The message names the ``[uncertainty]`` keys the bound came from and the derived number. ``bounds`` holds the derived :class:`~robustarm.analysis.uncertainty_bounds.UncertaintyBounds`, so that
     ``robustarm bounds`` still shows them (with the worst plant and state) while every design command refuses
     the file.
     """
@@ -76,6 +77,8 @@ class Status(StrEnum):
     """A design search found no candidate whose certificate holds and that meets the objective's constraints."""
     NOT_CONFIRMED = "not_confirmed"
     """A verification found a sample or a worst case that breaks the guarantee."""
+    TIME_LIMIT = "time_limit"
+    """A search ran out of its wall-time budget and stopped with what it had (the bounds' ``time_limit``)."""
 
 
 STOPPED_EARLY = frozenset({Status.DIVERGED, Status.MAX_EVALUATIONS, Status.SOLVER_FAILED})

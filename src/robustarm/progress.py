@@ -53,8 +53,9 @@ class Task:
         self._sink = _SINK.get()
         self._next = time.monotonic() + INTERVAL
 
-    def update(self, done: float) -> None:
-        """Report ``done`` (of ``total``) if a sink listens and the last report is INTERVAL old."""
+    def update(self, done: float, detail: str | Callable[[], str] = "") -> None:
+        """Report ``done`` (of ``total``) if a sink listens and the last report is INTERVAL old; ``detail`` (or
+        what it returns, called only when a report is due) follows it after ``; ``."""
         if self._sink is None:
             return
         now = time.monotonic()
@@ -63,12 +64,27 @@ class Task:
         self._next = now + INTERVAL
         share = f" ({100.0 * done / self.total:.0f} %)" if self.total > 0 else ""
         unit = f" {self.unit}" if self.unit else ""
-        self._sink(f"{self.what}: {done:.4g} of {self.total:.4g}{unit}{share}")
+        detail = detail() if callable(detail) else detail
+        self._sink(f"{self.what}: {_number(done)} of {_number(self.total)}{unit}{share}"
+                   + (f"; {detail}" if detail else ""))
+
+
+def _number(x: float) -> str:
+    """A count as a whole number (``12345 of 120000 cells``), anything else to four digits."""
+    return f"{x:.0f}" if float(x).is_integer() and abs(x) < 1e15 else f"{x:.4g}"
 
 
 def task(what: str, total: float, unit: str = "") -> Task:
     """A :class:`Task` reporting to the sink of the enclosing :func:`reporting` block (if any)."""
     return Task(what, total, unit)
+
+
+def note(text: str) -> None:
+    """Say ``text`` once, now, to the sink of the enclosing :func:`reporting` block (a choice made for the caller
+    that changes how long the work takes, such as the engine ``"auto"`` picked); nothing without a sink."""
+    sink = _SINK.get()
+    if sink is not None:
+        sink(text)
 
 
 @contextlib.contextmanager
@@ -98,4 +114,4 @@ def notice(text: str, after: float | None = None) -> Iterator[None]:
             sink(f"{text}: done in {time.monotonic() - start:.1f} s")
 
 
-__all__ = ["INTERVAL", "Task", "notice", "reporting", "task"]
+__all__ = ["INTERVAL", "Task", "note", "notice", "reporting", "task"]

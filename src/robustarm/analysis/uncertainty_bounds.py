@@ -42,7 +42,10 @@ Each bound is a pair. ``upper`` is sound (every plant and state satisfies it):
   convex in each of ``1/(1+m)``, ``c``, ``g``: multi-affine inside the norm).
   The cell of the largest upper bound is split along the side whose halves have
   the smaller bound until the gap to the lower bound is within ``rtol`` or the
-  budget is spent (friction's sides are not split: it enters ``w`` through each
+  budget is spent (``max_cells`` per bound, or ``time_limit`` s of wall time for all
+  three: the upper bound of every cell is sound at any moment, so stopping early
+  only loosens it, and the status says which budget ended it; progress goes to
+  :mod:`robustarm.progress` every few seconds; friction's sides are not split: it enters ``w`` through each
   joint's own rate; nor the rates' for ``F``, which does not depend on them); the
   upper bound is the largest over all cells, inflated by
   :data:`ROUNDING` for floating-point rounding (the arithmetic is not
@@ -63,6 +66,8 @@ only ``mass``, where ``F``, ``E`` and ``w`` have closed forms.
 
 from __future__ import annotations
 
+import contextlib
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -71,6 +76,8 @@ import numpy as np
 
 from .. import _validate
 from ..errors import InputError, InputTypeError, Status
+from ..limits import FRICTION, MASS_KG, STATE_TUBE
+from ..progress import Task, reporting, task
 from ..models.manipulator import COULOMB_SMOOTHING, ArmModel, ScaledArm, validate_arm
 from ..models.pinocchio_arm import PinocchioArm
 from ..models.planar import PlanarArm
@@ -82,7 +89,7 @@ from .intervals import Ball, cos, matvec, monotone, sin
 from .perturbations import _finite
 from .verification import _perturbation_terms
 
-__all__ = ["ROUNDING", "BoundPair", "TubeUse", "UncertainArm", "UncertaintyBounds", "WorstPoint", "tube_use",
+__all__ = ["ROUNDING", "TIME_LIMIT", "BoundPair", "TubeUse", "UncertainArm", "UncertaintyBounds", "WorstPoint", "tube_use",
            "uncertainty_bounds", "UNCERTIFIABLE"]
 
 ROUNDING = 1e-9
@@ -93,10 +100,18 @@ UNCERTIFIABLE = "no design of this family can be certified for that range"
 
 QUANTITIES = ("delta_f", "delta_e", "delta_w")
 
+PHYSICAL = {"payload": (MASS_KG[1], "kg"), "viscous": (FRICTION, "N m s/rad"), "coulomb": (FRICTION, "N m")}
+"""The largest ``payload``, ``viscous``, ``coulomb`` of a box (:mod:`robustarm.limits`), and their units."""
 
-def _range(name: str, value, *, above: float | None = None, at_least: float | None = None) -> tuple[float, float]:
+TIME_LIMIT = 60.0
+"""s of wall time: the default budget of a whole derivation (all three bounds; ``[uncertainty] time_limit``)."""
+
+
+def _range(name: str, value, *, above: float | None = None, at_least: float | None = None,
+           physical: tuple[float, float, str] | None = None) -> tuple[float, float]:
+    """``[lo, hi]``; ``physical = (low, high, unit)``: both within a physical range of :mod:`robustarm.limits`."""
     if isinstance(value, (str, bytes)) or not isinstance(value, (list, tuple, np.ndarray)) or len(value) != 2:
-        raise InputError(f"{name}: expected a range [lo, hi] of two numbers, got {value!r}")
+        raise InputError(f"{name}: expected a range [lo, hi] of two numbers, got {_validate.shown(value)}")
     lo, hi = (_validate.finite_number(name, v) for v in value)
     if lo > hi:
         raise InputError(f"{name}: expected lo <= hi, got [{lo!r}, {hi!r}]")
@@ -104,6 +119,9 @@ def _range(name: str, value, *, above: float | None = None, at_least: float | No
         raise InputError(f"{name}: expected numbers > {above:g}, got [{lo!r}, {hi!r}]")
     if at_least is not None and lo < at_least:
         raise InputError(f"{name}: expected numbers >= {at_least:g}, got [{lo!r}, {hi!r}]")
+    if physical is not None:
+        for v in (lo, hi):
+            _validate.within(name, v, *physical)
     return float(lo), float(hi)
 
 
@@ -141,8 +159,8 @@ class UncertainArm:
         n = self.nominal.n_joints
         for key in ("mass", "coriolis", "gravity"):
             object.__setattr__(self, key, _range(key, getattr(self, key), above=-1.0))
-        for key in ("payload", "viscous", "coulomb"):
-            object.__setattr__(self, key, _range(key, getattr(self, key), at_least=0.0))
+        for key, (high, unit) in PHYSICAL.items():
+            object.__setattr__(self, key, _range(key, getattr(self, key), at_least=0.0, physical=(0.0, high, unit)))
         planar = isinstance(self.nominal, PlanarArm)
         if self.masses is not None:
             if not planar:
@@ -150,7 +168,7 @@ class UncertainArm:
                                  f"{type(self.nominal).__name__}; use mass = [lo, hi] (relative)")
             if isinstance(self.masses, (str, bytes)) or len(self.masses) != n:
                 raise InputError(f"masses: expected {n} ranges [lo, hi] (one per link), got {self.masses!r}")
-            object.__setattr__(self, "masses", tuple(_range(f"masses[{i}]", r, above=0.0)
+            object.__setattr__(self, "masses", tuple(_range(f"masses[{i}]", r, above=0.0, physical=(*MASS_KG, "kg"))
                                                       for i, r in enumerate(self.masses)))
         serial = isinstance(self.nominal, PinocchioArm)
         if not (planar or serial or isinstance(self.nominal, SeedTwoLinkArm)):
@@ -478,6 +496,14 @@ class BoundPair:
     lower: float
     method: str
 
+    def __post_init__(self) -> None:
+        # an overflow (inf - inf) in an enclosure or an evaluation is no number: an upper bound that proves
+        # nothing is inf, a search that found nothing found 0 (every norm is >= 0); never nan
+        if np.isnan(self.upper):
+            object.__setattr__(self, "upper", np.inf)
+        if np.isnan(self.lower):
+            object.__setattr__(self, "lower", 0.0)
+
     @property
     def gap(self) -> float:
         """``(upper - lower) / upper`` (0 for an exact bound)."""
@@ -519,8 +545,8 @@ class UncertaintyBounds:
     cells : int
         Cells the branch and bound enclosed.
     status : Status
-        ``success`` (every gap within ``rtol``) or ``max_evaluations`` (the budget ran out first:
-        the upper bounds are still sound, only less tight).
+        ``success`` (every gap within ``rtol``), ``max_evaluations`` (the cell budget ran out first) or
+        ``time_limit`` (the time limit did): the upper bounds are still sound, only less tight.
     certifiable : bool
         ``delta_f.upper < 1``. With ``delta_f.lower >= 1`` a plant of the box proves that no design of this
         family can be certified (:data:`UNCERTIFIABLE`).
@@ -609,10 +635,11 @@ def _local_max(problem: _Problem, k: int, z0: np.ndarray, lo: np.ndarray, hi: np
     return float(problem.exact(z)[k]), z
 
 
-def _best_split(problem: _Problem, k: int, lo: np.ndarray, hi: np.ndarray, free: np.ndarray, width: np.ndarray):
+def _best_split(problem: _Problem, k: int, lo: np.ndarray, hi: np.ndarray, free: np.ndarray, width: np.ndarray,
+                report: Callable[[int], None]):
     """Each cell halved along the free side whose halves have the smaller larger bound (every side tried;
     while every split is still unbounded, the relatively widest side whose halving raises the regularity
-    margin of M)."""
+    margin of M). ``report(cells)`` after every :data:`PIECE` halves enclosed."""
     count, rows = len(lo), np.arange(len(lo))
     mids = 0.5 * (lo + hi)
     halves_lo, halves_hi = [], []
@@ -621,7 +648,12 @@ def _best_split(problem: _Problem, k: int, lo: np.ndarray, hi: np.ndarray, free:
         left_hi[:, dim], right_lo[:, dim] = mids[:, dim], mids[:, dim]
         halves_lo += [lo, right_lo]
         halves_hi += [left_hi, hi]
-    both = problem.enclose(np.concatenate(halves_lo), np.concatenate(halves_hi), (k,))
+    halves_lo, halves_hi = np.concatenate(halves_lo), np.concatenate(halves_hi)
+    both = []
+    for i in range(0, len(halves_lo), PIECE):   # a cell's enclosure is its own (bit for bit): pieces, to report
+        both.append(problem.enclose(halves_lo[i:i + PIECE], halves_hi[i:i + PIECE], (k,)))
+        report(i + len(both[-1]))
+    both = np.concatenate(both)
     ups = both[:, k].reshape(len(free), 2, count)
     margin = both[:, 3].reshape(len(free), 2, count).max(axis=1)
     parent = problem.enclose(lo, hi, (k,))[:, 3]
@@ -637,9 +669,16 @@ def _best_split(problem: _Problem, k: int, lo: np.ndarray, hi: np.ndarray, free:
     return np.concatenate([lo, right_lo]), np.concatenate([left_hi, hi]), new_ups
 
 
+PIECE = 256
+"""Cells enclosed at a time in a round of the branch and bound (its progress is reported between pieces)."""
+
+
 def _branch_and_bound(problem: _Problem, k: int, *, time_cells: int, batch: int, max_cells: int, rtol: float,
-                      samples: np.ndarray, sample_values: np.ndarray, progress, name: str):
-    """Sound sup of quantity ``k`` over the root box, and the best point found."""
+                      samples: np.ndarray, sample_values: np.ndarray, deadline: float, work: Task, offset: int,
+                      name: str, clock: Callable[[], str]):
+    """Sound sup of quantity ``k`` over the root box, and the best point found; it stops at ``max_cells`` (status
+    ``max_evaluations``) or when ``time.monotonic()`` passes ``deadline`` (``time_limit``: a round is not started
+    that the last round's time per cell says would end past it). ``work`` reports ``offset`` + its cells."""
     root_lo, root_hi = problem.root
     free = np.flatnonzero(root_hi > root_lo)
     first = 1 + 2 * problem.n                      # the parameters' first index
@@ -653,42 +692,54 @@ def _branch_and_bound(problem: _Problem, k: int, *, time_cells: int, batch: int,
     lo = np.repeat(root_lo[None], time_cells, axis=0)
     hi = np.repeat(root_hi[None], time_cells, axis=0)
     lo[:, 0], hi[:, 0] = edges[:-1], edges[1:]
+    started = time.monotonic()
     ups = problem.enclose(lo, hi, (k,))[:, k]
     best_i = int(np.argmax(sample_values[:, k]))
     best, best_z = float(sample_values[best_i, k]), samples[best_i].copy()
     cells = len(lo)
-    status = Status.MAX_EVALUATIONS
+    # the pace of the first enclosures sizes the first round (a chain's cell costs ms: a round, seconds)
+    status, per_cell, started = Status.MAX_EVALUATIONS, (time.monotonic() - started) / cells, time.monotonic()
     while True:
         upper = float(ups.max())
+        work.update(offset + min(cells, max_cells), lambda: f"{name} in [{best:.6g}, {upper:.6g}]{clock()}")
         if upper <= best * (1.0 + rtol) or upper == 0.0:
             status = Status.SUCCESS
             break
         if cells >= max_cells:
             break
-        # a round encloses 2 |free| + 1 cells per cell it splits: no more cells than the budget has left
+        # a round encloses 2 |free| + 1 cells per cell it splits: no more cells than the budget has left, nor than
+        # the time left holds at the last round's pace
         room = max(1, (max_cells - cells) // (2 * len(free) + 1))
+        now = time.monotonic()
+        if per_cell > 0.0 and deadline < np.inf:
+            room = min(room, int((deadline - now) / (per_cell * (2 * len(free) + 1))))
+        if now >= deadline or room < 1:
+            status = Status.TIME_LIMIT
+            break
         take = np.argsort(-ups, kind="stable")[:min(batch, room)]
-        new_lo, new_hi, new_ups = _best_split(problem, k, lo[take], hi[take], free, root_hi - root_lo)
+        new_lo, new_hi, new_ups = _best_split(
+            problem, k, lo[take], hi[take], free, root_hi - root_lo,
+            lambda halves: work.update(offset + min(cells + halves, max_cells),
+                                       lambda: f"{name} in [{best:.6g}, {upper:.6g}]{clock()}"))
         keep = np.ones(len(lo), dtype=bool)
         keep[take] = False
         lo, hi = np.concatenate([lo[keep], new_lo]), np.concatenate([hi[keep], new_hi])
         ups = np.concatenate([ups[keep], new_ups])
         spent = (2 * len(free) + 1) * len(take)
         cells += spent
+        per_cell, started = (time.monotonic() - started) / spent, time.monotonic()
         # lower bound: the centres of the loosest new cells, by the exact definition
         for i in np.argsort(-new_ups, kind="stable")[:2]:
             centre = 0.5 * (new_lo[i] + new_hi[i])
             value = float(problem.exact(centre)[k])
             if value > best:
                 best, best_z = value, centre
-        if progress is not None and (cells // (20 * batch)) != ((cells - spent) // (20 * batch)):
-            progress(f"bounds: {name} in [{best:.6g}, {float(ups.max()):.6g}] after {cells} cells")
     return upper, best, best_z, cells, status
 
 
 def uncertainty_bounds(family: UncertainArm, reference, t_final: float, *, tube_q: float, tube_qdot: float,
                        samples: int = 400, seed: int = 0, rtol: float = 0.02, max_cells: int | None = None,
-                       time_cells: int | None = None, batch: int = 32,
+                       time_cells: int | None = None, batch: int = 32, time_limit: float | None = TIME_LIMIT,
                        progress: Callable[[str], None] | None = None) -> UncertaintyBounds:
     """Sound and searched bounds on ``||F||``, ``||E||``, ``||w||`` of eq. (4.6) over a box of plants and a tube.
 
@@ -717,7 +768,14 @@ def uncertainty_bounds(family: UncertainArm, reference, t_final: float, *, tube_
         finite only over small boxes, and splitting time first is what makes them small.
     batch : int
         Cells split per round.
+    time_limit : float or None
+        s of wall time, > 0 (default :data:`TIME_LIMIT`; None: no limit): the derivation stops splitting when it
+        runs out, each bound's branch and bound given an equal share of the time left when it starts (status
+        ``time_limit``; the upper bounds are sound, only looser, as when ``max_cells`` runs out).
     progress : callable(str) or None
+        Where its progress goes (one line every :data:`robustarm.progress.INTERVAL` s: cells enclosed of
+        ``3 max_cells``, the current bound's interval); None: the sink of the enclosing
+        :func:`robustarm.progress.reporting` block, if any.
 
     Returns
     -------
@@ -729,8 +787,10 @@ def uncertainty_bounds(family: UncertainArm, reference, t_final: float, *, tube_
     if getattr(reference, "n_joints", None) != n:
         raise InputError(f"reference: expected a reference of {n} joints, got {reference!r}")
     t_final = _validate.positive_number("t_final", t_final)
-    tube_q = _validate.positive_number("state_tube", tube_q, allow_zero=True)
-    tube_qdot = _validate.positive_number("state_tube", tube_qdot, allow_zero=True)
+    tube_q = _validate.within("state_tube", _validate.positive_number("state_tube", tube_q, allow_zero=True), 0.0,
+                              STATE_TUBE, "rad")
+    tube_qdot = _validate.within("state_tube", _validate.positive_number("state_tube", tube_qdot, allow_zero=True),
+                                 0.0, STATE_TUBE, "rad/s")
     samples = _validate.integer("samples", samples, 1, 100000)
     rtol = _validate.positive_number("rtol", rtol)
     if max_cells is None:
@@ -739,8 +799,25 @@ def uncertainty_bounds(family: UncertainArm, reference, t_final: float, *, tube_
     if time_cells is not None:
         time_cells = _validate.integer("time_cells", time_cells, 1, 100000)
     batch = _validate.integer("batch", batch, 1)
+    if time_limit is not None:
+        time_limit = _validate.positive_number("time_limit", time_limit)
     if progress is not None and not callable(progress):
         raise InputTypeError(f"progress: expected a callable taking a str, or None, got {progress!r}")
+    with reporting(progress) if progress is not None else contextlib.nullcontext():
+        return _derive(family, reference, t_final, tube_q, tube_qdot, samples, seed, rtol, max_cells, time_cells,
+                       batch, time_limit)
+
+
+def _derive(family, reference, t_final, tube_q, tube_qdot, samples, seed, rtol, max_cells, time_cells, batch,
+            time_limit) -> UncertaintyBounds:
+    """:func:`uncertainty_bounds` on checked arguments."""
+    n = family.n_joints
+    start = time.monotonic()
+    end = np.inf if time_limit is None else start + time_limit
+    work = task("bounds", 3 * max_cells, "cells")
+
+    def clock() -> str:
+        return "" if time_limit is None else f" ({time.monotonic() - start:.0f} s of time_limit {time_limit:g} s)"
     problem = _Problem(family, reference, t_final, tube_q, tube_qdot)
     interval = isinstance(family.nominal, (PlanarArm, SeedTwoLinkArm, PinocchioArm))
     if interval:
@@ -752,14 +829,17 @@ def uncertainty_bounds(family: UncertainArm, reference, t_final: float, *, tube_
     points = lo + (hi - lo) * rng.random((samples, len(lo)))
     corners = np.array([np.where(rng.random(len(lo)) < 0.5, lo, hi) for _ in range(min(samples, 64))])
     points = np.concatenate([points, corners])
-    values = np.array([problem.exact(z) for z in points])
+    values = []
+    for z in points:
+        values.append(problem.exact(z))
+        work.update(0, lambda: f"sampling the box for the lower bounds: {len(values)} of {len(points)} points"
+                    f"{clock()}")
+    values = np.array(values)
     names = {0: "delta_f", 1: "delta_e", 2: "delta_w"}
     pairs, worst, cells, statuses = {}, {}, 0, []
     a, b = family.mass
     closed_f = max(abs(a) / (1.0 + a), abs(b) / (1.0 + b))
     for k, name in names.items():
-        if progress is not None:
-            progress(f"bounds: {name}")
         if family.scaled_only and k == 0:   # F = -m/(1+m) I, attained at the end of [a, b] farthest from 0
             m = a if abs(a) / (1.0 + a) >= abs(b) / (1.0 + b) else b
             z = points[int(np.argmax(values[:, 0]))].copy()
@@ -774,22 +854,31 @@ def uncertainty_bounds(family: UncertainArm, reference, t_final: float, *, tube_
             pairs[name] = BoundPair(upper, lower, method)
             worst[name] = _worst(problem, z, lower)
             continue
+        now = time.monotonic()   # this bound's share of the time left: the bounds still to derive get theirs
+        deadline = now + (end - now) / (len(names) - k)
         upper, best, z, used, status = _branch_and_bound(
             problem, k, time_cells=time_cells, batch=batch, max_cells=max_cells, rtol=rtol, samples=points,
-            sample_values=values, progress=progress, name=name)
+            sample_values=values, deadline=deadline, work=work, offset=k * max_cells, name=name, clock=clock)
         starts = [z] + [points[i] for i in np.argsort(-values[:, k], kind="stable")[:LOCAL_STARTS - 1]]
-        for start in starts:   # the branch and bound's best point and the best random points, each refined
-            found, at = _local_max(problem, k, start, lo, hi, 300)
+        for begin in starts:   # the branch and bound's best point and the best random points, each refined
+            if time.monotonic() >= deadline and begin is not z:
+                break   # out of time: the lower bound only gets looser
+            found, at = _local_max(problem, k, begin, lo, hi, 300)
             if found > best:
                 best, z = found, at
+            work.update(k * max_cells + min(used, max_cells), f"{name}: refining the lower bound {best:.6g}{clock()}")
         cells += used
         statuses.append(status)
-        pairs[name] = BoundPair(max(upper, best), best, "interval branch and bound (midpoint-radius balls, "
-                                                          "Weyl bound of M^-1)")
+        method = "interval branch and bound (midpoint-radius balls, Weyl bound of M^-1)"
+        if status == Status.TIME_LIMIT:
+            method += f"; stopped at the time limit ({time_limit:g} s) after {used} cells, the gap still open"
+        elif status == Status.MAX_EVALUATIONS:
+            method += f"; stopped at max_cells = {max_cells}, the gap still open"
+        pairs[name] = BoundPair(max(upper, best), best, method)
         worst[name] = _worst(problem, z, best)
-    status = Status.SUCCESS if all(s == Status.SUCCESS for s in statuses) else Status.MAX_EVALUATIONS
+    status = next((s for s in (Status.TIME_LIMIT, Status.MAX_EVALUATIONS) if s in statuses), Status.SUCCESS)
     certifiable = pairs["delta_f"].upper < 1.0
-    verdict = _verdict(pairs, certifiable, status, tube_q, tube_qdot, t_final)
+    verdict = _verdict(pairs, certifiable, status, tube_q, tube_qdot, t_final, time_limit)
     return UncertaintyBounds(delta_f=pairs["delta_f"], delta_e=pairs["delta_e"], delta_w=pairs["delta_w"],
                              worst=worst, family=family, t_final=t_final, tube_q=tube_q, tube_qdot=tube_qdot,
                              cells=cells, status=status, certifiable=certifiable, verdict=verdict)
@@ -842,12 +931,15 @@ def _mass_only_closed_form(problem: _Problem, k: int, closed_f: float, points, v
             "closed form |m|/(1+m) sup ||q''_d|| (interval enclosure of the reference)")
 
 
-def _verdict(pairs, certifiable, status, tube_q, tube_qdot, t_final) -> str:
+def _verdict(pairs, certifiable, status, tube_q, tube_qdot, t_final, time_limit) -> str:
     f, e, w = pairs["delta_f"], pairs["delta_e"], pairs["delta_w"]
     text = (f"over the box and the tube (|q - q_d| <= {tube_q:g} rad, |q' - q'_d| <= {tube_qdot:g} rad/s, "
             f"0 <= t <= {t_final:g} s): ||F|| <= {f.upper:.6g} (found {f.lower:.6g}), ||E|| <= {e.upper:.6g} 1/s "
             f"(found {e.lower:.6g}), ||w|| <= {w.upper:.6g} rad/s^2 (found {w.lower:.6g})")
-    if status != Status.SUCCESS:
+    if status == Status.TIME_LIMIT:
+        text += (f"; the time limit ({time_limit:g} s) ran out before the gaps closed (the upper bounds are sound, "
+                 "only looser; [uncertainty] time_limit)")
+    elif status != Status.SUCCESS:
         text += "; the cell budget ran out before the gaps closed (the upper bounds are sound, only looser)"
     if f.lower >= 1.0:
         return f"delta_f >= 1: {UNCERTIFIABLE} (a plant of the box has ||F|| = {f.lower:.6g}; {text})"

@@ -27,6 +27,7 @@ import numpy as np
 
 from .. import _validate
 from ..errors import InputError, InputTypeError
+from ..limits import VOLTAGE
 from .dc_motor import DcMotor
 
 DRIVES = ("current", "voltage")
@@ -37,10 +38,14 @@ armature's ``-R/L`` only while ``dt R / L`` stays below it."""
 DOPRI5_STABILITY = 3.3
 """Dormand-Prince 5(4)'s stability interval on the negative real axis (Hairer & Wanner II, fig. IV.2.1,
 about 3.3): the longest step an adaptive explicit step can hold on the armature's ``-R/L``."""
+DOPRI5_RHS_PER_STEP = 6
+"""Right-hand sides of one Dormand-Prince step: seven stages, the last the next step's first (FSAL)."""
 
 
-def _per_joint(name: str, value, n: int, *, allow_zero: bool = False, allow_inf: bool = False) -> tuple:
-    """One number for every joint or one per joint, each > 0 (>= 0 with ``allow_zero``; ``inf`` with ``allow_inf``)."""
+def _per_joint(name: str, value, n: int, *, allow_zero: bool = False, allow_inf: bool = False,
+               most: tuple[float, str] | None = None) -> tuple:
+    """One number for every joint or one per joint, each > 0 (>= 0 with ``allow_zero``; ``inf`` with ``allow_inf``;
+    at most ``most = (limit, unit)``, a physical range of :mod:`robustarm.limits`)."""
     if isinstance(value, (list, tuple, np.ndarray)):
         if len(value) != n:
             raise InputError(f"{name}: expected one number or {n} (one per joint), got {len(value)}")
@@ -54,6 +59,8 @@ def _per_joint(name: str, value, n: int, *, allow_zero: bool = False, allow_inf:
             out.append(np.inf)
             continue
         out.append(_validate.positive_number(label, v, allow_zero=allow_zero))
+        if most is not None:
+            _validate.within(label, out[-1], 0.0, *most)
     return tuple(out)
 
 
@@ -102,7 +109,7 @@ class Actuators:
             raise InputError(f"motors: expected one motor or {n} (one per joint), got {len(motors)}")
         object.__setattr__(self, "motors", tuple(motors))
         object.__setattr__(self, "gear_ratio", _per_joint("gear_ratio", self.gear_ratio, n))
-        object.__setattr__(self, "voltage_limit", _per_joint("voltage_limit", self.voltage_limit, n))
+        object.__setattr__(self, "voltage_limit", _per_joint("voltage_limit", self.voltage_limit, n, most=(VOLTAGE, "V")))
         limit = np.inf if self.current_limit is None else self.current_limit
         object.__setattr__(self, "current_limit", _per_joint("current_limit", limit, n, allow_inf=True))
         if self.drive not in DRIVES:
@@ -183,14 +190,33 @@ class Actuators:
             return 0.0
         return float(t_final / (DOPRI5_STABILITY * np.min(self.inductance / self.resistance)))
 
-    def rk4_step_refusal(self, dt: float) -> str:
-        """Why a fixed RK4 step ``dt`` cannot integrate these drives ("" when it can): beyond
-        :attr:`max_rk4_step` RK4 is unstable on the voltage drive's armature current."""
-        if dt <= self.max_rk4_step:
+    def explicit_refusal(self, engine: str, *, t_final: float, dt: float, max_rhs_evaluations: int) -> str:
+        """Why the compiled engine's explicit method ``engine`` cannot integrate these drives' armature currents,
+        as ``[table] key: expected ..., got ...`` ("" when it can, and for any other engine: SciPy's are implicit).
+
+        ``"rk4"``: a fixed step ``dt`` beyond :attr:`max_rk4_step` is unstable on the current. ``"dopri5"``: its
+        steps are at most :data:`DOPRI5_STABILITY` ``L / R`` (:meth:`explicit_steps` of them over ``t_final``),
+        and its budget of ``max_rhs_evaluations`` right-hand sides (:data:`DOPRI5_RHS_PER_STEP` a step) holds
+        fewer: the run would spend it near t = 0 and stop (a stiff drive).
+        """
+        if engine == "rk4":
+            if dt <= self.max_rk4_step:
+                return ""
+            return (f"[simulation] dt: expected a step <= {self.max_rk4_step:.3g} s (2.785 L/R of the fastest "
+                    f"armature: beyond it RK4 is unstable on the voltage drive's current), got {dt!r}; take a "
+                    "smaller dt, engine = 'dopri5' or 'reference'")
+        steps = max_rhs_evaluations / DOPRI5_RHS_PER_STEP
+        if engine != "dopri5" or self.explicit_steps(t_final) <= steps:
             return ""
-        return (f"expected a step <= {self.max_rk4_step:.3g} s (2.785 L/R of the fastest armature: beyond it RK4 "
-                f"is unstable on the voltage drive's current), got {dt!r}; take a smaller dt, engine = 'dopri5' "
-                "or 'reference'")
+        tau = self.inductance / self.resistance
+        j = int(np.argmin(tau))
+        return (f"[actuators] inductance: expected an armature time constant L/R >= "
+                f"{t_final / (steps * DOPRI5_STABILITY):.3g} s for engine = 'dopri5' (its steps are at most "
+                f"{DOPRI5_STABILITY:g} L/R, and [simulation] max_rhs_evaluations = {max_rhs_evaluations} holds "
+                f"{steps:.0f} steps over t_final = {t_final:g} s), got L/R = {tau[j]:.3g} s (joint {j + 1}: "
+                f"{self.inductance[j]:.3g} H / {self.resistance[j]:.3g} ohm, {self.explicit_steps(t_final):.3g} "
+                "steps); use engine = 'reference' (SciPy's stiff solver, Radau), a larger inductance or "
+                "max_rhs_evaluations")
 
     # --- the drive ---------------------------------------------------------------------------------
 

@@ -70,8 +70,9 @@ def perturbed(scenario: Scenario, *, mass: float, coriolis: float, gravity: floa
     Raises
     ------
     ValueError
-        For drive parameters on a scenario without drives, an unknown or invalid one, or (``engine = "rk4"``)
-        an armature the scenario's ``dt`` no longer integrates stably.
+        For drive parameters on a scenario without drives, an unknown or invalid one, or an armature the
+        scenario's explicit engine no longer integrates (``engine = "rk4"``: its ``dt``; ``"dopri5"``: within its
+        right-hand-side budget; :meth:`~robustarm.models.actuators.Actuators.explicit_refusal`).
     """
     plant = scenario.plant if isinstance(scenario.plant, ScaledArm) else ScaledArm(scenario.plant)
     add = (lambda own, extra: float(own) + extra if np.ndim(own) == 0 else tuple(np.asarray(own) + extra))
@@ -91,9 +92,10 @@ def perturbed(scenario: Scenario, *, mass: float, coriolis: float, gravity: floa
         limits = {k: float(v) for k, v in actuators.items() if k not in motor}
         drives = dataclasses.replace(drives, motors=tuple(dataclasses.replace(m, **motor) for m in drives.motors),
                                      **limits)
-        refusal = drives.rk4_step_refusal(scenario.dt) if scenario.engine == "rk4" else ""
+        refusal = drives.explicit_refusal(scenario.engine, t_final=scenario.options.t_final, dt=scenario.dt,
+                                          max_rhs_evaluations=scenario.options.max_rhs_evaluations)
         if refusal:
-            raise InputError(f"actuators: {dict(actuators)}: [simulation] dt: {refusal}")
+            raise InputError(f"actuators: {dict(actuators)}: {refusal}")
     options = dataclasses.replace(scenario.options, noise_q=add(scenario.options.noise_q, noise_q),
                                   noise_stream=noise_stream, actuators=drives)
     return dataclasses.replace(scenario, plant=plant, q0=scenario.q0 + q0_offset, options=options)

@@ -18,6 +18,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from .. import progress
 from ..analysis.metrics import joint_metrics
 from ..control.computed_torque import ComputedTorqueLaw
 from ..errors import InputError
@@ -169,6 +170,7 @@ def simulate_law(scenario: Scenario, law) -> SimulationResult:
     Slotine-Li adaptive), the SciPy path any law. A sweep's other plants are
     other scenarios (:func:`robustarm.pipeline.arm.perturbed`).
     """
+    _say_stiff_fallback(scenario)
     if scenario.simulator in COMPILED_ENGINES:
         from ..simulate.compiled import simulate_one
 
@@ -176,6 +178,18 @@ def simulate_law(scenario: Scenario, law) -> SimulationResult:
                             rtol=scenario.options.rtol, atol=scenario.options.atol,
                             max_rhs_evaluations=scenario.options.max_rhs_evaluations)
     return simulate(scenario.plant, law, scenario.reference, scenario.q0, scenario.qdot0, scenario.options)
+
+
+def _say_stiff_fallback(scenario: Scenario) -> None:
+    """``engine = "auto"`` on drives too stiff for the compiled Dormand-Prince: say that SciPy's path runs instead."""
+    drives, options = scenario.options.actuators, scenario.options
+    if scenario.engine != "auto" or drives is None:
+        return
+    why = drives.explicit_refusal("dopri5", t_final=options.t_final, dt=scenario.dt,
+                                  max_rhs_evaluations=options.max_rhs_evaluations)
+    if why:
+        progress.note(f"[simulation] engine = 'auto' runs the SciPy reference path ({options.method}), not the "
+                      f"compiled dopri5: {why}")
 
 
 def reference_path(scenario: Scenario) -> Scenario:

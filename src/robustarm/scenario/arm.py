@@ -10,6 +10,7 @@ import numpy as np
 
 from .. import _validate
 from ..design.pole_clustering import PoleClusteringSpec
+from .._validate import shown
 from ..limits import FIXED_STEPS
 from ..models.manipulator import ArmModel, ScaledArm
 from ..models.payload import Payload
@@ -35,10 +36,6 @@ and the SciPy path elsewhere (:func:`choose_engine`); the others ask for one."""
 REFERENCE_PATH_KEYS = ("method",)
 """``[simulation]`` keys only the SciPy path reads: setting one asks for it (under ``"auto"``), and is refused with
 a compiled engine."""
-EXPLICIT_STEPS = 1_000_000
-"""The most steps ``"auto"`` lets the compiled (explicit) engine take for the voltage drives' armature currents:
-their stability bound, ~3.3 L/R a step for Dormand-Prince, may ask for more than the arm does (a stiff drive);
-beyond it the implicit SciPy path (Radau) runs instead."""
 
 
 @dataclass(frozen=True)
@@ -163,7 +160,7 @@ def _arm(table: Table) -> ArmModel:
         return robots.dh_arm(table)
     if model == "urdf":
         return robots.urdf_arm(table)
-    raise table.error(f"unknown model {model!r}; expected one of {list(ARM_MODELS)}", "model")
+    raise table.error(f"unknown model {shown(model)}; expected one of {list(ARM_MODELS)}", "model")
 
 
 def _non_negative(table: Table, key: str, n: int):
@@ -171,7 +168,7 @@ def _non_negative(table: Table, key: str, n: int):
     value = table.get(key, 0.0, kind=(int, float, list))
     values = vector(table, key, n) if isinstance(value, list) else np.array([value], dtype=float)
     if not np.all(np.isfinite(values)) or np.any(values < 0):
-        raise table.error(f"expected a finite number >= 0 (or one per joint), got {value!r}", key)
+        raise table.error(f"expected a finite number >= 0 (or one per joint), got {shown(value)}", key)
     return tuple(values.tolist()) if isinstance(value, list) else float(value)
 
 
@@ -212,10 +209,10 @@ def _spec(table: Table, n: int, deltas: dict | None = None) -> PoleClusteringSpe
     """``[controller]``; ``deltas`` (``delta_f``, ``delta_e``) given when they come from ``[uncertainty]``."""
     kind = table.get("type", kind=str)
     if kind != "pole_clustering":
-        raise table.error(f"unknown type {kind!r}; expected 'pole_clustering'", "type")
+        raise table.error(f"unknown type {shown(kind)}; expected 'pole_clustering'", "type")
     bounds = table.get("bounds", "given", kind=str)
     if bounds not in BOUNDS:
-        raise table.error(f"expected one of {list(BOUNDS)}, got {bounds!r}", "bounds")
+        raise table.error(f"expected one of {list(BOUNDS)}, got {shown(bounds)}", "bounds")
     if deltas is None and "bounds_margin" in table.data:
         raise table.error("applies only with bounds = 'from_uncertainty'", "bounds_margin")
     table.used.add("bounds_margin")
@@ -227,10 +224,9 @@ def _spec(table: Table, n: int, deltas: dict | None = None) -> PoleClusteringSpe
     return spec
 
 
-def _spec_from_uncertainty(table: Table, n: int, uncertainty: UncertaintySettings | None, reference: Reference,
-                           t_final: float) -> tuple[PoleClusteringSpec, UncertaintyBounds, float]:
-    """``[controller] bounds = "from_uncertainty"``: ``delta_f``, ``delta_e`` from the sound bounds of
-    ``[uncertainty]`` over the reference's tube, times ``bounds_margin``."""
+def _check_from_uncertainty(table: Table, n: int, uncertainty: UncertaintySettings | None) -> float:
+    """``[controller] bounds = "from_uncertainty"`` checked before anything is derived (or solved): every key but
+    the deltas, which come from ``[uncertainty]``; returns ``bounds_margin``."""
     if uncertainty is None:
         raise table.error("bounds = 'from_uncertainty' needs an [uncertainty] table (the plants' ranges)", "bounds")
     for key in ("delta_f", "delta_e"):
@@ -238,16 +234,54 @@ def _spec_from_uncertainty(table: Table, n: int, uncertainty: UncertaintySetting
             raise table.error("comes from [uncertainty] with bounds = 'from_uncertainty'; remove it", key)
     margin = table.get("bounds_margin", BOUNDS_MARGIN, kind=NUMBER)
     if not (np.isfinite(margin) and margin >= 1):
-        raise table.error(f"expected a number >= 1 (the factor on the sound upper bounds), got {margin!r}",
+        raise table.error(f"expected a number >= 1 (the factor on the sound upper bounds), got {shown(margin)}",
                           "bounds_margin")
-    bounds = table.build(uncertainty.bounds, reference=reference, t_final=t_final)
-    delta_f = float(margin) * bounds.delta_f.upper
+    _spec(table, n, {"delta_f": 0.5, "delta_e": 1.0})   # the other keys (placeholders: their checks are per key)
+    return float(margin)
+
+
+DERIVED_FROM = {"delta_f": ("mass", "masses", "payload"),
+                "delta_e": ("mass", "masses", "payload", "coriolis", "state_tube", "max_cells")}
+"""The ``[uncertainty]`` keys each derived bound depends on (``E = -M^-1 (C - C0)``, ``F = M^-1 M0 - I``)."""
+
+
+def _derived_error(table: Table, name: str, given: tuple[str, ...], text: str) -> str:
+    """A message on a bound derived from ``[uncertainty]``, naming the keys it came from (those ``given``)."""
+    keys = [k for k in DERIVED_FROM[name] if k in given]
+    where = ", ".join(keys) if keys else f"{', '.join(DERIVED_FROM[name])} (none given)"
+    return f"{table.source}: [uncertainty] {where}: {text}"
+
+
+def _spec_from_uncertainty(table: Table, n: int, uncertainty: UncertaintySettings, reference: Reference,
+                           t_final: float, margin: float) -> tuple[PoleClusteringSpec, UncertaintyBounds]:
+    """``[controller] bounds = "from_uncertainty"``: ``delta_f``, ``delta_e`` from the sound bounds of
+    ``[uncertainty]`` over the reference's tube, times ``bounds_margin`` (checked by :func:`_check_from_uncertainty`).
+
+    A derived bound no design can use (``delta_f`` 0 or >= 1, ``delta_e`` not finite) raises
+    :class:`~robustarm.errors.UncertifiableBounds` holding the bounds, naming the ``[uncertainty]`` keys it came from
+    and the derived number.
+    """
+    uncertain = Table(table.source, "uncertainty", {})   # the derivation's errors name [uncertainty]'s keys
+    bounds = uncertain.build(uncertainty.bounds, reference=reference, t_final=t_final)
+    delta_f = margin * bounds.delta_f.upper
     if delta_f >= 1.0:
         raise UncertifiableBounds(str(table.error(f"delta_f from [uncertainty] is {bounds.delta_f.upper:.6g} (x "
                                                   f"bounds_margin {margin:g} = {delta_f:.6g}) >= 1: {UNCERTIFIABLE}",
                                                   "bounds")), bounds)
-    deltas = {"delta_f": delta_f, "delta_e": max(float(margin) * bounds.delta_e.upper, DELTA_E_FLOOR)}
-    return _spec(table, n, deltas), bounds, float(margin)
+    if not delta_f > 0.0:
+        raise UncertifiableBounds(_derived_error(table, "delta_f", uncertainty.keys, (
+            f"delta_f derived from them is {bounds.delta_f.upper:.6g} (sup ||F||: M is known exactly), and the "
+            "design needs 0 < delta_f < 1; give mass = [lo, hi] the range of M's relative error (or masses, "
+            "payload), or [controller] bounds = 'given' with delta_f, delta_e")), bounds)
+    delta_e = margin * bounds.delta_e.upper
+    if not np.isfinite(delta_e):
+        budget = "the default max_cells" if uncertainty.max_cells is None else f"max_cells = {uncertainty.max_cells}"
+        raise UncertifiableBounds(_derived_error(table, "delta_e", uncertainty.keys, (
+            f"delta_e derived from them is {bounds.delta_e.upper:.6g} 1/s (sup ||E||: no finite sound bound was "
+            f"found within {budget} cells per bound over the tube and the ranges); a larger max_cells, a smaller "
+            "state_tube or narrower ranges")), bounds)
+    deltas = {"delta_f": delta_f, "delta_e": max(delta_e, DELTA_E_FLOOR)}
+    return _spec(table, n, deltas), bounds
 
 
 def _reference(table: Table) -> Reference:
@@ -261,7 +295,7 @@ def _reference(table: Table) -> Reference:
                                        t_start=table.get("t_start", 0.0)),
     }
     if kind not in builders:
-        raise table.error(f"unknown type {kind!r}; expected one of {sorted(builders) + list(TASK_TYPES)}", "type")
+        raise table.error(f"unknown type {shown(kind)}; expected one of {sorted(builders) + list(TASK_TYPES)}", "type")
     reference = builders[kind]()
     table.finish()
     return reference
@@ -280,11 +314,11 @@ def _options(table: Table, n: int, actuators=None) -> tuple[SimulationOptions, f
     for key in ("control_period", "noise_q", "noise_qdot"):
         value = table.get(key, 0.0, kind=NUMBER)
         if not np.isfinite(value) or value < 0:
-            raise table.error(f"expected a finite number >= 0, got {value!r}", key)
+            raise table.error(f"expected a finite number >= 0, got {shown(value)}", key)
         sampled[key] = float(value)
     seed = table.get("noise_seed", 0, kind=int)
     if seed < 0:
-        raise table.error(f"expected an integer >= 0, got {seed!r}", "noise_seed")
+        raise table.error(f"expected an integer >= 0, got {shown(seed)}", "noise_seed")
     options = table.build(
         SimulationOptions, t_final=table.get("t_final"), output_dt=table.get("output_dt", defaults.output_dt),
         rtol=table.get("rtol", defaults.rtol), atol=table.get("atol", defaults.atol),
@@ -295,30 +329,31 @@ def _options(table: Table, n: int, actuators=None) -> tuple[SimulationOptions, f
     )
     settle = table.get("settle_time", 0.8 * options.t_final, kind=NUMBER)
     if not 0 <= settle <= options.t_final:
-        raise table.error(f"expected a number in [0, t_final = {options.t_final:g}], got {settle!r}", "settle_time")
+        raise table.error(f"expected a number in [0, t_final = {options.t_final:g}], got {shown(settle)}", "settle_time")
     engine = table.get("engine", "auto", kind=str)
     if engine not in ENGINES:
-        raise table.error(f"expected one of {list(ENGINES)}, got {engine!r}", "engine")
+        raise table.error(f"expected one of {list(ENGINES)}, got {shown(engine)}", "engine")
     asked = [key for key in REFERENCE_PATH_KEYS if key in table.data]
     if asked and engine in ("rk4", "dopri5"):
-        raise table.error(f"applies to engine = 'reference' (SciPy's solvers) only, not to engine = {engine!r}; "
+        raise table.error(f"applies to engine = 'reference' (SciPy's solvers) only, not to engine = {shown(engine)}; "
                           "remove it or choose engine = 'reference'", asked[0])
     if engine == "auto" and asked:
         engine = "reference"   # a SciPy solver option asks for the SciPy path
     dt = table.get("dt", 1e-3, kind=NUMBER)
     if not np.isfinite(dt) or dt <= 0:
-        raise table.error(f"expected a finite number > 0, got {dt!r}", "dt")
+        raise table.error(f"expected a finite number > 0, got {shown(dt)}", "dt")
     if engine == "rk4":  # the fixed step must divide the output and controller periods: said here, with its table
         table.build(_validate.sample_count, name="dt", span=options.t_final, step=dt, limit=FIXED_STEPS,
                     what="fixed steps", advice='a larger dt, a shorter t_final or engine = "dopri5"')
         for name in ("output_dt", "control_period"):
             value = getattr(options, name)
             if value > 0 and _validate.whole_ratio(value, dt) is None:
-                raise table.error(f"expected a step that divides {name} = {value:g} (engine = 'rk4'), got {dt!r}",
+                raise table.error(f"expected a step that divides {name} = {value:g} (engine = 'rk4'), got {shown(dt)}",
                                   "dt")
-        refusal = "" if actuators is None else actuators.rk4_step_refusal(dt)
-        if refusal:
-            raise table.error(refusal, "dt")
+    refusal = "" if actuators is None else actuators.explicit_refusal(
+        engine, t_final=options.t_final, dt=dt, max_rhs_evaluations=options.max_rhs_evaluations)
+    if refusal:   # the drives too stiff for the explicit engine asked for: said before anything runs
+        raise ScenarioError(f"{table.source}: {refusal}")
     table.finish()
     return options, float(settle), engine, float(dt)
 
@@ -330,25 +365,29 @@ def choose_engine(refusal: str, options: SimulationOptions) -> str:
     """``[simulation] engine = "auto"``: ``"dopri5"`` (the compiled engine, adaptive Dormand-Prince at the
     scenario's rtol and atol) unless it cannot run the scenario (``refusal``, from
     :func:`batched_engine_refuses`), the options ask for another SciPy solver than the default (``method``), or
-    the voltage drives would hold it to more than :data:`EXPLICIT_STEPS` steps; ``"reference"`` (SciPy) then."""
+    the voltage drives are too stiff for it (:meth:`~robustarm.models.actuators.Actuators.explicit_refusal`: their
+    stability bound, ~3.3 L/R a step, asks for more steps than its right-hand-side budget holds); ``"reference"``
+    (SciPy, whose default Radau is implicit) then."""
     drives = options.actuators
-    if refusal or options.method != SimulationOptions.method or (
-            drives is not None and drives.explicit_steps(options.t_final) > EXPLICIT_STEPS):
+    if refusal or options.method != SimulationOptions.method or (drives is not None and drives.explicit_refusal(
+            "dopri5", t_final=options.t_final, dt=0.0, max_rhs_evaluations=options.max_rhs_evaluations)):
         return "reference"
     return "dopri5"
 
 
-def batched_engine_refuses(nominal: ArmModel, reference: Reference, plant: ArmModel | None = None) -> str:
+def batched_engine_refuses(nominal: ArmModel, reference: Reference | None, plant: ArmModel | None = None) -> str:
     """Why the compiled batched engine cannot simulate this arm, reference (and true plant): "" when it can.
 
     It simulates planar, seed and Pinocchio arms (DH chains, URDFs, robots:
     model kind SERIAL) on joint references and Cartesian paths, with the true
-    plant the nominal arm scaled by ``[plant.perturbation]``.
+    plant the nominal arm scaled by ``[plant.perturbation]``. ``reference`` None: a Cartesian path not solved
+    yet (which it follows), so that a scenario is checked before its inverse kinematics runs.
     """
     if not isinstance(nominal, (PlanarArm, SeedTwoLinkArm, PinocchioArm)):
         return ("the batched engine simulates planar, seed and Pinocchio (DH, URDF) arms, "
                 f"not a {type(nominal).__name__}")
-    if not isinstance(reference, (CosineReference, ConstantReference, QuinticReference, TaskSpaceReference)):
+    if reference is not None and not isinstance(reference, (CosineReference, ConstantReference, QuinticReference,
+                                                            TaskSpaceReference)):
         return ("the batched engine follows cosine, constant and quintic joint references and Cartesian paths, "
                 f"not a {type(reference).__name__}")
     base = plant.base if isinstance(plant, ScaledArm) else plant
@@ -423,21 +462,19 @@ def parse_arm_scenario(data: Mapping[str, Any], *, source: str = "<scenario>") -
     _known_tables(data, source, TOP_LEVEL)
     nominal, true_plant, actuators = _arms(data, source)
     n = nominal.n_joints
+    # every table is checked before a Cartesian path's inverse kinematics runs (seconds on a chain): it is last
     controller = Table(source, "controller", data.get("controller"))
     from_uncertainty = controller.data.get("bounds") == "from_uncertainty"
     spec = None if from_uncertainty else _spec(controller, n)
     ref_table = Table(source, "reference", data.get("reference"))
     initial = Table(source, "initial", data.get("initial"), required=False)
-    if ref_table.data.get("type") in TASK_TYPES:  # a Cartesian path starts from the arm's initial pose
-        q0 = vector(initial, "q", n)
-        reference = task_reference(ref_table, nominal, q0)
-    else:
-        reference = _reference(ref_table)
-        if reference.n_joints != n:
-            raise ref_table.error(f"expected {n} entries per vector (one per joint), got {reference.n_joints}")
-    q_ref, qdot_ref, _ = reference.evaluate(0.0)
-    q0, qdot0 = vector(initial, "q", n, q_ref), vector(initial, "qdot", n, qdot_ref)
+    task = ref_table.data.get("type") in TASK_TYPES  # a Cartesian path starts from the arm's initial pose
+    given = {key: vector(initial, key, n) if key in initial.data or task and key == "q" else None
+             for key in ("q", "qdot")}
     initial.finish()
+    reference = None if task else _reference(ref_table)
+    if reference is not None and reference.n_joints != n:
+        raise ref_table.error(f"expected {n} entries per vector (one per joint), got {reference.n_joints}")
     options, settle, engine, dt = _options(Table(source, "simulation", data.get("simulation")), n, actuators)
     why = batched_engine_refuses(nominal, reference, true_plant)
     if engine not in ("auto", "reference") and why:
@@ -451,10 +488,19 @@ def parse_arm_scenario(data: Mapping[str, Any], *, source: str = "<scenario>") -
         if "true_plant" in data:
             raise ScenarioError(f"{source}: [uncertainty]: its ranges are around [plant]; a [true_plant] of "
                                 "another arm cannot be combined with it (remove one)")
-        error = [float(np.max(np.abs(a - b), initial=0.0)) for a, b in ((q0, q_ref), (qdot0, qdot_ref))]
-        uncertainty = parse_uncertainty(Table(source, "uncertainty", data["uncertainty"]), nominal, *error)
+        uncertainty = parse_uncertainty(Table(source, "uncertainty", data["uncertainty"]), nominal)
     if from_uncertainty:
-        spec, bounds, margin = _spec_from_uncertainty(controller, n, uncertainty, reference, options.t_final)
+        margin = _check_from_uncertainty(controller, n, uncertainty)
+    if task:
+        reference = task_reference(ref_table, nominal, given["q"])
+    q_ref, qdot_ref, _ = reference.evaluate(0.0)
+    q0 = q_ref if given["q"] is None else given["q"]
+    qdot0 = qdot_ref if given["qdot"] is None else given["qdot"]
+    if uncertainty is not None:   # the tube's default: the initial error's size
+        uncertainty = uncertainty.with_initial_error(*(float(np.max(np.abs(a - b), initial=0.0))
+                                                       for a, b in ((q0, q_ref), (qdot0, qdot_ref))))
+    if from_uncertainty:
+        spec, bounds = _spec_from_uncertainty(controller, n, uncertainty, reference, options.t_final, margin)
     return Scenario(nominal=nominal, plant=true_plant, spec=spec, reference=reference, q0=q0, qdot0=qdot0,
                     options=options, settle_time=settle, source=source, data=dict(data), engine=engine, dt=dt,
                     compare=compare, uncertainty=uncertainty, bounds=bounds, bounds_margin=margin)

@@ -10,7 +10,11 @@ Keys (every one optional):
   the size of the initial error (the largest entry of ``|q0 - q_d(0)|`` and ``|qdot0 - qdot_d(0)|``, both);
 * ``max_cells`` — the branch and bound's budget per bound (cells enclosed); default 40000 for a planar or
   seed arm, 4000 for a DH/URDF arm (each of whose cells costs about a hundred times more). A smaller budget
-  gives looser upper bounds, never unsound ones.
+  gives looser upper bounds, never unsound ones;
+* ``time_limit`` — s of wall time for the whole derivation, > 0 (default 60,
+  :data:`~robustarm.analysis.uncertainty_bounds.TIME_LIMIT`): when it runs out the branch and bound stops with
+  the upper bounds it has (sound, only looser; the bounds' status is ``time_limit`` and the verdict says so).
+  The derivation reports its progress (:mod:`robustarm.progress`) every few seconds.
 
 A key an arm kind cannot honour is refused naming it (from
 :class:`~robustarm.analysis.uncertainty_bounds.UncertainArm`).
@@ -18,13 +22,16 @@ A key an arm kind cannot honour is refused naming it (from
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
 
-from ..analysis.uncertainty_bounds import UncertainArm, UncertaintyBounds, uncertainty_bounds
+from ..analysis.uncertainty_bounds import TIME_LIMIT, UncertainArm, UncertaintyBounds, uncertainty_bounds
 from ..models.manipulator import ArmModel
-from ..limits import BOUND_CELLS
+from .. import _validate
+from .._validate import shown
+from ..limits import BOUND_CELLS, STATE_TUBE
 from ._tables import NUMBER, Table
 
 RANGES = ("mass", "coriolis", "gravity", "payload", "viscous", "coulomb")
@@ -35,44 +42,67 @@ class UncertaintySettings:
     """The parsed ``[uncertainty]``: the plants' box and the tube, rad and rad/s."""
 
     family: UncertainArm
-    tube_q: float
-    tube_qdot: float
+    tube_q: float | None
+    tube_qdot: float | None
     max_cells: int | None = None
+    keys: tuple[str, ...] = ()
+    """The keys the table gave (a derived bound's message names those it came from)."""
+    time_limit: float = TIME_LIMIT
+    """s of wall time for the derivation (``time_limit``)."""
+
+    def with_initial_error(self, error_q: float, error_qdot: float) -> UncertaintySettings:
+        """With no ``state_tube`` key (``tube_q`` None: read before the reference is known), the tube's default:
+        the initial error's size, the larger of ``error_q`` and ``error_qdot``, both entries."""
+        if self.tube_q is not None:
+            return self
+        default = max(error_q, error_qdot)
+        return dataclasses.replace(self, tube_q=default, tube_qdot=default)
 
     def as_dict(self) -> dict:
-        return self.family.as_dict() | {"state_tube": [self.tube_q, self.tube_qdot], "max_cells": self.max_cells}
+        return self.family.as_dict() | {"state_tube": [self.tube_q, self.tube_qdot], "max_cells": self.max_cells,
+                                        "time_limit": self.time_limit}
 
     def bounds(self, reference, t_final: float, progress=None) -> UncertaintyBounds:
-        """The perturbation bounds of this box over ``reference``'s tube up to ``t_final``."""
+        """The perturbation bounds of this box over ``reference``'s tube up to ``t_final`` (within
+        ``time_limit``; progress to ``progress`` or the enclosing :func:`robustarm.progress.reporting` sink)."""
         return uncertainty_bounds(self.family, reference, t_final, tube_q=self.tube_q, tube_qdot=self.tube_qdot,
-                                  max_cells=self.max_cells, progress=progress)
+                                  max_cells=self.max_cells, time_limit=self.time_limit, progress=progress)
 
 
 def _pair(table: Table, key: str, value) -> list[float]:
     if not isinstance(value, list) or len(value) != 2 or any(
             isinstance(v, bool) or not isinstance(v, NUMBER) or not np.isfinite(v) for v in value):
-        raise table.error(f"expected a range [lo, hi] of two finite numbers, got {value!r}", key)
+        raise table.error(f"expected a range [lo, hi] of two finite numbers, got {shown(value)}", key)
     return [float(v) for v in value]
 
 
-def parse_uncertainty(table: Table, nominal: ArmModel, error_q: float, error_qdot: float) -> UncertaintySettings:
+def parse_uncertainty(table: Table, nominal: ArmModel, error_q: float | None = None,
+                      error_qdot: float | None = None) -> UncertaintySettings:
     """``[uncertainty]`` of an arm scenario; ``error_q``, ``error_qdot`` the initial error's size (the tube's
-    default)."""
+    default; None: not known yet, set by :meth:`UncertaintySettings.with_initial_error`)."""
     ranges = {key: _pair(table, key, table.get(key)) for key in RANGES if key in table.data}
     for key in RANGES:
         table.used.add(key)
     masses = table.get("masses", None, kind=list)
     if masses is not None:
         masses = [_pair(table, f"masses[{i}]", r) for i, r in enumerate(masses)]
-    default = max(error_q, error_qdot)
-    tube = table.get("state_tube", [default, default], kind=list)
-    tube = _pair(table, "state_tube", tube)
-    if min(tube) < 0:
-        raise table.error(f"expected two numbers >= 0 (rad, rad/s), got {tube!r}", "state_tube")
+    tube = table.get("state_tube", None, kind=list)
+    if tube is not None:
+        tube = _pair(table, "state_tube", tube)
+        if min(tube) < 0:
+            raise table.error(f"expected two numbers >= 0 (rad, rad/s), got {shown(tube)}", "state_tube")
+        for value, unit in zip(tube, ("rad", "rad/s")):
+            table.build(_validate.within, name="state_tube", value=value, low=0.0, high=STATE_TUBE, unit=unit)
     max_cells = table.get("max_cells", None, kind=int)
     if max_cells is not None and not 1 <= max_cells <= BOUND_CELLS:
-        raise table.error(f"expected an integer in [1, {BOUND_CELLS}] (cells per bound), got {max_cells!r}",
+        raise table.error(f"expected an integer in [1, {BOUND_CELLS}] (cells per bound), got {shown(max_cells)}",
                           "max_cells")
+    time_limit = table.get("time_limit", TIME_LIMIT, kind=NUMBER)
+    if not np.isfinite(time_limit) or time_limit <= 0:
+        raise table.error(f"expected a finite number > 0 (s of wall time for the bounds), got {shown(time_limit)}",
+                          "time_limit")
     family = table.build(UncertainArm, nominal=nominal, masses=masses, **ranges)
     table.finish()
-    return UncertaintySettings(family, *tube, max_cells=max_cells)
+    settings = UncertaintySettings(family, *(tube or (None, None)), max_cells=max_cells, keys=tuple(sorted(table.data)),
+                                   time_limit=float(time_limit))
+    return settings if error_q is None else settings.with_initial_error(error_q, error_qdot)

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import contextlib
 import copy
-import ctypes
 import dataclasses
 import hashlib
 import json
@@ -27,9 +26,7 @@ import math
 import multiprocessing
 import os
 import shutil
-import signal
 import sys
-import threading
 import time
 from collections.abc import Callable, Mapping
 from concurrent.futures import CancelledError, ProcessPoolExecutor, as_completed
@@ -43,6 +40,8 @@ import pyarrow.parquet as pq
 import threadpoolctl
 
 from .. import _validate, outputs
+from .._children import die_with
+from .. import progress as progress_module
 from ..errors import ExecutorLost, InputError
 from ..limits import BATCH_OUTPUT_SAMPLES, CAMPAIGN_CHUNKS, CAMPAIGN_SAMPLES
 from ..scenario import Scenario, ScenarioError, parse_scenario, read_toml
@@ -160,9 +159,14 @@ def _simulate_chunk_batched(scenario: Scenario, design, params: Mapping[str, np.
     from ..pipeline.engine import simulate_many
 
     samples = _samples(scenario, params)
-    method = "rk4" if scenario.simulator == "rk4" else "dopri5"  # the scenario's engine, Dormand-Prince by default
-    metrics, status = simulate_many(samples, design.K, method=method, rtol=BATCHED_RTOL, atol=BATCHED_ATOL)
+    metrics, status = simulate_many(samples, design.K, method=_batched_method(scenario), rtol=BATCHED_RTOL,
+                                    atol=BATCHED_ATOL)
     return _rows(metrics, status)
+
+
+def _batched_method(scenario: Scenario) -> str:
+    """The compiled method of a batched chunk: the scenario's engine, Dormand-Prince by default."""
+    return "rk4" if scenario.simulator == "rk4" else "dopri5"
 
 
 # name -> f(scenario, design, params) -> dict of metric arrays and "status"
@@ -305,8 +309,9 @@ def stderr_progress(line: str) -> None:
 
 # --- executors ------------------------------------------------------------------------
 
-def _serial(tasks):
-    """In this process: the scenario parsed and designed once (as :func:`run_chunk` does), then every chunk."""
+def _serial(tasks, chunks: int | None = None):
+    """In this process: the scenario parsed and designed once (as :func:`run_chunk` does), then every chunk (of
+    ``chunks``), each said while it runs past :data:`robustarm.progress.INTERVAL` (:func:`robustarm.progress.notice`)."""
     from ..pipeline.arm import design_scenario
 
     if not tasks:
@@ -316,27 +321,10 @@ def _serial(tasks):
     with _one_blas_thread():
         design = design_scenario(scenario)
         for index, (_, _, spec, seed, start, stop, simulator) in tasks:
-            yield index, _chunk_table(scenario, design, spec, seed, start, stop, simulator)
-
-
-def _die_with(parent: int) -> None:
-    """A pool worker's initializer: the worker ends when the campaign's process does, even by SIGKILL.
-
-    Linux: the kernel sends SIGKILL on the parent's death (``PR_SET_PDEATHSIG``);
-    elsewhere a daemon thread polls the parent's id.
-    """
-    if sys.platform.startswith("linux"):
-        pr_set_pdeathsig = 1
-        ctypes.CDLL(None, use_errno=True).prctl(pr_set_pdeathsig, signal.SIGKILL)
-    else:  # pragma: no cover - not Linux
-        def watch():
-            while os.getppid() == parent:
-                time.sleep(1.0)
-            os._exit(1)
-
-        threading.Thread(target=watch, daemon=True).start()
-    if os.getppid() != parent:  # the parent died before the line above took effect
-        os._exit(1)
+            with progress_module.notice(f"campaign: chunk {index + 1}/{chunks or len(tasks)} running (samples "
+                                        f"{start}..{stop - 1})"):
+                table = _chunk_table(scenario, design, spec, seed, start, stop, simulator)
+            yield index, table
 
 
 def _process_pool(tasks, workers: int):
@@ -344,7 +332,7 @@ def _process_pool(tasks, workers: int):
     workers are terminated instead of finishing their chunks."""
     # spawn: the parent may hold threads (dask, BLAS), which fork would copy in a broken state
     context = multiprocessing.get_context("spawn")
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=_die_with,
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=die_with,
                                initargs=(os.getpid(),))
     finished = False
     try:
@@ -524,18 +512,29 @@ def _choose_simulator(simulator: str, scenario: Scenario, spec: CampaignSpec, so
     from ..pipeline.engine import compiled_refuses
 
     why = compiled_refuses(scenario)
-    if simulator == "auto":
-        simulator = "reference" if why else "batched"
+    asked, simulator = simulator, ("reference" if why else "batched") if simulator == "auto" else simulator
     if simulator == "batched" and why:
         raise InputError(f"{source}: --engine batched: {why}; use --engine reference (or auto)")
     # every sample must be a valid scenario: check the corner of the box before anything is written, each range at
-    # its high end but the inductance at its low one (the fastest armature: the one an RK4 step may not integrate)
+    # its high end but the inductance at its low one (the fastest armature: the one an explicit step may not
+    # integrate); the scenario's explicit engine refuses it itself (:func:`robustarm.pipeline.arm.perturbed`)
     ends = {p: (np.nan, np.nan) if r is None else r for p, r in spec.ranges().items()}
     corner = {p: np.array([ends[p][0 if p == "inductance" else 1]]) for p in PARAMETERS} | {"sample": np.array([0])}
     try:
-        _samples(scenario, corner)
+        member = _samples(scenario, corner)[0]
     except InputError as exc:
         raise InputError(f"{source}: [campaign] {exc}") from None
+    drives = member.options.actuators
+    if simulator == "batched" and drives is not None:   # the batch's method on the stiffest member
+        stiff = drives.explicit_refusal(_batched_method(scenario), t_final=member.options.t_final, dt=member.dt,
+                                        max_rhs_evaluations=member.options.max_rhs_evaluations)
+        if stiff and asked == "batched":
+            raise InputError(f"{source}: --engine batched: [campaign] ranges' stiffest member: {stiff}; for the "
+                             "campaign: --engine reference")
+        if stiff:
+            progress_module.note(f"campaign: --engine auto runs the reference path (SciPy's Radau), not the batched "
+                                 f"engine, on the drives the [campaign] ranges reach: {stiff}")
+            simulator = "reference"
     return simulator
 
 
@@ -575,7 +574,9 @@ def run_campaign(scenario_path_or_data: str | os.PathLike | Mapping[str, Any], *
     progress : callable(str), optional
         Called with a bar line (see :func:`progress_bar`) after each chunk is written;
         :func:`stderr_progress` prints it. An exception it raises stops the campaign,
-        keeping the chunks written.
+        keeping the chunks written. What the campaign is about to do (the chunks to run, a
+        chunk still running after :data:`robustarm.progress.INTERVAL`, the simulator ``auto``
+        picked for stiff drives) goes to the :func:`robustarm.progress.reporting` sink (the CLI's stderr).
     chunk_size : int, optional
         Overrides ``[campaign] chunk_size``.
     histograms : callable(columns, units, *, samples) -> PNG bytes, optional
@@ -652,7 +653,10 @@ def _run_locked(out_dir, manifest, resume, bounds, kind, client, data, source, s
             # the reference path, one process per sample at a time, gains from a pool
             workers = min(os.cpu_count() or 1, len(tasks))
             pool = kind == "local" and simulator != "batched" and workers > 1
-            results = _process_pool(tasks, workers) if pool else _serial(tasks)
+            results = _process_pool(tasks, workers) if pool else _serial(tasks, len(bounds))
+        if tasks:   # said at once: a chunk of a stiff or long run may take minutes
+            progress_module.note(f"campaign: {len(tasks)} of {len(bounds)} chunks to run ({samples - done} samples, "
+                                 f"{simulator} simulator), from chunk {tasks[0][0] + 1}")
         if progress is not None and done:
             progress(progress_bar(done, samples))
         fresh: dict[int, pa.Table] = {}   # the chunks run now, as written (the others are read back)
