@@ -199,6 +199,27 @@ STUDIO_STARTUP_SECONDS = 900.0
 STUDIO_STOP_SECONDS = 20.0
 
 
+def children_of(pid: int) -> list[int]:
+    """The processes whose parent is ``pid`` (Linux: /proc)."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                if int((entry / "stat").read_text().rsplit(")", 1)[1].split()[1]) == pid:
+                    found.append(int(entry.name))
+            except (OSError, IndexError, ValueError):
+                pass
+    return found
+
+
+def alive(pid: int) -> bool:
+    """Whether process ``pid`` exists and is not a zombie (Linux: /proc)."""
+    try:
+        return (Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]) != "Z"
+    except OSError:
+        return False
+
+
 class StudioProcess:
     """``robustarm studio ARGV --port 0 --no-browser`` through the installed console script (the one a user
     runs), its stdout and stderr drained by threads so the server never blocks on a full pipe."""

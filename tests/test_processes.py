@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import ROOT, SCENARIOS, run_cli
+from conftest import ROOT, SCENARIOS, alive, children_of, run_cli
 
 from robustarm.errors import ExecutorLost
 
@@ -24,25 +24,6 @@ def _scenario(tmp_path, t_final: float, chunk_size: int) -> Path:
     path = tmp_path / "c.toml"
     path.write_text(CAMPAIGN.replace("t_final = 10.0", f"t_final = {t_final}") + f"chunk_size = {chunk_size}\n")
     return path
-
-
-def _children(pid: int) -> list[int]:
-    found = []
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            try:
-                if int((entry / "stat").read_text().rsplit(")", 1)[1].split()[1]) == pid:
-                    found.append(int(entry.name))
-            except (OSError, IndexError, ValueError):
-                pass
-    return found
-
-
-def _alive(pid: int) -> bool:
-    try:
-        return (Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]) != "Z"
-    except OSError:
-        return False
 
 
 def _wait_for(condition, timeout: float, what: str):
@@ -67,12 +48,12 @@ def test_the_pool_workers_and_resource_tracker_end_with_the_campaign(tmp_path, s
     try:
         _wait_for(lambda: list((out / "chunks").glob("chunk-*.parquet")) if out.exists() else None, 240,
                   "first chunk")
-        children = _children(proc.pid)
+        children = children_of(proc.pid)
         assert len(children) >= 2  # the pool's workers (and the resource tracker)
         proc.send_signal(sig)
         assert proc.wait(timeout=60) == code
         start = time.monotonic()
-        _wait_for(lambda: not any(_alive(c) for c in children), WORKERS_GONE_WITHIN, "exit of the workers")
+        _wait_for(lambda: not any(alive(c) for c in children), WORKERS_GONE_WITHIN, "exit of the workers")
         assert time.monotonic() - start < WORKERS_GONE_WITHIN
         if sig == signal.SIGTERM:
             err = proc.stderr.read()
@@ -80,7 +61,7 @@ def test_the_pool_workers_and_resource_tracker_end_with_the_campaign(tmp_path, s
     finally:
         proc.kill()
         for child in children:  # never leave them running if the test fails
-            if _alive(child):
+            if alive(child):
                 os.kill(child, signal.SIGKILL)
     assert (out / "campaign.json").exists()  # what was written is kept for --resume
 

@@ -226,6 +226,7 @@ def test_the_installed_command_serves_the_page_and_stops_cleanly_on_sigterm_and_
                 assert "robustarm studio" in response.read().decode("utf-8")   # the page's title
             assert studio.stdout[0].startswith("robustarm studio: serving")   # the only URL printed is the page's
             assert _websocket_status(url, "http://evil.example") == 403   # another site's page may not connect
+            assert _status(url + "?bokeh-session-id=forged") == 403   # a session id the server did not sign
             assert studio.stop(sig) == 0, f"{sig!r}: {''.join(studio.stderr)}"
             assert studio.stdout[-1] == "robustarm studio: stopped\n"
             assert "Traceback" not in "".join(studio.stderr)
@@ -280,13 +281,13 @@ def _status(url: str) -> int:
 def test_off_loopback_every_request_needs_the_token_and_no_forged_session_is_accepted():
     """--host 0.0.0.0: the URL printed carries a random token (as Jupyter's does); without it, or with another,
     403; another site's page may not connect even with it; a session id the server did not sign is refused,
-    on 127.0.0.1 too. --token sets the token (asked for on loopback too when given; else loopback asks none,
-    as test_the_installed_command_serves_the_page_and_stops_cleanly_on_sigterm_and_ctrl_c loads it)."""
+    (on 127.0.0.1 too: test_the_installed_command_serves_the_page_and_stops_cleanly_on_sigterm_and_ctrl_c, which
+    asks no token; a token given with --token: test_studio_browser's heavy upload)."""
     import re
 
-    studios = {"shared": StudioProcess("--host", "0.0.0.0"), "given": StudioProcess("--token", "a-long-token-1")}
+    studio = StudioProcess("--host", "0.0.0.0")
     try:
-        url = studios["shared"].url()
+        url = studio.url()
         found = re.fullmatch(r"(http://127\.0\.0\.1:\d+/studio)\?token=([A-Za-z0-9_-]{32})", url)
         assert found, url
         page, token = found.groups()
@@ -294,16 +295,9 @@ def test_off_loopback_every_request_needs_the_token_and_no_forged_session_is_acc
         assert _status(url) == 200
         assert _websocket_status(url, "http://evil.example.com") == 403
         assert _status(url + "&bokeh-session-id=forged") == 403   # signed session ids only
-
-        given = studios["given"].url()   # on 127.0.0.1, with a token asked for
-        assert given.endswith("?token=a-long-token-1") and _status(given) == 200
-        assert _status(given.split("?")[0]) == 403
-        assert _status(given + "&bokeh-session-id=forged") == 403   # on loopback too
-        for studio in studios.values():
-            assert studio.stop(signal.SIGTERM) == 0
+        assert studio.stop(signal.SIGTERM) == 0
     finally:
-        for studio in studios.values():
-            studio.kill()
+        studio.kill()
 
 
 def test_studio_refuses_a_bad_budget_and_token(capsys, never_serves):

@@ -13,7 +13,7 @@ import struct
 import tomllib
 
 import pytest
-from conftest import EXACT, SCENARIOS, StudioProcess
+from conftest import EXACT, SCENARIOS, StudioProcess, alive, children_of
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser") or (
     "/usr/bin/chromium" if os.access("/usr/bin/chromium", os.X_OK) else None)
@@ -71,24 +71,23 @@ def browser():
 
 
 @pytest.fixture(scope="module")
-def studio():
-    """Both scenarios' servers, started together (their start-ups overlap on 2 cores), killed at the end."""
-    servers = {"seed": StudioProcess(), "pid": StudioProcess(SCENARIOS / "seed_one_link_pid.toml")}
+def seed_url():
+    """The default scenario's server (the dissertation's seed_two_link.toml), killed at the end."""
+    server = StudioProcess()
     try:
-        yield servers
+        yield server.url()
     finally:
-        for server in servers.values():
-            server.kill()
+        server.kill()
 
 
 @pytest.fixture(scope="module")
-def seed_url(studio):
-    return studio["seed"].url()   # the default scenario: the dissertation's seed_two_link.toml
-
-
-@pytest.fixture(scope="module")
-def pid_url(studio):
-    return studio["pid"].url()
+def pid_url():
+    """The single-joint PID scenario's server: started only where its test runs."""
+    server = StudioProcess(SCENARIOS / "seed_one_link_pid.toml")
+    try:
+        yield server.url()
+    finally:
+        server.kill()
 
 
 @pytest.fixture
@@ -211,18 +210,23 @@ def test_a_heavy_upload_freezes_no_other_page_stops_at_the_budget_and_sigterm_st
     """The upload that froze the studio (the uncertainty scenario with max_cells = 10,000,000: minutes of
     bounds): computed off the event loop, so meanwhile the server serves a new page and another page's edit
     within 2 s each; stopped at the page's budget with the message; and SIGTERM while such a computation runs
-    stops the server within 5 s, exit 0."""
+    stops the server within 5 s, exit 0, its computation's process gone. The server asks a token (given with
+    --token): the page, its live connection and its edits work with it, and without it the page is 403.""" 
     import signal
     import time
+    import urllib.error
     import urllib.request
 
     heavy = tmp_path / "heavy.toml"
     heavy.write_text((SCENARIOS / "seed_two_link_uncertainty.toml").read_text().replace(
         "[uncertainty]\n", "[uncertainty]\nmax_cells = 10000000\n"))
-    server = StudioProcess("--budget", "5")
+    server = StudioProcess("--budget", "5", "--token", "a-long-token-1")   # a given token, through the browser
     pages = []
     try:
         url = server.url()
+        assert url.endswith("/studio?token=a-long-token-1")
+        with pytest.raises(urllib.error.HTTPError, match="403"):
+            urllib.request.urlopen(url.split("?")[0], timeout=30)
         for _ in range(2):
             pages.append(browser.new_context(viewport={"width": 1400, "height": 1800}).new_page())
             pages[-1].goto(url)
@@ -253,11 +257,15 @@ def test_a_heavy_upload_freezes_no_other_page_stops_at_the_budget_and_sigterm_st
         again.write_text(heavy.read_text() + "# again\n")
         first.locator("input[type=file]").set_input_files(str(again))   # computing again, then SIGTERM
         expect(first.locator(".ra-status")).to_contain_text("computing", timeout=WAIT)
+        children = children_of(server.process.pid)
+        assert children   # the computation's process
         start = time.monotonic()
         server.process.send_signal(signal.SIGTERM)
         assert server.process.wait(timeout=20) == 0
         assert time.monotonic() - start < 5.0
         assert server.stdout[-1] == "robustarm studio: stopped\n"
+        time.sleep(0.5)
+        assert not [c for c in children if alive(c)]   # no process left
     finally:
         for page in pages:
             page.context.close()
