@@ -199,6 +199,31 @@ STUDIO_STARTUP_SECONDS = 900.0
 STUDIO_STOP_SECONDS = 20.0
 
 
+_DERIVED_BOUNDS: dict = {}
+
+
+@pytest.fixture
+def derived_bounds_once(monkeypatch):
+    """The bounds ``[uncertainty]`` implies, derived once per worker for the same box, path and horizon
+    (``UncertaintySettings.bounds`` memoised on its pickled arguments): for the tests of what a command does
+    with the derived bounds (design, optimize, verify, the studio), each of which would otherwise derive the seed
+    box's bounds again (~5 s). The value is the one the first derivation returned; the derivation itself is
+    tested, with its progress, without this fixture."""
+    import pickle
+
+    from robustarm.scenario.uncertainty import UncertaintySettings
+
+    derive = UncertaintySettings.bounds
+
+    def bounds(self, reference, t_final, progress=None):
+        key = pickle.dumps((self, reference, t_final))
+        if key not in _DERIVED_BOUNDS:
+            _DERIVED_BOUNDS[key] = derive(self, reference, t_final, progress=progress)
+        return _DERIVED_BOUNDS[key]
+
+    monkeypatch.setattr(UncertaintySettings, "bounds", bounds)
+
+
 def children_of(pid: int) -> list[int]:
     """The processes whose parent is ``pid`` (Linux: /proc)."""
     found = []

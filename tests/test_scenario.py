@@ -38,6 +38,7 @@ def test_seed_scenario_fields():
 
 
 @pytest.mark.parametrize("path", sorted(SCENARIOS.glob("*.toml")), ids=lambda p: p.name)
+@pytest.mark.usefixtures("derived_bounds_once")
 def test_every_shipped_scenario_loads(path):
     assert load_scenario(path).source == str(path)  # a [campaign] table is validated and set aside
 

@@ -131,6 +131,7 @@ def test_the_motors_scenario_has_an_actuators_group_and_voltage_in_its_run():
     assert np.abs(run.voltage).max() <= 48.0   # clipped at the supply: np.clip, exact
 
 
+@pytest.mark.usefixtures("derived_bounds_once")
 def test_the_uncertainty_scenario_has_an_uncertainty_group_and_no_derived_controls():
     session = _session("seed_two_link_uncertainty.toml")
     groups = session.controls()

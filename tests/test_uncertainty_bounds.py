@@ -318,6 +318,7 @@ def test_a_true_plant_cannot_be_combined_with_uncertainty(tmp_path):
 # --- §3: bounds = "from_uncertainty" ------------------------------------------------------------------
 
 
+@pytest.mark.usefixtures("derived_bounds_once")
 def test_from_uncertainty_sets_the_specs_bounds_from_the_upper_bounds(tmp_path):
     s = load_scenario(SCENARIOS / "seed_two_link_uncertainty.toml")
     assert s.bounds_margin == BOUNDS_MARGIN == 1.05
@@ -370,6 +371,7 @@ def test_bounds_without_an_uncertainty_table_is_exit_2(tmp_path, capsys):
     assert code == 2 and err.count("\n") == 1 and "[uncertainty]: expected a table" in err
 
 
+@pytest.mark.usefixtures("derived_bounds_once")
 def test_design_from_uncertainty_says_whether_a_certified_design_exists(capsys):
     code, out, err = run_cli(capsys, "design", SCENARIOS / "seed_two_link_uncertainty.toml", "--json")
     assert code == 0, err
@@ -382,6 +384,7 @@ def test_design_from_uncertainty_says_whether_a_certified_design_exists(capsys):
 # --- §5: a campaign over the same box confirms the guarantee on every sample -------------------------
 
 
+@pytest.mark.usefixtures("derived_bounds_once")
 def test_a_campaign_over_the_box_confirms_the_guarantee_on_every_sample(tmp_path, monkeypatch):
     """A campaign over the [uncertainty] box itself (32 samples of the mass, Coriolis and gravity errors drawn in it, on
     the compiled engine) under the design from its bounds: every sample succeeds and stays in the tube the bounds assumed
@@ -428,6 +431,7 @@ def test_a_campaign_over_the_box_confirms_the_guarantee_on_every_sample(tmp_path
         assert use.inside_bounds, (b, use.verdict)
 
 
+@pytest.mark.usefixtures("derived_bounds_once")
 def test_optimize_from_uncertainty_reports_the_bounds_it_designed_for(capsys):
     code, out, err = run_cli(capsys, "optimize", SCENARIOS / "seed_two_link_uncertainty.toml", "--max-evaluations",
                              "2", "--json")
@@ -439,6 +443,7 @@ def test_optimize_from_uncertainty_reports_the_bounds_it_designed_for(capsys):
     assert block["delta_e"] == pytest.approx(1.05 * block["bounds"]["delta_e"]["upper"], rel=1e-12)
 
 
+@pytest.mark.usefixtures("derived_bounds_once")
 def test_verify_checks_w_against_the_derived_bound_of_a_from_uncertainty_design(monkeypatch):
     """The real plant's ||w|| is checked against the derived sound bound (the sampled verification and the
     margin, which do not involve w, are stubbed out here: they have their own tests)."""
