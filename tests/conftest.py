@@ -206,8 +206,9 @@ _DERIVED_BOUNDS: dict = {}
 def derived_bounds_once(monkeypatch):
     """The bounds ``[uncertainty]`` implies, derived once per worker for the same box, path and horizon
     (``UncertaintySettings.bounds`` memoised on its pickled arguments): for the tests of what a command does
-    with the derived bounds (design, optimize, verify, the studio), each of which would otherwise derive the seed
-    box's bounds again (~5 s). The value is the one the first derivation returned; the derivation itself is
+    with the derived bounds (design, optimize, verify, the studio, the reproduction, the shipped scenarios'
+    loads), each of which would otherwise derive the seed box's (~5 s) or the UR5's (~17 s) bounds again. The
+    value is the one the first derivation in the worker returned; the derivation itself is
     tested, with its progress, without this fixture."""
     import pickle
 

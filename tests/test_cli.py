@@ -62,6 +62,7 @@ def test_simulation_that_stops_early_exits_1_with_status(capsys, tmp_path):
     assert json.loads((tmp_path / "o" / "metrics.json").read_text())["metrics"]["status"] == "max_evaluations"
 
 
+@pytest.mark.usefixtures("derived_bounds_once")   # the seed and UR5 boxes' bounds kept for later tests
 def test_reproduce_writes_report_and_results(capsys, tmp_path):
     code, out, err = run(capsys, "reproduce", "--out", tmp_path / "rep")
     assert code == 0, err

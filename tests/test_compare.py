@@ -216,3 +216,28 @@ def test_without_the_robust_law_each_run_carries_the_reference_torque(tmp_path):
     assert np.allclose(alone.feedforward_torque[-1], expected)
     with_robust = compare_controllers(scenario, controllers=("pd_gravity", "robust"))
     assert all(o.feedforward_torque is None for o in with_robust.outcomes)  # the robust run is the baseline
+
+
+def test_compare_out_keeps_its_numbers_when_a_figure_fails_to_draw(capsys, tmp_path, monkeypatch):
+    """A controllers' figure whose drawing raises discards nothing: comparison.json and comparison.csv are
+    written (with every controller's numbers), the report says the figures are missing, one line names them,
+    exit status 1."""
+    from robustarm.report import controller_figures
+
+    def broken(comparison):
+        raise ValueError("arange: cannot compute length")
+
+    monkeypatch.setattr(controller_figures, "errors_figure", broken)
+    out_dir = tmp_path / "out"
+    code, out, err = run_cli(capsys, "compare", _short(tmp_path, t_final=0.5, sweep="[[0.0, 0.0, 0.0]]"),
+                             "--controllers", "computed_torque,robust", "--out", out_dir)
+    *said, last = err.splitlines()   # its progress, then the one line of the figures not drawn
+    assert code == 1 and all(line.startswith("robustarm: compare: ") for line in said), err
+    assert "the controllers' figures" in last and "arange" in last and "not drawn" in last, err
+    assert "internal error" not in err and "wrote" in out
+    written = {p.name for p in out_dir.iterdir()}
+    assert {"comparison.json", "comparison.csv", "report.html"} <= written, written
+    data = json.loads((out_dir / "comparison.json").read_text())
+    assert [c["name"] for c in data["controllers"]] == ["computed_torque", "robust"]
+    assert all(c["figures"]["status"] == "success" for c in data["controllers"])   # every number kept
+    assert "The figures could not be drawn" in (out_dir / "report.html").read_text()

@@ -295,7 +295,10 @@ def test_a_bad_urdf_number_is_named_by_element_never_quoted_and_warns_nothing(ca
 def test_an_echoed_value_is_clipped_to_80_characters(capsys, tmp_path):
     long = "x" * 3000
     for text in (SEED.replace('model = "seed_two_link"', f'model = "{long}"'),
-                 SEED.replace("[simulation]", f'[simulation]\nengine = "{long}"')):
+                 SEED.replace("[simulation]", f'[simulation]\nengine = "{long}"'),
+                 # a value the library itself refuses (SimulationOptions' method, formatted there): the CLI's
+                 # one line clips it too
+                 SEED.replace("[simulation]", f'[simulation]\nengine = "reference"\nmethod = "{long}"')):
         code, _, err = run_cli(capsys, "design", write_scenario(tmp_path, text))
         _one_clear_line(code, err, "(3002 characters)")
         assert "x" * (_validate.SHOWN_CHARACTERS + 1) not in err and len(err) < 600, err

@@ -193,10 +193,13 @@ def _short_campaign(tmp_path):
     return path
 
 
-def test_a_campaign_that_cannot_connect_writes_nothing(capsys, tmp_path):
+def test_a_campaign_that_cannot_connect_writes_nothing(capsys, tmp_path, monkeypatch):
     import socket
 
+    from robustarm.studies import campaign
+
     pytest.importorskip("distributed")
+    monkeypatch.setattr(campaign, "DASK_CONNECT_TIMEOUT", 1.0)   # 10 s by default: the wait is not the point
     with socket.socket() as s:  # a port nobody listens on
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
@@ -205,7 +208,7 @@ def test_a_campaign_that_cannot_connect_writes_nothing(capsys, tmp_path):
     code, _, err = run_cli(capsys, "campaign", _short_campaign(tmp_path), "--samples", 2,
                            "--executor", f"dask://127.0.0.1:{port}", "--out", out)
     assert code == 2 and "cannot connect to the scheduler" in err and err.count("\n") == 1
-    assert time.monotonic() - start < 60  # the client's 10 s connect timeout and its start-up
+    assert time.monotonic() - start < 30  # the client's connect timeout (1 s here) and its start-up
     assert not out.exists()
 
 

@@ -29,6 +29,28 @@ def shown(value: object) -> str:
     return f"{text[:SHOWN_CHARACTERS]}... ({len(text)} characters)"
 
 
+_LONG_QUOTED = None
+
+
+def clip_echoes(text: str) -> str:
+    """``text`` with every quoted string or bracketed list longer than :data:`SHOWN_CHARACTERS` clipped as
+    :func:`shown` clips it: the last guard on a message (the CLI's one line), whatever formatted the value."""
+    global _LONG_QUOTED
+    if _LONG_QUOTED is None:
+        import re
+
+        n = SHOWN_CHARACTERS - 2
+        _LONG_QUOTED = re.compile(rf"'[^'\n]{{{n},}}'|\"[^\"\n]{{{n},}}\"|\[[^\[\]\n]{{{n},}}\]")
+
+    def clip(match) -> str:
+        value = match.group(0)
+        if len(value) <= SHOWN_CHARACTERS or " characters)" in value:   # short, or spans a value already clipped
+            return value
+        return f"{value[:SHOWN_CHARACTERS]}... ({len(value)} characters)"
+
+    return _LONG_QUOTED.sub(clip, text)
+
+
 def finite_number(name: str, value: object) -> float:
     """Return ``value`` as a float, or raise naming ``name``."""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):

@@ -249,7 +249,7 @@ def _simulate_joint(args, scenario: JointScenario) -> int:
             out.figure("response.png", lambda: figures.png_bytes(joint_figures.step_figure(
                 {"y": run.result}, title="Step response", limit=limit)))
             out.figure("states.png", lambda: figures.png_bytes(joint_figures.states_figure(run.result)))
-    drawn = _figures_drawn(out)
+    drawn = _figures_drawn(out.figure_failures())
     m, peaks = run.metrics, metrics["metrics"]
     figures_text = (f"overshoot {m.overshoot_percent:.3g} %, 2 % settling {m.settling_time:.4g} s, "
                     f"steady-state error {m.steady_state_error:.3g}, ") if m is not None else ""
@@ -261,9 +261,9 @@ def _simulate_joint(args, scenario: JointScenario) -> int:
     return 0 if drawn else 1
 
 
-def _figures_drawn(out) -> bool:
-    """False (after one line on stderr) when a figure of ``out`` could not be drawn; its data files are written."""
-    failures = out.figure_failures()
+def _figures_drawn(failures: str) -> bool:
+    """False (after one line on stderr) when a figure could not be drawn (``failures``: the output directory's
+    :meth:`~robustarm.outputs.OutputDir.figure_failures`); its data files are written."""
     if failures:
         print(f"robustarm: {_one_line(failures)}", file=sys.stderr)
     return not failures
@@ -298,7 +298,7 @@ def _cmd_simulate(args) -> int:
                 out.figure("drives.png", lambda: figures.png_bytes(figures.drive_figure(run.result)))
             out.figure("arm.png" + (f", motion.{args.animate}" if args.animate else ""),
                        lambda: pictures.write_pictures(out, scenario, run.result, animate=args.animate))
-    drawn = _figures_drawn(out)
+    drawn = _figures_drawn(out.figure_failures())
     m = run.metrics
     drives = "" if not m.peak_voltage else (
         "; peak |V| = " + ", ".join(f"{v:.4g}" for v in m.peak_voltage) + " V, peak |i| = "
@@ -391,7 +391,7 @@ def _cmd_verify(args) -> int:
             out.figure("pole_cloud.png", lambda: figures.png_bytes(verification_figures.pole_cloud_figure(check)))
             out.figure("bound_use.png", lambda: figures.png_bytes(verification_figures.bound_use_figure(use)))
             out.figure("margin.png", lambda: figures.png_bytes(verification_figures.margin_figure(verified.margin)))
-    drawn = args.out is None or _figures_drawn(out)
+    drawn = args.out is None or _figures_drawn(out.figure_failures())
     if args.json:
         print(io.dumps(summary | {"provenance": io.provenance(_settings(args.scenario, scenario)
                                                   | {"samples": args.samples, "seed": args.seed})}), end="")
@@ -491,8 +491,10 @@ def _cmd_compare(args) -> int:
     design = _design(scenario, args.scenario)
     comparison = compare_controllers(scenario, names, design=design, progress=_progress)
     settings = _settings(args.scenario, scenario) | {"controllers": [o.name for o in comparison.outcomes]}
+    drawn = True
     if args.out is not None:
-        compare_report.write_comparison(comparison, args.out, settings=settings, animate=args.animate)
+        _, failures = compare_report.write_comparison(comparison, args.out, settings=settings, animate=args.animate)
+        drawn = _figures_drawn(failures)
     if args.json:
         print(io.dumps(comparison.as_dict() | {"provenance": io.provenance(settings)}), end="")
     else:
@@ -515,7 +517,7 @@ def _cmd_compare(args) -> int:
               f"sweep plant; each run's status is in the results; the first, {failed[0].name}: {first.status}: "
               f"{first.message})", file=sys.stderr)
         return 1
-    return 0
+    return 0 if drawn else 1
 
 
 def _cmd_reproduce(args) -> int:
@@ -574,7 +576,7 @@ MESSAGE_CHARACTERS = 2000
 
 
 def _one_line(exc: BaseException) -> str:
-    text = " ".join(str(exc).split())
+    text = _validate.clip_echoes(" ".join(str(exc).split()))
     if len(text) > MESSAGE_CHARACTERS:
         text = f"{text[:MESSAGE_CHARACTERS]}... (clipped: {len(text)} characters)"
     return text

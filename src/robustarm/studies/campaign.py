@@ -351,6 +351,8 @@ def _process_pool(tasks, workers: int):
 
 DASK_TIMEOUT = 60.0
 """Seconds a dask campaign waits with no worker, or for a scheduler it lost, before it stops (exit 1)."""
+DASK_CONNECT_TIMEOUT = 10.0
+"""Seconds a dask campaign tries to reach its scheduler before it is refused (exit 2), nothing written."""
 
 
 def _dask_client(address: str):
@@ -360,7 +362,7 @@ def _dask_client(address: str):
     except ImportError:
         raise InputError("--executor dask://: the 'distributed' package is not installed") from None
     try:
-        return Client(address, timeout="10s")
+        return Client(address, timeout=f"{DASK_CONNECT_TIMEOUT:g}s")
     except (OSError, TimeoutError) as exc:
         raise InputError(f"--executor dask://: cannot connect to the scheduler at {address}: {exc}") from None
 
