@@ -339,3 +339,16 @@ def test_public_functions_refuse_arguments_of_the_wrong_type():
                                  (lambda: ra.load_scenario({"plant": {}}), "path", "path")):
         with pytest.raises(InputTypeError, match=rf"^{name}: expected .*{expected}.*got"):
             call()
+
+
+def test_the_clip_of_echoes_touches_only_long_quoted_values_and_lists():
+    """_validate.clip_echoes (the CLI's last guard): a quoted value or list over 80 characters is clipped with
+    its length said; short ones, the text between two quoted values and apostrophes are left as they are."""
+    long = "x" * 300
+    assert _validate.clip_echoes(f"got '{long}'; expected") == f"got '{long[:79]}... (302 characters); expected"
+    assert _validate.clip_echoes(f'got "{long}"').endswith("... (302 characters)")
+    listed = "[" + ", ".join(["1.0"] * 100) + "]"
+    assert _validate.clip_echoes(f"got {listed}") == f"got {listed[:80]}... ({len(listed)} characters)"
+    kept = ("engine = 'dopri5' (the steps " + "y" * 100 + " it can take), use engine = 'reference' (SciPy's "
+            "stiff solver); expected one of ['a', 'b']")
+    assert _validate.clip_echoes(kept) == kept

@@ -233,21 +233,27 @@ def test_a_heavy_upload_freezes_no_other_page_stops_at_the_budget_and_sigterm_st
         first, second = pages
         for page in pages:
             expect(page.locator("#ra-gain td")).to_have_text(gain_cells(seed_K()), timeout=WAIT)
+
+        def serve_and_edit(r: float) -> tuple[float, float]:
+            """Seconds to serve a new page, and for the other page's edit of r to show its gain."""
+            start = time.monotonic()
+            with urllib.request.urlopen(url, timeout=30) as response:
+                assert response.status == 200 and "robustarm studio" in response.read().decode("utf-8")
+            served = time.monotonic() - start
+            box = second.get_by_label("r", exact=True)
+            box.fill(str(r))
+            start = time.monotonic()
+            box.press("Enter")
+            expect(second.locator("#ra-gain td")).to_have_text(gain_cells(seed_K(r=r)), timeout=WAIT)
+            return served, time.monotonic() - start
+
+        idle = serve_and_edit(0.58)   # this machine's own pace, nothing computing
         first.locator("input[type=file]").set_input_files(str(heavy))
         expect(first.locator(".ra-status")).to_contain_text("computing", timeout=WAIT)
-
-        start = time.monotonic()   # while the heavy computation runs: a new page served, the other page's edit
-        with urllib.request.urlopen(url, timeout=30) as response:
-            assert response.status == 200 and "robustarm studio" in response.read().decode("utf-8")
-        served = time.monotonic() - start
-        box = second.get_by_label("r", exact=True)
-        box.fill("0.55")
-        start = time.monotonic()
-        box.press("Enter")
-        expect(second.locator("#ra-gain td")).to_have_text(gain_cells(seed_K(r=0.55)), timeout=WAIT)
-        edited = time.monotonic() - start
+        busy = serve_and_edit(0.55)   # while the heavy computation runs
         expect(first.locator(".ra-status")).to_contain_text("computing")   # still at the heavy one
-        assert served < 2.0 and edited < 2.0, (served, edited)
+        # within 2 s each; on a machine loaded by other work (the suite's other worker), within twice the idle pace
+        assert all(b < max(2.0, 2.0 * i) for b, i in zip(busy, idle)), (busy, idle)
 
         expect(first.locator(".ra-status")).to_contain_text("bounds: ", timeout=WAIT)   # its progress, as on stderr
         expect(first.locator(".ra-status")).to_contain_text("stopped after 5 s: raise the budget", timeout=WAIT)

@@ -40,7 +40,10 @@ def clip_echoes(text: str) -> str:
         import re
 
         n = SHOWN_CHARACTERS - 2
-        _LONG_QUOTED = re.compile(rf"'[^'\n]{{{n},}}'|\"[^\"\n]{{{n},}}\"|\[[^\[\]\n]{{{n},}}\]")
+        # a quote opens after a non-word character and closes before one (so the text between two quoted
+        # values, or an apostrophe's, is never taken for one)
+        _LONG_QUOTED = re.compile(rf"(?<!\w)'[^'\n]{{{n},}}'(?!\w)|(?<!\w)\"[^\"\n]{{{n},}}\"(?!\w)"
+                                  rf"|\[[^\[\]\n]{{{n},}}\]")
 
     def clip(match) -> str:
         value = match.group(0)
