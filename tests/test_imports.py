@@ -159,3 +159,21 @@ def test_hinf_norm_is_python_controls():
         expected = float(control.system_norm(padded, p="inf", tol=1e-9, print_warning=False, method="scipy"))
         assert hinf_norm(A, B, C, D) == expected
     assert hinf_norm(np.array([[1.0]]), np.array([[1.0]])) == float("inf")
+
+
+def test_the_errors_a_caller_catches_and_the_status_are_at_the_top_level():
+    """The typed errors and Status, from ``robustarm`` itself (the classes the library raises), without loading
+    any heavy library; every one of them an InputError but ExecutorLost and NoCertifiedDesign."""
+    result = _python("""if True:
+        import json, sys
+        import robustarm as ra
+        from robustarm import errors
+        names = ["ExecutorLost", "InfeasibleSpec", "InputError", "InputTypeError", "NoCertifiedDesign",
+                 "UncertifiableBounds", "Status"]
+        same = all(getattr(ra, n) is getattr(errors, n) for n in names)
+        bad_input = sorted(n for n in names[:-1] if issubclass(getattr(ra, n), ra.InputError))
+        print(json.dumps({"same": same, "input": bad_input, "status": ra.Status.SUCCESS.value,
+                          "heavy": [m for m in ("scipy", "numpy.linalg", "numba") if m in sys.modules]}))
+    """)
+    assert result["same"] and result["status"] == "success" and result["heavy"] == []
+    assert result["input"] == ["InfeasibleSpec", "InputError", "InputTypeError", "UncertifiableBounds"]

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from conftest import FD_STEP, FINITE_DIFFERENCE
+from robustarm import InputError
 from robustarm.kinematics import DhChain, DhLink
 from robustarm.models import PlanarArm
 from robustarm.references.task_space import (
@@ -355,6 +356,7 @@ def test_circle_beyond_the_reach_names_the_time_and_point():
     with pytest.raises(PathError, match=r"t = .* s, x = \(.*\) m: .*workspace") as info:
         TaskSpaceReference(arm, path, q0)
     error = info.value
+    assert isinstance(error, InputError)   # bad input, as every error a caller catches: exit 2 on the CLI
     assert np.linalg.norm(error.point) > 2.0 and error.point.shape == (2,)
     np.testing.assert_array_equal(error.point, path.evaluate(error.t)[0])
     # between the last grid time within the reach and the first beyond it (1/200 s grid; a failing

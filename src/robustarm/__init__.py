@@ -90,6 +90,8 @@ if TYPE_CHECKING:  # what the lazy names below are, for type checkers and the im
     )
     from .references.joint import ConstantReference, CosineReference, QuinticReference, Reference
     from .references.task_space import CirclePath, LinePath, PathError, TaskSpaceReference, ViaPointPath
+    from .errors import (ExecutorLost, InfeasibleSpec, InputError, InputTypeError, NoCertifiedDesign, Status,
+                         UncertifiableBounds)
 
 
 def _version() -> str:
@@ -127,10 +129,19 @@ __getattr__, __dir__ = _lazy.attach(__name__, {
                   "simulate_state_feedback"),
     ".references.joint": ("ConstantReference", "CosineReference", "QuinticReference", "Reference"),
     ".references.task_space": ("CirclePath", "LinePath", "PathError", "TaskSpaceReference", "ViaPointPath"),
+    ".errors": ("ExecutorLost", "InfeasibleSpec", "InputError", "InputTypeError", "NoCertifiedDesign", "Status",
+                "UncertifiableBounds"),
 }, computed={"__version__": _version})
 
 __all__ = [
     "ArmModel",
+    "ExecutorLost",
+    "InfeasibleSpec",
+    "InputError",
+    "InputTypeError",
+    "NoCertifiedDesign",
+    "Status",
+    "UncertifiableBounds",
     "CirclePath",
     "ComputedTorqueLaw",
     "ConstantReference",

@@ -111,4 +111,4 @@ class ExecutorLost(Exception):
 
 
 __all__ = ["ExecutorLost", "InfeasibleSpec", "InputError", "InputTypeError", "NoCertifiedDesign", "STOPPED_EARLY",
-           "ScenarioError", "Status"]
+           "ScenarioError", "Status", "UncertifiableBounds"]

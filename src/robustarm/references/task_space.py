@@ -69,8 +69,9 @@ _MAX_SAMPLES_FACTOR = 50
 _JDOT_STEP = 1e-3  # rad (or m) along qdot/|qdot|: Richardson error ~step^4, round-off ~eps/step
 
 
-class PathError(ValueError):
-    """The path cannot be followed; ``t`` (s), ``point`` (m) and ``reason`` say where and why."""
+class PathError(InputError):
+    """The path cannot be followed; ``t`` (s), ``point`` (m) and ``reason`` say where and why (bad input: the
+    path asked for leaves the workspace, meets a singularity or a joint limit)."""
 
     def __init__(self, t: float, point, reason: str):
         self.t, self.point, self.reason = float(t), np.asarray(point, dtype=float).copy(), reason
