@@ -68,18 +68,26 @@ def _cycles_without_init(graph) -> list[list[str]]:
     return _cycles(sub)
 
 
-@pytest.mark.parametrize(("old", "new", "name"), [
-    ("robustarm.jobs", "robustarm.pipeline.arm", "run_scenario"),
-    ("robustarm.campaign", "robustarm.studies.campaign", "run_campaign"),
-    ("robustarm.trajectories", "robustarm.references.joint", "CosineReference"),
-    ("robustarm.simulate.batched", "robustarm.simulate.compiled", "simulate_batch"),
-    ("robustarm.design.pid_adjust", "robustarm.pipeline.pid_adjust", "adjust_pid"),
-])
-def test_old_module_paths_still_import_with_a_deprecation_warning(old, new, name):
-    import importlib
+def test_import_robustarm_installs_no_import_hook_and_no_old_module_path_imports():
+    """No release had the paths of the package's first layout (robustarm.jobs, robustarm.campaign, ...): they are
+    gone, with the import hook that forwarded them; ``import robustarm`` changes ``sys.meta_path`` in nothing."""
+    import json
+    import subprocess
     import sys
 
-    sys.modules.pop(old, None)
-    with pytest.warns(DeprecationWarning, match=new.replace(".", r"\.")):
-        module = importlib.import_module(old)
-    assert getattr(module, name) is getattr(importlib.import_module(new), name)
+    code = """if True:
+        import importlib, json, sys
+        before = list(sys.meta_path)
+        import robustarm
+        gone = []
+        for old in ("robustarm.jobs", "robustarm.campaign", "robustarm.trajectories", "robustarm.simulate.batched"):
+            try:
+                importlib.import_module(old)
+            except ModuleNotFoundError:
+                gone.append(old)
+        print(json.dumps({"hooks": len(sys.meta_path) - len(before), "gone": gone}))
+    """
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert json.loads(done.stdout) == {"hooks": 0, "gone": ["robustarm.jobs", "robustarm.campaign",
+                                                            "robustarm.trajectories", "robustarm.simulate.batched"]}

@@ -8,9 +8,7 @@ cvxpy, pyarrow or Panel.
 
 from typing import TYPE_CHECKING
 
-from . import _compat, _lazy
-
-_compat.install()
+from . import _lazy
 
 if TYPE_CHECKING:  # what the lazy names below are, for type checkers and the import contracts
     from .analysis import (
