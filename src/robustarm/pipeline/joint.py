@@ -76,7 +76,7 @@ def design_state_feedback(scenario: JointScenario) -> StateFeedbackDesign:
 
 def design_joint(scenario: JointScenario) -> PidDesign | StateFeedbackDesign:
     """The scenario's controller design."""
-    _validate.instance("scenario", scenario, JointScenario, "a Scenario or JointScenario (from load_scenario)")
+    _validate.instance("scenario", scenario, JointScenario, "a JointScenario (a single joint's, from load_scenario)")
     if isinstance(scenario.controller, PidSettings):
         return design_pid(scenario)
     return design_state_feedback(scenario)
@@ -97,7 +97,7 @@ def _noise_gain(scenario: JointScenario, design: StateFeedbackDesign) -> float:
 
 def run_joint(scenario: JointScenario, design: PidDesign | StateFeedbackDesign | None = None) -> JointRun:
     """Design (unless given) and simulate the scenario's step response."""
-    _validate.instance("scenario", scenario, JointScenario, "a Scenario or JointScenario (from load_scenario)")
+    _validate.instance("scenario", scenario, JointScenario, "a JointScenario (a single joint's, from load_scenario)")
     design = design_joint(scenario) if design is None else design
     noise_gain = None
     if isinstance(design, PidDesign):

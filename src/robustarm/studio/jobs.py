@@ -145,10 +145,6 @@ class Job:
         if self.process.is_alive():
             self.process.kill()
 
-    @property
-    def running(self) -> bool:
-        return self.thread.is_alive() and not self._cancelled.is_set()
-
 
 def cancel_all() -> None:
     """Cancel every running computation (the server is stopping): their children are killed."""
