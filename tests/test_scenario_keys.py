@@ -72,6 +72,7 @@ TABLES = {
     ("compare.py", "parse_compare", "table"): "compare",
     ("campaign.py", "parse_campaign", "table"): "campaign",
     ("uncertainty.py", "parse_uncertainty", "table"): "uncertainty",
+    ("uncertainty.py", "_bodies", "row"): "uncertainty.body", ("uncertainty.py", "_ellipsoid", "sub"): "uncertainty.ellipsoid",
     ("actuators.py", "_motors", "table"): "actuators", ("actuators.py", "parse_actuators", "table"): "actuators",
     ("joint.py", "_plant", "table"): "plant", ("joint.py", "_pid", "table"): "controller",
     ("joint.py", "_poles", "table"): "controller", ("joint.py", "_state_feedback", "table"): "controller",

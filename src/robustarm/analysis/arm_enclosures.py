@@ -29,6 +29,11 @@ balls gives terms inside the returned balls; see :mod:`.intervals`):
 
 ``C`` is linear in ``qdot``: it is enclosed as the product of the enclosed
 Christoffel symbols and the rate ball.
+
+The terms are linear in each body's standard parameters (:mod:`robustarm.models.inertial`):
+:meth:`SerialTerms.basis_terms` encloses those of unit bodies (a unit mass, first-moment or inertia entry on a
+joint), and :func:`inertial_parameters` the joints' parameters over boxes of an inertial set's coordinates, so
+that a set's terms are ``sum_b basis_b pi_b`` over its joints (with the other joints' own terms).
 """
 
 from __future__ import annotations
@@ -36,14 +41,19 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import InputError
+from ..models.inertial import six_entries
 from ..models.planar import PlanarArm
 from ..models.seed import SeedTwoLinkArm
 from .intervals import Ball, Jet, bilinear, cos, cross, intersect, jet_cos, jet_sin, left, linear, matmul, matvec, product, right, sin
 
-__all__ = ["SerialTerms", "christoffel_coriolis", "planar_terms", "seed_terms"]
+__all__ = ["SerialTerms", "christoffel_coriolis", "inertial_parameters", "planar_terms", "seed_terms"]
 
 CHUNK = 48
 """Cells per jet evaluation of a serial arm (bounds the working memory: about n^4 CHUNK floats per array)."""
+
+POSED = 8
+"""Chunks whose posed chain (:meth:`SerialTerms._kinematics`) is kept: :meth:`SerialTerms.terms` and
+:meth:`SerialTerms.basis_terms` of the same cells pose the chain once."""
 
 def christoffel_coriolis(dm: Ball, QD: Ball) -> Ball:
     """The Christoffel Coriolis matrix ``C_kj = 1/2 sum_i (dM_kj/dq_i + dM_ki/dq_j - dM_ij/dq_k) qdot_i`` from
@@ -86,6 +96,63 @@ def planar_terms(arm: PlanarArm, Q: Ball, QD: Ball, masses: Ball) -> tuple[Ball,
     return M, C, N
 
 
+def _square(x: Ball) -> Ball:
+    """``x**2``, enclosed exactly: ``[max(|c| - r, 0)^2, (|c| + r)^2]`` (a product ball would reach below 0)."""
+    a = np.abs(x.c)
+    lo, hi = np.maximum(a - x.r, 0.0) ** 2, (a + x.r) ** 2
+    return Ball(0.5 * (lo + hi), 0.5 * (hi - lo))
+
+
+def inertial_parameters(inertial, lo, hi) -> Ball:
+    """The joints' standard parameters over boxes of an inertial set's coordinates, enclosed: shape (K, J, 10).
+
+    ``inertial`` is a :class:`~robustarm.models.inertial.InertialSet` (``UncertainArm.inertial``); ``lo``,
+    ``hi`` (K, P) bound its coordinates (``inertial.names``: the body boxes' ``mass, com_x, com_y, com_z,
+    inertia``, then the ellipsoid's ``u0 ..``). Row ``j`` of the result is joint ``inertial.joints[j]``'s body
+    in its frame, about its origin (:data:`~robustarm.models.inertial.STANDARD`: ``m, h, I``): every member
+    :meth:`~robustarm.models.inertial.InertialSet.joint_parameters` gives at a point of a box is inside.
+
+    A box body of mass ``m``, centre of mass ``c`` (its frame, placed at ``(R, p)`` in its joint's) and inertia
+    scale ``s`` adds ``m``, ``m c_j`` and ``s R I_c0 R^T + m (|c_j|^2 E - c_j c_j^T)``, ``c_j = p + R c``, in ball
+    arithmetic (squares exactly). The ellipsoid adds ``E0 + T u'``, ``u' = u min(1, r / |u|)`` in
+    ``u_i [t, 1]``, ``t = min(1, r / max |u|)`` over the box; when it may hold non-physical members
+    (``inertial.physical`` False) a member's ``u'`` is a point of the segment from 0 to ``u`` (``u_i [0, 1]``).
+    """
+    lo, hi = np.atleast_2d(np.asarray(lo, dtype=float)), np.atleast_2d(np.asarray(hi, dtype=float))
+    z = Ball(0.5 * (lo + hi), 0.5 * (hi - lo))
+    K = lo.shape[0]
+    parts = [Ball(np.broadcast_to(inertial.rest, (K,) + inertial.rest.shape).copy())]
+    for first, row, R, p, inertia in inertial.box_geometry():
+        m, s = z[:, first, None], z[:, first + 4, None]
+        c = linear("ij,...j->...i", R, z[:, first + 1:first + 4]) + p
+        sq = _square(c)
+        x, y, w = (c[:, k, None] for k in range(3))
+        sx, sy, sw = (sq[:, k, None] for k in range(3))
+        shift = [sy + sw, -(x * y), sx + sw, -(x * w), -(y * w), sx + sy]   # |c|^2 E - c c^T: xx, xy, yy, xz, yz, zz
+        six = six_entries(inertia)
+        body = [m, m * c] + [s * six[k] + m * shift[k] for k in range(6)]
+        body = Ball(np.concatenate([b.c for b in body], -1), np.concatenate([np.broadcast_to(b.r, b.c.shape)
+                                                                             for b in body], -1))
+        one = np.zeros((len(inertial.joints), 1))
+        one[row] = 1.0
+        parts.append(Ball(body.c[:, None, :] * one, body.r[:, None, :] * one))
+    if inertial.ellipsoid is not None:
+        u = z[:, 5 * len(inertial.boxes):]
+        ul, uh, r = u.c - u.r, u.c + u.r, inertial.radius
+        widest = np.sqrt(np.maximum(ul * ul, uh * uh).sum(-1, keepdims=True))
+        outside = widest > r
+        t = np.where(outside, r / np.where(outside, widest, 1.0), 1.0) if inertial.physical else np.zeros_like(widest)
+        ends = np.stack([ul, uh, t * ul, t * uh])
+        moved_lo, moved_hi = np.clip(ends.min(0), -r, r), np.clip(ends.max(0), -r, r)
+        mean, T = inertial.ellipsoid_terms()
+        pi = linear("ik,...k->...i", T, Ball(0.5 * (moved_lo + moved_hi), 0.5 * (moved_hi - moved_lo))) + mean.ravel()
+        parts.append(pi.reshape(K, -1, 10))
+    total = parts[0]
+    for part in parts[1:]:
+        total = total + part
+    return total
+
+
 def seed_terms(arm: SeedTwoLinkArm, Q: Ball, QD: Ball) -> tuple[Ball, Ball, Ball]:
     c2, s2 = cos(Q[..., 1]), sin(Q[..., 1])
     one = np.ones_like(c2.c)
@@ -122,6 +189,22 @@ def _stack(jets: list[Jet], axis: int) -> Jet:
     def cat(balls, at):
         return Ball(np.stack([b.c for b in balls], at), np.stack([np.asarray(b.r) for b in balls], at))
     return Jet(cat([j.v for j in jets], axis), cat([j.g for j in jets], axis + 1), cat([j.h for j in jets], axis + 2))
+
+
+def _concat(jets: list[Jet], axis: int) -> Jet:
+    """Jets concatenated along the axis ``axis`` (>= 0) of their values."""
+    def cat(balls, at):
+        return Ball(np.concatenate([b.c for b in balls], at),
+                    np.concatenate([np.broadcast_to(b.r, b.c.shape) for b in balls], at))
+    return Jet(cat([j.v for j in jets], axis), cat([j.g for j in jets], axis + 1), cat([j.h for j in jets], axis + 2))
+
+
+def _merged(jet: Jet, rank: int) -> Jet:
+    """A jet whose values have ``rank`` axes, the first two merged into one (cells x unit bodies -> cells)."""
+    def merge(b: Ball) -> Ball:
+        lead = b.c.ndim - rank
+        return b.reshape(b.shape[:lead] + (-1,) + b.shape[lead + 2:])
+    return jet.map(merge)
 
 
 def _trailing(k: int):
@@ -167,6 +250,8 @@ class SerialTerms:
         self._slide_mask = moves * ~self._revolute[None, :, None]
         self._nominal = self._bodies(blocks)
         self._payload = self._loaded = None
+        self._posed: dict = {}
+        self._regressor_data = None
 
     @property
     def all_revolute(self) -> bool:
@@ -217,14 +302,29 @@ class SerialTerms:
             axes.append(R.map(lambda b, axis=axis: right(b, axis)))
         return _stack(rotations, 1), _stack(origins, 1), _stack(axes, 1)
 
-    def _energy(self, kinematics, bodies) -> tuple[Jet, Jet]:
-        """``M`` (K, n, n) and the potential ``V`` (K,) of ``bodies`` on the posed chain, as jets."""
-        R, P, Z = kinematics
-        m, first, inertia, armature = bodies
+    def _pose(self, Q: Ball) -> tuple[Jet, Jet, Jet]:
+        """:meth:`_kinematics` of ``Q``, kept for the last :data:`POSED` chunks (the same cells, posed once)."""
+        key = (Q.c.tobytes(), Q.r.tobytes(), Q.shape)
+        if key not in self._posed:
+            if len(self._posed) >= POSED:
+                self._posed.pop(next(iter(self._posed)))
+            self._posed[key] = self._kinematics(Q)
+        return self._posed[key]
+
+    def _columns(self, kinematics) -> tuple[Jet, Jet]:
+        """Every body's Jacobian columns on the posed chain, linear ``a`` and angular ``b``: (K, i, j, 3) jets."""
+        _, P, Z = kinematics
         Zj = Z[:, None]                                                       # (K, 1, j, 3)
         a = (bilinear(cross, Zj, P[:, :, None] - P[:, None, :]).map(_times(self._linear_mask))
              + Zj.map(_times(self._slide_mask)))                               # (K, i, j, 3) linear columns
         b = Zj.map(_times(self._linear_mask))                                 # angular columns
+        return a, b
+
+    def _energy(self, kinematics, bodies) -> tuple[Jet, Jet]:
+        """``M`` (K, n, n) and the potential ``V`` (K,) of ``bodies`` on the posed chain, as jets."""
+        R, P, _ = kinematics
+        m, first, inertia, armature = bodies
+        a, b = self._columns(kinematics)
         h = R.map(lambda x: Ball((x.c * first[:, None, :]).sum(-1), (x.r * np.abs(first)[:, None, :]).sum(-1)))
         RI = R.map(lambda x: Ball(x.c @ inertia, x.r @ np.abs(inertia)))      # R_i I_i
         Iw = bilinear(lambda x, y: matmul(x, y.mT), RI, R)                    # R_i I_i R_i^T
@@ -276,20 +376,126 @@ class SerialTerms:
         for start in range(0, Q.shape[0], CHUNK):
             rows = slice(start, start + CHUNK)
             q, qd = Q[rows], QD[rows]
-            over = self._kinematics(q)
+            over = self._pose(q)
             centres = self._centres(q.c, payload)
-            step = Ball(np.zeros_like(q.c.T), q.r.T)            # q - q_c, (n, K)
-            r = q.r.T
-            square = Ball(0.5 * np.eye(self.n)[..., None] * r[:, None] * r[None, :],   # d_l d_m: d_l^2 in [0, r_l^2]
-                          np.where(np.eye(self.n, dtype=bool)[..., None], 0.5, 1.0) * r[:, None] * r[None, :])
             for k, bodies in enumerate(sets):
                 Mb, Vb = self._energy(over, bodies)
-                Mc, dMc, Nc = centres[k]
-                first = Ball(np.zeros_like(Mc), (np.abs(dMc) * r[..., None, None]).sum(0))
-                taylor = Mc + first + (Mb.h * square[..., None, None]).sum((0, 1)) * 0.5
-                M = intersect(intersect(Mb.v, Mc + (Mb.g * step[..., None, None]).sum(0)), taylor)
-                dM = intersect(Mb.g, dMc + (Mb.h * step[None, :, :, None, None]).sum(1))
-                N = intersect(Vb.g, Nc.T + (Vb.h * step[None]).sum(1)).moveaxis(0, -1)
-                parts[k].append((M, christoffel_coriolis(dM.moveaxis(0, 1), qd), N))
+                parts[k].append(self._enclosed(Mb, Vb, centres[k], q.r.T, qd))
         return [tuple(Ball(np.concatenate([p[i].c for p in part]), np.concatenate([p[i].r for p in part]))
                       for i in range(3)) for part in parts]
+
+    def _enclosed(self, Mb: Jet, Vb: Jet, centre, r: np.ndarray, qd: Ball) -> tuple[Ball, Ball, Ball]:
+        """``M``, ``C``, ``N`` over K cells of radii ``r`` (n, K) and rates ``qd`` (K, n): the intersection of the
+        jets' direct enclosures (``Mb`` of M (K, n, n), ``Vb`` of V (K,)) and their Taylor forms about the exact
+        values at the centres, ``centre = (M (K, n, n), dM/dq (n, K, n, n), N (K, n))`` (:meth:`terms`)."""
+        Mc, dMc, Nc = centre
+        step = Ball(np.zeros_like(r), r)                         # q - q_c, (n, K)
+        square = Ball(0.5 * np.eye(self.n)[..., None] * r[:, None] * r[None, :],   # d_l d_m: d_l^2 in [0, r_l^2]
+                      np.where(np.eye(self.n, dtype=bool)[..., None], 0.5, 1.0) * r[:, None] * r[None, :])
+        first = Ball(np.zeros_like(Mc), (np.abs(dMc) * r[..., None, None]).sum(0))
+        taylor = Mc + first + (Mb.h * square[..., None, None]).sum((0, 1)) * 0.5
+        M = intersect(intersect(Mb.v, Mc + (Mb.g * step[..., None, None]).sum(0)), taylor)
+        dM = intersect(Mb.g, dMc + (Mb.h * step[None, :, :, None, None]).sum(1))
+        N = intersect(Vb.g, Nc.T + (Vb.h * step[None]).sum(1)).moveaxis(0, -1)
+        return M, christoffel_coriolis(dM.moveaxis(0, 1), qd), N
+
+    def _unit_energy(self, kinematics, columns, joint: int) -> tuple[Jet, Jet]:
+        """``M`` (K, 10, n, n) and ``V`` (K, 10) of the ten unit bodies of ``joint`` (a unit mass, first moment
+        ``h_x, h_y, h_z``, inertia ``I_xx .. I_zz``; no armature) on the posed chain, as jets: each term of
+        :meth:`_energy`'s sums for that body alone, in the body's axes (``alpha = R_i^T a``, ``beta = R_i^T b``):
+        ``m alpha_j . alpha_k``, ``a_j . (b_k x R_i h) = h . (alpha_j x beta_k)`` (and its transpose) and
+        ``b_j^T R_i I R_i^T b_k = beta_j^T I beta_k``; ``V = -g . (m p_i + R_i h)``."""
+        R, P, _ = kinematics
+        Ri, g = R[:, joint], self._gravity
+        alpha, beta = (bilinear(matmul, c[:, joint], Ri) for c in columns)   # (K, j, 3): R_i^T a_j, R_i^T b_j
+
+        def outer(x: Jet, y: Jet) -> Jet:            # [j, k] = x_j y_k
+            return bilinear(lambda u, v: u[..., :, None] * v[..., None, :], x, y)
+
+        A, B = ([x[..., e] for e in range(3)] for x in (alpha, beta))
+        mass = outer(A[0], A[0]) + outer(A[1], A[1]) + outer(A[2], A[2])
+        moments = [outer(A[(e + 1) % 3], B[(e + 2) % 3]) - outer(A[(e + 2) % 3], B[(e + 1) % 3]) for e in range(3)]
+        inertias = []
+        for a, b in ((0, 0), (0, 1), (1, 1), (0, 2), (1, 2), (2, 2)):
+            pair = outer(B[a], B[b])
+            inertias.append(pair if a == b else pair + pair.map(lambda x: x.mT))
+        units = [mass] + [x + x.map(lambda y: y.mT) for x in moments] + inertias
+        M = _stack(units, 1)
+        rows = Ri.map(lambda x: x.mT)                                         # (K, e, 3): R_i e_e
+        V = _concat([P[:, joint].map(lambda x: linear("a,...a->...", -g, x)).map(lambda x: x[..., None]),
+                     rows.map(lambda x: linear("a,...ea->...e", -g, x)),
+                     Jet.constant(Ball(np.zeros((R.v.shape[0], 6))), self.n)], 1)
+        return M, V
+
+    def _unit_centres(self, q: np.ndarray, joints: tuple[int, ...]) -> tuple[np.ndarray, ...]:
+        """Exact ``M`` (K, B, n, n), ``dM/dq`` (n, K, B, n, n) and ``N`` (K, B, n) of the unit bodies of
+        ``joints`` at the points ``q`` (K, n), by Pinocchio's joint torque regressor ``Y(q, v, a)``
+        (``Y pi = M a + C(q, v) v + g``, one column per standard parameter): ``N = Y(q, 0, 0)``,
+        ``M e_k = Y(q, 0, e_k) - N`` and, the Christoffel form being symmetric bilinear,
+        ``Gamma_kij = C(q, e_i) e_j = [h(e_i + e_j) - h(e_i - e_j)] / 4`` with ``h(v) = Y(q, v, 0) - N``
+        (``h(e_i)`` for ``i = j``), ``dM_kj/dq_i = Gamma_kij + Gamma_jik``."""
+        from ..models.robots import pinocchio_module
+
+        pin = pinocchio_module()
+        model = self._arm.model
+        if self._regressor_data is None:
+            self._regressor_data = model.createData()
+        data, n, K = self._regressor_data, self.n, len(q)
+        columns = np.concatenate([np.arange(10 * j, 10 * j + 10) for j in joints])
+        eye, zero = np.eye(n), np.zeros(n)
+
+        def Y(point, v, a):
+            return np.array(pin.computeJointTorqueRegressor(model, data, point, v, a)).reshape(n, -1)[:, columns]
+
+        M, N = np.empty((K, len(columns), n, n)), np.empty((K, len(columns), n))
+        gamma = np.empty((K, n, len(columns), n, n))             # [cell, i, b, k, j] = Gamma_kij of unit b
+        for c in range(K):
+            point = np.ascontiguousarray(q[c], dtype=float)
+            g = Y(point, zero, zero)
+            N[c] = g.T
+            for k in range(n):
+                M[c, :, :, k] = (Y(point, zero, eye[k]) - g).T
+            for i in range(n):
+                gamma[c, i, :, :, i] = (Y(point, eye[i], zero) - g).T
+                for j in range(i + 1, n):
+                    both = 0.25 * (Y(point, eye[i] + eye[j], zero) - Y(point, eye[i] - eye[j], zero)).T
+                    gamma[c, i, :, :, j] = gamma[c, j, :, :, i] = both
+        dM = gamma + np.swapaxes(gamma, -1, -2)                 # [cell, i, b, k, j]: Gamma_kij + Gamma_jik
+        return M, np.moveaxis(dM, 1, 0), N
+
+    def basis_terms(self, Q: Ball, QD: Ball, joints) -> tuple[Ball, Ball, Ball]:
+        """``M``, ``C``, ``N`` of unit bodies over the cells' balls ``Q``, ``QD`` (shape (K, n)): shapes
+        (B, K, n, n), (B, K, n, n), (B, K, n), ``B = 10 len(joints)``.
+
+        Entry ``10 i + k`` is the terms of joint ``joints[i]``'s body with standard parameter ``k``
+        (:data:`~robustarm.models.inertial.STANDARD`: unit mass, unit ``h_x`` .. unit ``I_zz``) 1 and the rest
+        0, no armature, every other body absent: the terms are linear in the bodies, so an arm whose joint
+        ``joints[i]`` has parameters ``pi_i`` has ``sum_ik pi_ik basis_ik`` for those joints' share. Enclosed as
+        :meth:`terms` encloses the arm's (the intersection of the direct jets and their Taylor forms about the
+        cells' centres), the exact values there from Pinocchio's joint torque regressor (:meth:`_unit_centres`).
+        """
+        joints = tuple(int(j) for j in joints)
+        if any(not 0 <= j < self.n for j in joints) or len(set(joints)) != len(joints):
+            raise InputError(f"joints: expected distinct joint indices in [0, {self.n}), got {list(joints)}")
+        parts = []
+        for start in range(0, Q.shape[0], CHUNK):
+            rows = slice(start, start + CHUNK)
+            q, qd = Q[rows], QD[rows]
+            K = q.shape[0]
+            over = self._pose(q)
+            columns = self._columns(over)
+            Mc, dMc, Nc = self._unit_centres(q.c, joints)
+            r, rates = np.repeat(q.r.T, 10, axis=1), qd[np.repeat(np.arange(K), 10)]
+            chunk = []
+            for i, j in enumerate(joints):
+                Mb, Vb = (_merged(x, rank) for x, rank in zip(self._unit_energy(over, columns, j), (4, 2)))
+                units = slice(10 * i, 10 * i + 10)
+                centre = (Mc[:, units].reshape(-1, self.n, self.n),
+                          dMc[:, :, units].reshape(self.n, -1, self.n, self.n), Nc[:, units].reshape(-1, self.n))
+                terms = self._enclosed(Mb, Vb, centre, r, rates)
+                chunk.append([x.reshape((K, 10) + x.shape[1:]) for x in terms])
+            parts.append([Ball(np.concatenate([c[i].c for c in chunk], 1), np.concatenate([c[i].r for c in chunk], 1))
+                          for i in range(3)])
+        return tuple(Ball(np.concatenate([p[i].c for p in parts]), np.concatenate([p[i].r for p in parts])).moveaxis(1, 0)
+                     for i in range(3))
+

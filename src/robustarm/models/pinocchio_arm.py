@@ -21,7 +21,9 @@ Pinocchio is imported only when an arm is built, so importing this module
 
 from __future__ import annotations
 
+import functools
 import os
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -31,7 +33,8 @@ from ..errors import InputError, InputTypeError
 from .. import _validate
 from ..kinematics.protocol import jacobian_frame
 from ..limits import URDF_BYTES
-from . import robots
+from . import inertial, robots
+from .inertial import Body
 from .payload import Payload
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -244,6 +247,66 @@ class PinocchioArm:
                                                            "com": payload.com, "inertia": payload.inertia}))
         return arm
 
+    def bodies(self) -> tuple[Body, ...]:
+        """The arm's bodies a joint carries, by name (:class:`~robustarm.models.inertial.Body`): what the
+        inertial sets of :mod:`robustarm.models.inertial` (``[uncertainty] body``, ``ellipsoid``) name.
+
+        * A URDF arm's: every link a moving joint carries (its BODY frame's parent joint is not the base), in
+          the model's frame order, named as the URDF names it; its frame is the link frame. A link fixed to
+          another (a fixed joint, a locked joint) is merged by Pinocchio into the moving joint's body; its own
+          inertia is the one Pinocchio keeps on the fixed joint's frame. A moving joint's own link is the joint's
+          body less the fixed links merged into it.
+        * A DH arm's: link ``i`` (``"1"`` .. ``"n"``, the 1-based index), its frame DH frame ``i``.
+
+        Each body's ``parameters`` are its own standard parameters in its frame, about its origin.
+        """
+        return tuple(body for body, _ in self._body_catalogue)
+
+    @functools.cached_property
+    def _body_catalogue(self) -> list[tuple[Body, int | None]]:
+        """:func:`_catalogue` of the model, computed once (the model is read-only)."""
+        return _catalogue(self.model)
+
+    def with_body_parameters(self, parameters) -> PinocchioArm:
+        """This arm with the named bodies' inertial parameters replaced.
+
+        ``parameters`` maps a body's name (:meth:`bodies`) to its new standard parameters (10 numbers,
+        :data:`~robustarm.models.inertial.STANDARD`) in its own frame, about its origin; each must be physical
+        (:func:`~robustarm.models.inertial.physical_failure`). The change, moved to the carrying joint's frame,
+        joins that joint's body (a fixed link's own inertia, on its fixed joint's frame, is replaced too), so
+        the compiled engine's lowering and every dynamics method see the new bodies.
+        """
+        pin = robots.pinocchio_module()
+        if not isinstance(parameters, Mapping):
+            raise InputTypeError(f"parameters: expected a mapping of body names to 10 standard parameters, got "
+                                 f"{_validate.shown(parameters)}")
+        catalogue = {body.name: (body, holder) for body, holder in self._body_catalogue}
+        model = self.model.copy()
+        given = {}
+        for name, value in parameters.items():
+            if name not in catalogue:
+                raise InputError(f"parameters: expected names of the arm's bodies ({', '.join(catalogue)}), got "
+                                 f"{name!r}")
+            pi = _validate.finite_vector(f"parameters[{name!r}]", value, 10)
+            failure = inertial.physical_failure(pi)
+            if failure is not None:
+                raise InputError(f"parameters[{name!r}]: expected a physical body, got one that is not ({failure})")
+            body, holder = catalogue[name]
+            joint = body.joint + 1
+            change = body.to_joint @ (pi - np.array(body.parameters))
+            model.inertias[joint] = pin.Inertia.FromDynamicParameters(
+                np.asarray(model.inertias[joint].toDynamicParameters(), dtype=float) + change)
+            if holder is not None:   # the fixed link's own inertia, in its fixed joint's frame
+                frame = model.frames[holder]
+                into = frame.placement.actInv(pin.SE3(*body.placement))
+                frame.inertia = pin.Inertia.FromDynamicParameters(
+                    inertial.transform_matrix(into.rotation, into.translation) @ pi)
+            given[name] = tuple(pi.tolist())
+        arm = PinocchioArm(model, self.end_effector, self.link_frame_names)
+        if self.source is not None:
+            object.__setattr__(arm, "source", ("bodies", {"base": self.source, "parameters": given}))
+        return arm
+
     def copy(self) -> PinocchioArm:
         """An equal arm with its own model and data (e.g. one per thread)."""
         return PinocchioArm(self.model, self.end_effector, self.link_frame_names, source=self.source)
@@ -379,6 +442,10 @@ class PinocchioArm:
         if kind == "payload":
             payload = _payload(options).as_dict()
             kind, options = options["base"]
+        bodies = None
+        if kind == "bodies":   # standard parameters (kg, kg m, kg m^2) per body, in its frame
+            bodies = {name: list(pi) for name, pi in options["parameters"].items()}
+            kind, options = options["base"]
         armature = None
         if kind == "armature":
             armature = list(options["values"])
@@ -386,6 +453,8 @@ class PinocchioArm:
         out = {"kind": kind, "end_effector": self.end_effector, "joints": list(self.joint_names)}
         if armature is not None:
             out["armature"] = armature
+        if bodies is not None:
+            out["bodies"] = bodies
         if payload is not None:   # payload (kg), payload_com (m), payload_inertia (kg m^2)
             out |= payload
         if kind == "urdf":  # the file's bytes as read (the text's when it came as text)
@@ -433,7 +502,55 @@ def _rebuild(kind: str, options: dict) -> PinocchioArm:
         return _rebuild(*options["base"]).with_armature(options["values"])
     if kind == "payload":
         return _rebuild(*options["base"]).with_payload(_payload(options))
-    raise InputError(f"source: expected 'dh', 'urdf', 'robot', 'armature' or 'payload', got {kind!r}")
+    if kind == "bodies":
+        return _rebuild(*options["base"]).with_body_parameters(options["parameters"])
+    raise InputError(f"source: expected 'dh', 'urdf', 'robot', 'armature', 'payload' or 'bodies', got {kind!r}")
+
+
+def _standard(inertia) -> np.ndarray:
+    """A ``pinocchio.Inertia``'s standard parameters (10,), about its frame's origin."""
+    return np.asarray(inertia.toDynamicParameters(), dtype=float)
+
+
+def _catalogue(model) -> list[tuple[Body, int | None]]:
+    """The bodies of :meth:`PinocchioArm.bodies`, each with the frame holding its own inertia (a fixed link's
+    fixed-joint frame), or None (a moving joint's own link, or a DH link: the joint's body less its fixed links)."""
+    pin = robots.pinocchio_module()
+    frames = model.frames
+
+    def placement(se3) -> tuple[tuple, tuple]:
+        return tuple(map(tuple, np.asarray(se3.rotation, dtype=float))), tuple(np.asarray(se3.translation, dtype=float))
+
+    def body(name, joint, se3, in_joint_frame) -> Body:
+        R, p = placement(se3)
+        own = Body(name, joint - 1, R, p, (0.0,) * 10)
+        return Body(name, joint - 1, R, p, tuple((own.from_joint @ in_joint_frame).tolist()))
+
+    links = [k for k, f in enumerate(frames) if f.type == pin.FrameType.BODY and f.parentJoint >= 1]
+    out = []
+    if not links:   # a DH arm: link i is joint i's body, in DH frame i
+        for i in range(1, model.njoints):
+            name = f"dh_frame_{i}"
+            if model.existFrame(name) and frames[model.getFrameId(name)].parentJoint == i:
+                out.append((body(str(i), i, frames[model.getFrameId(name)].placement, _standard(model.inertias[i])),
+                            None))
+        return out if len(out) == model.njoints - 1 else []
+    fixed_on = {}   # joint -> the inertia (in its frame) of the fixed links merged into its body
+    for f in frames:
+        if f.type == pin.FrameType.FIXED_JOINT and f.parentJoint >= 1:
+            moved = inertial.transform_matrix(*map(np.array, placement(f.placement))) @ _standard(f.inertia)
+            fixed_on[f.parentJoint] = fixed_on.get(f.parentJoint, 0.0) + moved
+    for k in links:
+        f = frames[k]
+        parent = frames[f.parentFrame]
+        joint = f.parentJoint
+        if parent.type == pin.FrameType.FIXED_JOINT and parent.parentJoint == joint:
+            own = inertial.transform_matrix(*map(np.array, placement(parent.placement))) @ _standard(parent.inertia)
+            out.append((body(f.name, joint, f.placement, own), f.parentFrame))
+        elif parent.type == pin.FrameType.JOINT:
+            out.append((body(f.name, joint, f.placement, _standard(model.inertias[joint]) - fixed_on.get(joint, 0.0)),
+                        None))
+    return out
 
 
 def _payload(options: dict) -> Payload:

@@ -22,6 +22,7 @@ from typing import Any
 from ..analysis.uncertainty import TIME_LIMIT
 from ..control.tuning import CONTROLLER_NAMES, GAINS
 from ..models.dc_motor import LINK_INERTIA, MOTORS
+from ..models.inertial import DEFAULT_CONFIDENCE
 from ..models.robots import ROBOTS
 from ..simulation.closed_loop import DIVERGENCE_BOUND, METHODS
 from ..simulation.run import ENGINES
@@ -446,6 +447,11 @@ _UNCERTAINTY = (
     _k("coulomb", _RANGE, "N m, >= 0: each joint's Coulomb friction coefficient.", None, default="none (exact)"),
     _k("masses", "list of [low, high] (one per link)", "kg, > 0: each link's tip mass (planar arms only).", None,
        default="none (the nominal's)", kind=(list,), when="a planar [plant]"),
+    _k("body", "array of tables", "Boxes of single bodies' inertial parameters, one ``[[uncertainty.body]]`` "
+       "table per body (planar, DH and URDF arms; not the seed arm, whose matrices are printed: use a planar arm "
+       "of its geometry).", None, default="none (the nominal bodies)", kind=(list,)),
+    _k("ellipsoid", "table", "An ellipsoid of some bodies' standard parameters, ``[uncertainty.ellipsoid]`` (DH "
+       "and URDF arms): what identification gives.", None, default="none", kind=(dict,)),
     _k("state_tube", "list of 2 numbers [rad, rad/s]", "How far each joint's angle and rate may be from the "
        "reference's, >= 0.", None, default="the initial error's size (the largest entry of |q0 - q_d(0)| and "
        "|q̇0 - q̇_d(0)|, both)", kind=(list,)),
@@ -454,6 +460,34 @@ _UNCERTAINTY = (
        kind=(int,)),
     _k("time_limit", "number", "s of wall time for the whole derivation, > 0: when it runs out the bounds are "
        "sound, only looser (status ``time_limit``).", float(TIME_LIMIT), kind=NUMBER),
+)
+
+_BODY = (
+    _k("name", "string or integer", "The body: a URDF link's name (a link some joint carries; a link fixed to "
+       "another is merged into its joint's body by Pinocchio, its own parameters kept apart), or a DH or planar "
+       "arm's 1-based link index (an integer, or the same as a string). A refusal lists the arm's bodies.",
+       kind=(str, int)),
+    _k("mass", _RANGE, "kg, > 0: the body's mass. On a planar arm the link's tip mass: the same as its entry of "
+       "``masses`` (not with ``masses``).", None, default="the nominal mass", kind=(list,)),
+    _k("com", "list of 3 [low, high]", "m: the centre of mass's x, y, z in the body's own frame (a URDF link's "
+       "frame, a DH link's frame i); DH and URDF arms (a planar arm's links are point masses at their tips).", None,
+       default="the nominal centre of mass", kind=(list,)),
+    _k("inertia", _RANGE, "> 0: the scale of the body's rotational inertia about its centre of mass (1 is the "
+       "nominal; a scaling keeps a physical inertia physical); DH and URDF arms.", None,
+       default="1 (the nominal inertia)", kind=(list,)),
+)
+
+_ELLIPSOID = (
+    _k("bodies", "list of strings or integers", "The k bodies whose standard parameters the ellipsoid holds, "
+       "distinct, named as ``[[uncertainty.body]]`` names them (not also given a box).", kind=(list,)),
+    _k("mean", "list of 10 k numbers", "Per body, in the order of ``bodies``: ``m, m c_x, m c_y, m c_z, I_xx, I_xy, "
+       "I_yy, I_xz, I_yz, I_zz`` (kg, kg m, kg m²) in its own frame, the inertia about its origin (Pinocchio's "
+       "``toDynamicParameters`` order); each body physical.", kind=(list,)),
+    _k("covariance", "10 k rows of 10 k numbers", "Symmetric positive definite: the set is ``(pi - mean)^T "
+       "covariance^-1 (pi - mean) <= chi2.ppf(confidence, 10 k)``. One that may hold non-physical parameters is "
+       "kept (the bounds cover all of it, the worst-case search its physical members) and the output says so.",
+       kind=(list,)),
+    _k("confidence", "number", "In (0, 1): the chi-squared quantile of the set.", DEFAULT_CONFIDENCE, kind=NUMBER),
 )
 
 MOTOR_KEYS = ("resistance", "inductance", "torque_constant", "back_emf_constant", "rotor_inertia", "rotor_damping")
@@ -591,6 +625,10 @@ _TABLES = (
               "which ``robustarm bounds`` (and ``[controller] bounds = \"from_uncertainty\"``) derive sound "
               "perturbation bounds. Not combined with ``[actuators]`` or ``[true_plant]`` yet; a key an arm kind "
               "cannot honour is refused naming it.", _UNCERTAINTY),
+    TableSpec("arm", "uncertainty.body", "One body's box of inertial parameters (``[uncertainty] body``): each key "
+              "omitted keeps the nominal value.", _BODY, array=True),
+    TableSpec("arm", "uncertainty.ellipsoid", "An ellipsoid of some bodies' standard parameters "
+              "(``[uncertainty] ellipsoid``).", _ELLIPSOID),
     TableSpec("arm", "actuators", "The DC motor and gearbox at every joint (see \"Motors in the loop\").",
               _ACTUATORS),
     TableSpec("joint", "plant", "The motor-driven joint.", _JOINT_PLANT, required=True),

@@ -11,6 +11,12 @@ Keys (every one optional):
 * ``max_cells`` — the branch and bound's budget per bound (cells enclosed); default 40000 for a planar or
   seed arm, 4000 for a DH/URDF arm (each of whose cells costs about a hundred times more). A smaller budget
   gives looser upper bounds, never unsound ones;
+* ``[[uncertainty.body]]`` (``body``) — per-body boxes of inertial parameters: ``name`` (a URDF link's name, or a
+  DH or planar arm's 1-based link index, an integer or a string), ``mass = [lo, hi]`` (kg),
+  ``com = [[lo, hi], [lo, hi], [lo, hi]]`` (m, in the body's own frame), ``inertia = [lo, hi]`` (the scale of
+  its rotational inertia about the centre of mass); on a planar arm only ``mass`` (its ``masses`` entry);
+* ``[uncertainty.ellipsoid]`` (``ellipsoid``) — ``bodies``, ``mean`` (10 standard parameters per body),
+  ``covariance``, ``confidence`` (default 0.99): the set of :class:`~robustarm.models.inertial.InertialEllipsoid`;
 * ``time_limit`` — s of wall time for the whole derivation, > 0 (default 60,
   :data:`~robustarm.analysis.uncertainty.TIME_LIMIT`): when it runs out the branch and bound stops with
   the upper bounds it has (sound, only looser; the bounds' status is ``time_limit`` and the verdict says so).
@@ -23,6 +29,7 @@ A key an arm kind cannot honour is refused naming it (from
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -76,6 +83,33 @@ def _pair(table: Table, key: str, value) -> list[float]:
     return [float(v) for v in value]
 
 
+def _bodies(table: Table, rows) -> list[dict] | None:
+    """``[[uncertainty.body]]``: each table's keys, read through the registry; their values are checked (and
+    refused naming ``body[i].key``) by :class:`~robustarm.models.inertial.BodyBox`."""
+    if rows is None:
+        return None
+    if not all(isinstance(data, Mapping) for data in rows):
+        raise table.error(f"expected an array of tables [[uncertainty.body]] (name and any of mass, com, inertia), "
+                          f"got {shown(rows)}", "body")
+    out = []
+    for i, data in enumerate(rows):
+        row = table.child(f"body[{i}]", data)
+        out.append({key: row.get(key) for key in ("name", "mass", "com", "inertia") if key in row.data or key == "name"})
+        row.finish()
+    return out
+
+
+def _ellipsoid(table: Table, data) -> dict | None:
+    """``[uncertainty.ellipsoid]``'s keys, read through the registry; checked (naming ``ellipsoid.key``) by
+    :class:`~robustarm.models.inertial.InertialEllipsoid`."""
+    if data is None:
+        return None
+    sub = table.child("ellipsoid", data)
+    out = {key: sub.get(key) for key in ("bodies", "mean", "covariance", "confidence")}
+    sub.finish()
+    return out
+
+
 def parse_uncertainty(table: Table, nominal: ArmModel, error_q: float | None = None,
                       error_qdot: float | None = None) -> UncertaintySettings:
     """``[uncertainty]`` of an arm scenario; ``error_q``, ``error_qdot`` the initial error's size (the tube's
@@ -101,7 +135,9 @@ def parse_uncertainty(table: Table, nominal: ArmModel, error_q: float | None = N
     if not np.isfinite(time_limit) or time_limit <= 0:
         raise table.error(f"expected a finite number > 0 (s of wall time for the bounds), got {shown(time_limit)}",
                           "time_limit")
-    family = table.build(UncertainArm, nominal=nominal, masses=masses, **ranges)
+    sets = {"bodies": _bodies(table, table.get("body")), "ellipsoid": _ellipsoid(table, table.get("ellipsoid"))}
+    family = table.build(UncertainArm, nominal=nominal, masses=masses, **{k: v for k, v in sets.items() if v},
+                         **ranges)
     table.finish()
     settings = UncertaintySettings(family, *(tube or (None, None)), max_cells=max_cells, keys=tuple(sorted(table.data)),
                                    time_limit=float(time_limit))
