@@ -130,7 +130,13 @@ def _parser() -> argparse.ArgumentParser:
     bnd = sub.add_parser("bounds", help="the perturbation bounds delta_f, delta_e, delta_w the scenario's "
                                         "[uncertainty] implies (sound upper, searched lower)")
     bnd.add_argument("scenario", type=_scenario, help=SCENARIO_HELP)
-    bnd.add_argument("--json", action="store_true", help="print one JSON object")
+    bnd.add_argument("--json", action="store_true", help="print one JSON object (per bound: upper, lower, gap, "
+                                                         "closed, cells, seconds, status)")
+    bnd.add_argument("--time-limit", type=float, default=None, metavar="S",
+                     help="s of wall time for the whole derivation, > 0, instead of the scenario's [uncertainty] "
+                          "time_limit (default 60): when it runs out each bound's branch and bound stops with a sound, "
+                          "looser upper bound (status time_limit); an upper bound it could not close is inf "
+                          "(not closed)")
     studio = sub.add_parser("studio", help="a live design page in the browser on a scenario (default: the "
                                            "dissertation's chapter 4)")
     studio.add_argument("scenario", type=_scenario, nargs="?", default=None, help=SCENARIO_HELP)
@@ -225,12 +231,18 @@ def _print_from_uncertainty(block: dict) -> None:
 def _cmd_bounds(args) -> int:
     from .pipeline.bounds import scenario_bounds
     from .scenario import read_toml
+    from .scenario.uncertainty import with_time_limit
 
+    if args.time_limit is not None:
+        _validate.positive_number("--time-limit", args.time_limit)
+    data = read_toml(args.scenario)
+    if args.time_limit is not None:   # before the scenario is read: a from_uncertainty one derives within it too
+        data = with_time_limit(data, args.time_limit)
     try:
-        scenario = _arm_scenario(args.scenario)
+        scenario = _arm_scenario(args.scenario, data)
     except UncertifiableBounds as exc:   # from_uncertainty, bounds no design can use: the bounds are the answer
         bounds = exc.bounds
-        settings = {"scenario": str(args.scenario), "data": read_toml(args.scenario)}
+        settings = {"scenario": str(args.scenario), "data": data}
         if hasattr(bounds.family.nominal, "provenance"):
             settings["model"] = bounds.family.nominal.provenance()
     else:
@@ -246,7 +258,8 @@ def _cmd_bounds(args) -> int:
     print(bounds.verdict)
     for name, unit in (("delta_f", ""), ("delta_e", " 1/s"), ("delta_w", " rad/s^2")):
         pair, worst = getattr(bounds, name), bounds.worst[name]
-        print(f"  {name}: upper {pair.upper:.6g}{unit} ({pair.method}), lower {pair.lower:.6g}; worst at t = "
+        print(f"  {name}: upper {pair.upper_text(unit)} ({pair.method}), lower {pair.lower:.6g}{unit}, gap "
+              f"{100 * pair.gap:.3g} % ({pair.cells} cells, {pair.seconds:.3g} s, {pair.status}); worst at t = "
               f"{worst.t:.4g} s, q = {np.round(worst.q, 4).tolist()}, qdot = {np.round(worst.qdot, 4).tolist()}, "
               + ", ".join(f"{k} = {v:.4g}" for k, v in worst.parameters.items()))
     return 0
@@ -377,10 +390,11 @@ def _run(scenario, path: Path, design=None):
         raise InputError(f"{path}: {exc}") from None
 
 
-def _arm_scenario(path: Path) -> Scenario:
-    from .scenario import Scenario, load_scenario
+def _arm_scenario(path: Path, data: dict | None = None) -> Scenario:
+    """The arm scenario at ``path`` (or of ``data``, its document as read from ``path``, when given)."""
+    from .scenario import Scenario, load_scenario, parse_scenario
 
-    scenario = load_scenario(path)
+    scenario = load_scenario(path) if data is None else parse_scenario(data, source=str(path))
     if not isinstance(scenario, Scenario):
         raise InputError(f"{path}: [plant] model: this command needs an arm scenario "
                          f"(model = 'seed_two_link', 'planar', 'dh' or 'urdf')")

@@ -459,7 +459,8 @@ _UNCERTAINTY = (
        "looser upper bounds, never unsound ones.", None, default="40000 (planar, seed); 4000 (DH, URDF)",
        kind=(int,)),
     _k("time_limit", "number", "s of wall time for the whole derivation, > 0: when it runs out the bounds are "
-       "sound, only looser (status ``time_limit``).", float(TIME_LIMIT), kind=NUMBER),
+       "sound, only looser (status ``time_limit``); ``robustarm bounds --time-limit`` overrides it.",
+       float(TIME_LIMIT), kind=NUMBER),
 )
 
 _BODY = (

@@ -20,7 +20,8 @@ Keys (every one optional):
 * ``time_limit`` — s of wall time for the whole derivation, > 0 (default 60,
   :data:`~robustarm.analysis.uncertainty.TIME_LIMIT`): when it runs out the branch and bound stops with
   the upper bounds it has (sound, only looser; the bounds' status is ``time_limit`` and the verdict says so).
-  The derivation reports its progress (:mod:`robustarm.progress`) every few seconds.
+  ``robustarm bounds --time-limit S`` replaces it (:func:`with_time_limit`, before the scenario is read). The
+  derivation reports its progress (:mod:`robustarm.progress`) every few seconds.
 
 A key an arm kind cannot honour is refused naming it (from
 :class:`~robustarm.analysis.uncertainty.UncertainArm`).
@@ -31,6 +32,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -74,6 +76,16 @@ class UncertaintySettings:
         ``time_limit``; progress to ``progress`` or the enclosing :func:`robustarm.progress.reporting` sink)."""
         return uncertainty_bounds(self.family, reference, t_final, tube_q=self.tube_q, tube_qdot=self.tube_qdot,
                                   max_cells=self.max_cells, time_limit=self.time_limit, progress=progress)
+
+
+def with_time_limit(data: Mapping[str, Any], seconds: float) -> dict:
+    """The scenario document ``data`` with its ``[uncertainty] time_limit`` replaced by ``seconds`` (the bounds
+    command's ``--time-limit``; checked when the table is parsed); ``data`` unchanged when it has no
+    ``[uncertainty]`` table (then there is nothing to derive, and the command says so)."""
+    table = data.get("uncertainty")
+    if not isinstance(table, Mapping):
+        return dict(data)
+    return dict(data) | {"uncertainty": dict(table) | {"time_limit": seconds}}
 
 
 def _pair(table: Table, key: str, value) -> list[float]:
