@@ -105,8 +105,9 @@ def test_dissertation_design_survives_its_bounds_with_margin(seed_design, seed_m
     assert isinstance(m, GuaranteedMargin)
     assert 1.0 <= m.lower <= m.upper <= 1.0 / 0.5
     assert m.lower == min(m.lower_conditions.values())
-    # Measured: certified 1.8298 (H-inf), broken at 1.8404 by E = 73.6 I, F = -0.920 I; a bracket within 0.6 %.
-    assert m.upper - m.lower < 0.01 * m.lower
+    # Measured: certified 1.82979 (H-inf), broken at 1.82981 by the scaled rotations E = 73.19 R(-2.5 deg),
+    # F = 0.9149 R(180.9 deg): a bracket 1e-5 wide (tests/test_margin_search.py: within 0.1 % on the seed designs).
+    assert m.upper - m.lower < 1e-3 * m.lower
 
 
 def test_strip_edges_are_certified_below_the_scalar_closed_form(seed_design, seed_margin):

@@ -34,25 +34,77 @@ and ``Dt = diag(E / (k delta_e), -F / (k delta_f))``, ``||Dt||_2 < 1``. Any
   |zeta|^2 + |w|^2``, so ``||T_xw||_inf <= delta`` (the LFT of a contraction
   with a strict contraction is a contraction). ``||N||_inf`` grows with ``k``;
   the largest ``k`` with ``||N||_inf <= 1`` is found by bisection for a ``D``
-  chosen by Nelder-Mead over ``(log d1, log d2)`` (again any ``D`` is sound).
+  chosen by a fixed-point iteration: ``D`` minimises the plain ``||N||_inf``
+  (Nelder-Mead over ``(log d1, log d2)``) at a target scale, the scale bisected
+  for it is the next target, until the scale settles (at the fixed point ``D``
+  is the best constant ``D`` where ``||N||_inf = 1``); the scale returned is
+  bisected again, on the certified norm, for that ``D`` (again any ``D`` is sound).
+  The edges' ``d`` is chosen likewise on the plain norm, on a grid refined by a
+  bounded scalar search, and its norm certified.
 
 The lower bound is the smallest of the three. It holds for *complex* ``E``
-and ``F`` as well, so it is conservative for the real ones; it is sound up to
-floating point: every H-inf norm it uses is the Hamiltonian bisection of
+and ``F`` as well, so it is conservative for the real ones where they cannot
+realise the complex worst case; it is sound up to floating point: every H-inf
+norm it certifies is the Hamiltonian bisection of
 :func:`robustarm.lti.hinf.hinf_norm` (relative tolerance 1e-9) or the peak of
 a dense frequency sweep, whichever is larger, times ``1 + NORM_INFLATION``.
+It is tight on *scaled rotations* for the structure the Riccati design gives,
+``n = 2`` and ``K = [kp I, kv I]``: the rotation ``R(theta)`` acts as
+``exp(+-i theta)`` on the eigenvectors ``(1, -+i)``, which every matrix of
+the loop shares, so ``E = k delta_e R(theta)``, ``F = k delta_f R(phi)`` is the
+complex scalar perturbation ``(k delta_e e^{i theta}, k delta_f e^{i phi})`` of
+two decoupled complex loops; and for at most three complex blocks (``E``, ``F``
+and, for the H-inf bound, the performance channel ``w -> x``) the D-scaled bound
+is the structured singular value at each frequency (Doyle 1982). Only the
+constant ``D`` remains a restriction, which costs the seed designs nothing
+measurable (below).
 
 The upper bound: a perturbation that breaks the guarantee
 ---------------------------------------------------------
 At ``k > 1 / delta_f`` the perturbation ``F = -I``, ``E = 0`` is admissible
 and leaves ``A_c = A``, whose poles are all at 0, outside the strip: the
-margin never exceeds ``1 / delta_f``. Between the lower bound and that cap a
-bisection runs :func:`robustarm.analysis.perturbations.adversarial_search` for
-the three objectives at the scaled bounds, and tries the four scalar corners
-``E = +-(1 - 1e-9) k delta_e I``, ``F = +-(1 - 1e-9) k delta_f I``; a perturbation found to break the
-strip or the H-inf bound (by more than the norm's tolerance) proves the margin
-is at most ``max(||E|| / delta_e, ||F|| / delta_f)``, the smallest scale that
-admits it, and becomes the bracket's new top. A search that finds nothing is
+margin never exceeds ``1 / delta_f``. Below that cap the search uses the
+structure of the lower bound. At the peak frequency ``w0`` of each condition's
+certifying system (``M`` of an edge, ``N`` of the H-inf bound, with its ``D``)
+the perturbation attaining the small-gain bound maps the top left singular
+vector ``u`` of the response to the top right one ``v``, block by block
+(``Dt_i u_i = v_i``). The search therefore runs over the *scaled orthogonal*
+perturbations ``E = rho delta_e U``, ``F = rho delta_f V`` with ``U``, ``V``
+orthogonal and ``rho = (1 - 1e-9) k`` (on the open bound of scale ``k``) — in
+2-D the rotations and reflections, one angle each, on which the bound is tight
+for ``K = [kp I, kv I]`` (above). At each scale ``k`` searched, for each condition:
+
+* **starts**: the member aligned with the peak, each block the real orthogonal
+  matrix coming closest to mapping ``u_i`` to ``v_i`` (orthogonal Procrustes on
+  ``Re(v_i u_i^H)``; where the top singular value is repeated, as every one is
+  twice for ``K = [kp I, kv I]``, ``u`` and ``v`` are first chosen in the top
+  singular subspaces to maximise that fit, by Nelder-Mead); the best member of
+  the previous scale; and at the first scale the two best of the scalar corners
+  ``(+-I, +-I)`` and ``_RANDOM_PAIRS`` seeded Haar-random orthogonal pairs;
+* **multi-start local ascent**: Nelder-Mead (``_ASCENT`` evaluations) from each
+  start of the condition's violation over ``U = U0 cay(p)``, ``V = V0 cay(q)``
+  (Cayley parameters; one angle each in 2-D) and, for the H-inf bound, the
+  frequency: ``max Re s + alpha1``, ``-alpha2 - min Re s``, or
+  ``sigma_max(T_xw(j w)) / delta - 1``;
+* **the proof**: the best member reached is checked by :func:`breaks`
+  (eigenvalues and ``||T_xw||_inf`` recomputed; the H-inf bound counts as broken
+  only above ``delta (1 + NORM_INFLATION)``, beyond the norm's tolerance).
+
+The scales: ``k = 1`` (if below the lower bound: the design's own bounds, for
+the figure), the lower bound, then ``lower (1 + 1e-5 10^j)``, ``j = 0, 1, ...``,
+up to the first that breaks, then ``steps`` bisections between the largest
+scale where nothing broke and the smallest breaking one, until they are 1e-5
+apart. A breaking perturbation proves the margin is at most
+``max(||E|| / delta_e, ||F|| / delta_f) = rho``, the smallest scale that admits
+it. On the seed designs (``seed_two_link``, ``seed_two_link_uncertainty``)
+the first scale above the lower bound breaks: the bracket is 1e-5 wide.
+
+Where the structured family leaves the bracket wider than ``_GAP = 1e-3``
+(relative) — real perturbations no orthogonal family realises: one joint, or a
+``K`` without the repeated structure — ``steps`` bisections of
+:func:`robustarm.analysis.perturbations.adversarial_search` (the three
+objectives, warm-started from the breaking perturbation) run between the lower
+bound and the smallest breaking scale found. A search that finds nothing is
 evidence, not proof: the upper bound is only as tight as the search. Seeded,
 so reproducible.
 """
@@ -79,6 +131,17 @@ CONDITIONS = ("right edge", "left edge", "hinf")
 
 _SWEEP = 400  # frequencies of the cross-checking sweep, log-spaced around the poles
 _BISECTION = 40  # halvings of the k interval in the lower bound (relative precision ~1e-12)
+_D_ROUNDS = 6  # rounds of the H-inf bound's choice of D (D at a target scale, k bisected for it), at most
+
+# The structured search of the upper bound (see the module docstring).
+_RESOLUTION = 1e-5  # the first scale searched above the lower bound, relative; its bisection stops there too
+_LADDER = 10.0  # each further scale's excess over the lower bound is the last one's times this
+_GAP = 1e-3  # a structured bracket wider than this (relative) is searched on by the generic adversarial search
+_DEGENERATE = 1e-3  # singular values within this (relative) of the largest span the peak's top subspace
+_RANDOM_PAIRS = 24  # seeded Haar-random orthogonal (U, V) of the coarse starts, besides the scalar corners
+_COARSE_ASCENTS = 2  # the best coarse starts ascended per condition, at the first scale searched
+_ASCENT = 200  # evaluations of each structured ascent (Nelder-Mead)
+_STEP = 0.05  # Nelder-Mead's first simplex: Cayley parameters (a rotation by ~2 x 0.05 rad), log w
 
 
 @dataclass(frozen=True)
@@ -162,13 +225,24 @@ class GuaranteedMargin:
 # --- the certified lower bound ---------------------------------------------------------
 
 
-def _sweep_peak(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> float:
-    """Largest singular value of ``C (j w I - A)^-1 B`` over 0 and a log grid spanning the poles."""
+def _frequencies(A: np.ndarray) -> np.ndarray:
+    """0 and ``_SWEEP`` log-spaced frequencies, 1e-3 of ``A``'s smallest pole modulus to 1e3 of its largest, rad/s."""
     size = abs(np.linalg.eigvals(A))
     low, high = max(float(size.min()), 1e-6), max(float(size.max()), 1e-6)
-    w = np.concatenate([[0.0], np.logspace(np.log10(low) - 3, np.log10(high) + 3, _SWEEP)])
-    resolvent = np.linalg.solve(1j * w[:, None, None] * np.eye(len(A)) - A, np.broadcast_to(B, (len(w),) + B.shape))
-    return float(np.max(np.linalg.svd(C @ resolvent, compute_uv=False)))
+    return np.concatenate([[0.0], np.logspace(np.log10(low) - 3, np.log10(high) + 3, _SWEEP)])
+
+
+def _responses(A: np.ndarray, B: np.ndarray, C: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """``C (j w I - A)^-1 B`` at each of the frequencies ``w``, stacked."""
+    return C @ np.linalg.solve(1j * w[:, None, None] * np.eye(len(A)) - A, np.broadcast_to(B, (len(w),) + B.shape))
+
+
+def _sweep(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> tuple[float, int, np.ndarray]:
+    """Largest singular value of ``C (j w I - A)^-1 B`` over :func:`_frequencies`, its index and the frequencies."""
+    w = _frequencies(A)
+    gains = np.linalg.svd(_responses(A, B, C, w), compute_uv=False)[:, 0]
+    i = int(np.argmax(gains))
+    return float(gains[i]), i, w
 
 
 def certified_norm(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> float:
@@ -181,7 +255,7 @@ def certified_norm(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> float:
     norm = hinf_norm(A, B, C)
     if not np.isfinite(norm):
         return float("inf")
-    return max(norm, _sweep_peak(A, B, C)) * (1.0 + NORM_INFLATION)
+    return max(norm, _sweep(A, B, C)[0]) * (1.0 + NORM_INFLATION)
 
 
 def _loop_parts(K: np.ndarray, spec: PoleClusteringSpec) -> tuple[np.ndarray, ...]:
@@ -191,63 +265,132 @@ def _loop_parts(K: np.ndarray, spec: PoleClusteringSpec) -> tuple[np.ndarray, ..
     return A - B @ K, B, Cz
 
 
-def _edge_norm(shifted: np.ndarray, B: np.ndarray, Cz: np.ndarray, spec: PoleClusteringSpec, log_d: float) -> float:
-    """``||D C_z (sI - shifted)^-1 B [I I] W D^-1||_inf`` with ``D = diag(d I, I)``."""
+def _edge_system(shifted: np.ndarray, B: np.ndarray, Cz: np.ndarray, spec: PoleClusteringSpec,
+                 log_d: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``M = D C_z (sI - shifted)^-1 B [I I] W D^-1`` with ``D = diag(d I, I)``, as ``(A, B, C)``."""
     n, d = spec.n_joints, float(np.exp(log_d))
     C = np.vstack([d * Cz[:n], Cz[n:]])
-    return certified_norm(shifted, B @ np.hstack([(spec.delta_e / d) * np.eye(n), spec.delta_f * np.eye(n)]), C)
+    return shifted, B @ np.hstack([(spec.delta_e / d) * np.eye(n), spec.delta_f * np.eye(n)]), C
 
 
-def _edge_scale(shifted: np.ndarray, B: np.ndarray, Cz: np.ndarray, spec: PoleClusteringSpec) -> float:
-    """Certified scale of one strip edge: ``1 / min_d ||M||_inf`` (0 if the nominal loop breaks the edge)."""
-    if np.max(eigvals(shifted).real) >= 0:
+def _largest_scale(norm, cap: float, guess: float = 0.0, rtol: float = 1e-9) -> float:
+    """Largest ``k`` in ``[0, cap]`` with ``norm(k) <= 1``, for a ``norm`` growing with ``k``, by bisection to ``rtol``
+    (0 if ``norm(0) > 1``); a ``guess`` near the answer brackets it first, within 1e-5 relative."""
+    if norm(0.0) > 1.0:
         return 0.0
+    if norm(cap) <= 1.0:
+        return cap
+    lo, hi = 0.0, cap
+    if 0.0 < guess < cap:
+        for trial in (guess * (1.0 - 1e-5), guess * (1.0 + 1e-5)):
+            if trial < hi:
+                lo, hi = (trial, hi) if norm(trial) <= 1.0 else (lo, trial)
+    for _ in range(_BISECTION):
+        if hi - lo <= rtol * hi:
+            break
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if norm(mid) <= 1.0 else (lo, mid)
+    return lo
+
+
+def _edge_scale(shifted: np.ndarray, B: np.ndarray, Cz: np.ndarray, spec: PoleClusteringSpec) -> tuple[float, float]:
+    """Certified scale of one strip edge, ``1 / min_d ||M||_inf`` (0 if the nominal loop breaks it), and ``log d``.
+
+    ``d`` is chosen on a grid and refined by a bounded scalar search of the plain
+    norm; the norms of the grid's best and of the refined ``d`` are then
+    certified, and the smaller kept (any ``d`` is sound).
+    """
+    if np.max(eigvals(shifted).real) >= 0:
+        return 0.0, 0.0
+
+    def norm(x: float) -> float:
+        return hinf_norm(*_edge_system(shifted, B, Cz, spec, x), rtol=1e-7)
+
     grid = np.linspace(-12.0, 12.0, 25)
-    values = [_edge_norm(shifted, B, Cz, spec, x) for x in grid]
+    values = [norm(x) for x in grid]
     i = int(np.argmin(values))
-    best = values[i]
-    if np.isfinite(best):
+    candidates = [float(grid[i])]
+    if np.isfinite(values[i]):
         import scipy.optimize   # here: only a margin's search needs it
-        out = scipy.optimize.minimize_scalar(lambda x: _edge_norm(shifted, B, Cz, spec, x),
-                                             bounds=(grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]),
+        out = scipy.optimize.minimize_scalar(norm, bounds=(grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]),
                                              method="bounded", options={"xatol": 1e-4})
-        best = min(best, _edge_norm(shifted, B, Cz, spec, float(out.x)))  # re-evaluated: the value certified
-    return 0.0 if not np.isfinite(best) or best <= 0 else 1.0 / best
+        candidates.append(float(out.x))
+    best, log_d = min((certified_norm(*_edge_system(shifted, B, Cz, spec, x)), x) for x in candidates)
+    return (0.0 if not np.isfinite(best) or best <= 0 else 1.0 / best), log_d
 
 
-def _hinf_norm_n(A0, B, Cz, spec: PoleClusteringSpec, k: float, log_d: np.ndarray) -> float:
-    """``||N||_inf`` of the robust H-inf argument at scale ``k`` and ``D = diag(d1 I, d2 I)``."""
+def _hinf_system(A0, B, Cz, spec: PoleClusteringSpec, k: float,
+                 log_d: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``N`` of the robust H-inf argument at scale ``k`` and ``D = diag(d1 I, d2 I)``, as ``(A, B, C)``."""
     n = spec.n_joints
     d = np.repeat(np.exp(np.clip(log_d, -30.0, 30.0)), n)
     W = np.repeat([spec.delta_e, spec.delta_f], n)
     C = np.vstack([k * (d * W)[:, None] * Cz, np.eye(2 * n) / spec.delta])
     inputs = np.hstack([np.hstack([np.eye(n), np.eye(n)]) / d[None, :], np.eye(n)])
-    return certified_norm(A0, B @ inputs, C)
+    return A0, B @ inputs, C
 
 
-def _hinf_scale(A0, B, Cz, spec: PoleClusteringSpec, cap: float, start: float) -> float:
-    """Largest ``k <= cap`` with ``||N||_inf <= 1`` for a searched ``D`` (0 if none, e.g. nominal ``> delta``)."""
+def _hinf_scale(A0, B, Cz, spec: PoleClusteringSpec, cap: float, start: float) -> tuple[float, np.ndarray]:
+    """Largest ``k <= cap`` with ``||N||_inf <= 1`` for a searched ``D`` (0 if none, e.g. nominal ``> delta``), ``log D``.
+
+    ``D`` minimises the plain ``||N||_inf`` (Nelder-Mead on ``(log d1, log d2)``) at
+    a target scale, the largest ``k`` with ``||N||_inf <= 1`` for that ``D`` is
+    bisected, and the target becomes that ``k``, until it settles (at most
+    ``_D_ROUNDS`` rounds): at the fixed point ``D`` is the best at the scale where
+    ``||N||_inf = 1``, so no constant ``D`` certifies more. The best ``D``'s scale
+    is then bisected again on the certified norm: the value returned.
+    """
     if certified_norm(A0, B, np.eye(len(A0))) > spec.delta:
-        return 0.0  # the nominal loop already misses delta: no D helps (N22 alone exceeds 1)
-    log_d, k_best, target = np.zeros(2), 0.0, max(start, 1e-3 * cap)
-    for _ in range(2):  # choose D at the target scale, then bisect k for that D; twice
-        import scipy.optimize   # here: only a margin's search needs it
-        out = scipy.optimize.minimize(lambda x: _hinf_norm_n(A0, B, Cz, spec, target, x), log_d,
-                                      method="Nelder-Mead", options={"xatol": 1e-3, "fatol": 1e-6, "maxfev": 150})
-        log_d = out.x if out.fun <= _hinf_norm_n(A0, B, Cz, spec, target, log_d) else log_d
-        if _hinf_norm_n(A0, B, Cz, spec, 0.0, log_d) > 1.0:
-            continue
-        lo, hi = 0.0, cap
-        if _hinf_norm_n(A0, B, Cz, spec, hi, log_d) <= 1.0:
-            lo = hi
-        else:
-            for _ in range(_BISECTION):
-                mid = 0.5 * (lo + hi)
-                lo, hi = (mid, hi) if _hinf_norm_n(A0, B, Cz, spec, mid, log_d) <= 1.0 else (lo, mid)
-                if hi - lo <= 1e-9 * hi:
-                    break
-        k_best, target = max(k_best, lo), max(lo, 1e-3 * cap)
-    return k_best
+        return 0.0, np.zeros(2)  # the nominal loop already misses delta: no D helps (N22 alone exceeds 1)
+    import scipy.optimize   # here: only a margin's search needs it
+
+    def norm(k: float, log_d: np.ndarray) -> float:
+        return hinf_norm(*_hinf_system(A0, B, Cz, spec, k, log_d), rtol=1e-7)
+
+    log_d, best, target = np.zeros(2), (0.0, np.zeros(2)), max(start, 1e-3 * cap)
+    for _ in range(_D_ROUNDS):
+        out = scipy.optimize.minimize(lambda x: norm(target, x), log_d, method="Nelder-Mead",
+                                      options={"xatol": 1e-4, "fatol": 1e-9, "maxfev": 200})
+        log_d = np.array(out.x)   # Nelder-Mead returns the best point it met, the start included
+        k = _largest_scale(lambda x: norm(x, log_d), cap, best[0], rtol=1e-7)
+        if k > best[0]:
+            best = (k, log_d)
+        if k == cap or abs(k - target) <= 1e-6 * target:
+            break
+        target = max(k, 1e-3 * cap)
+    k, log_d = best
+    return _largest_scale(lambda x: certified_norm(*_hinf_system(A0, B, Cz, spec, x, log_d)), cap, k), log_d
+
+
+@dataclass(frozen=True)
+class _Certificate:
+    """One condition's certified scale and the scaled small-gain system ``(A, B, C)`` whose norm certifies it.
+
+    The first ``2n`` outputs and inputs of the system are the loop through ``Dt``
+    (block ``E``, then block ``F``); ``sign`` is how ``Dt`` closes it: +1 for the
+    right edge and the H-inf bound, -1 for the left edge (``-(A_c + alpha2 I)``).
+    ``system`` is None where nothing is certified.
+    """
+
+    scale: float
+    system: tuple[np.ndarray, np.ndarray, np.ndarray] | None
+    sign: float
+
+
+def _certificates(K: np.ndarray, spec: PoleClusteringSpec) -> dict[str, _Certificate]:
+    A0, B, Cz = _loop_parts(K, spec)
+    eye = np.eye(len(A0))
+    cap = 1.0 / spec.delta_f
+    out = {}
+    for condition, shifted, sign in (("right edge", A0 + spec.alpha1 * eye, 1.0),
+                                     ("left edge", -(A0 + spec.alpha2 * eye), -1.0)):
+        scale, log_d = _edge_scale(shifted, B, Cz, spec)
+        out[condition] = _Certificate(min(scale, cap), _edge_system(shifted, B, Cz, spec, log_d) if scale > 0 else None,
+                                      sign)
+    right, left = out["right edge"].scale, out["left edge"].scale
+    scale, log_d = _hinf_scale(A0, B, Cz, spec, cap, min(right, left)) if right > 0 and left > 0 else (0.0, None)
+    out["hinf"] = _Certificate(scale, _hinf_system(A0, B, Cz, spec, scale, log_d) if scale > 0 else None, 1.0)
+    return out
 
 
 def lower_bounds(K, spec: PoleClusteringSpec) -> dict[str, float]:
@@ -258,17 +401,10 @@ def lower_bounds(K, spec: PoleClusteringSpec) -> dict[str, float]:
     """
     spec = _spec(spec)
     K = _gain(K, spec)
-    A0, B, Cz = _loop_parts(K, spec)
-    eye = np.eye(len(A0))
-    cap = 1.0 / spec.delta_f
-    right = min(_edge_scale(A0 + spec.alpha1 * eye, B, Cz, spec), cap)
-    left = min(_edge_scale(-(A0 + spec.alpha2 * eye), B, Cz, spec), cap)
-    inside = right > 0 and left > 0
-    hinf = _hinf_scale(A0, B, Cz, spec, cap, min(right, left)) if inside else 0.0
-    return {"right edge": right, "left edge": left, "hinf": hinf}
+    return {condition: certificate.scale for condition, certificate in _certificates(K, spec).items()}
 
 
-# --- the upper bound from adversarial search --------------------------------------------
+# --- the upper bound: scaled orthogonal perturbations aligned with the peaks -----------------
 
 
 def breaks(K, spec: PoleClusteringSpec, E: np.ndarray, F: np.ndarray) -> str | None:
@@ -290,6 +426,194 @@ def breaks(K, spec: PoleClusteringSpec, E: np.ndarray, F: np.ndarray) -> str | N
 
 def _ratio(E: np.ndarray, F: np.ndarray, spec: PoleClusteringSpec) -> float:
     return max(float(np.linalg.norm(E, 2)) / spec.delta_e, float(np.linalg.norm(F, 2)) / spec.delta_f)
+
+
+def _peak(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> tuple[float, np.ndarray]:
+    """The frequency of the largest gain of ``C (sI - A)^-1 B`` (the sweep's, refined; rad/s) and the response there."""
+    _, i, w = _sweep(A, B, C)
+    if i > 0:
+        import scipy.optimize   # here: only a margin's search needs it
+
+        def loss(log_w: float) -> float:
+            return -float(np.linalg.norm(_responses(A, B, C, np.array([np.exp(log_w)]))[0], 2))
+
+        bounds = np.log(w[max(i - 1, 1)]), np.log(w[min(i + 1, len(w) - 1)])
+        out = scipy.optimize.minimize_scalar(loss, bounds=bounds, method="bounded", options={"xatol": 1e-9})
+        if out.fun < loss(np.log(w[i])):
+            return float(np.exp(out.x)), _responses(A, B, C, np.array([np.exp(out.x)]))[0]
+    return float(w[i]), _responses(A, B, C, w[i:i + 1])[0]
+
+
+def _procrustes(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, float]:
+    """The real orthogonal ``Q`` maximising ``Re(b^H Q a)`` and that maximum (orthogonal Procrustes on ``Re(b a^H)``)."""
+    P, s, Qt = np.linalg.svd(np.outer(b.real, a.real) + np.outer(b.imag, a.imag))
+    return P @ Qt, float(s.sum())
+
+
+def _aligned(certificate: _Certificate, n: int) -> tuple[np.ndarray, np.ndarray, float]:
+    """The scaled orthogonal direction ``(U, V)`` (``E = k delta_e U``, ``F = k delta_f V``) aligned with the peak.
+
+    At the peak frequency ``w0`` of the certificate's system ``G`` the
+    destabilising ``Dt`` maps the top left singular vector ``u`` to the right one
+    ``v``, block by block. Each block ``Dt_i`` is taken as the real orthogonal
+    matrix coming closest (Procrustes); where the top singular value is
+    repeated (``K`` with a repeated structure, as ``[kp I, kv I]``), ``u = U c``,
+    ``v = V c`` are chosen in the top subspaces for ``c`` maximising the fit
+    ``sum_i Re(v_i^H Dt_i u_i)`` (Nelder-Mead from the basis vectors and their
+    pairwise combinations), which reaches its bound ``sum_i |u_i| |v_i|`` when
+    real orthogonal blocks turn each ``u_i`` onto ``v_i``, realising the complex
+    worst case. Returns ``(U, V, w0)``.
+    """
+    omega, G = _peak(*certificate.system)
+    left, s, right_h = np.linalg.svd(G)
+    m = int(min(np.sum(s >= (1.0 - _DEGENERATE) * s[0]), 2 * n))
+    top_u, top_v = left[:, :m], right_h[:m].conj().T
+
+    def vectors(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        c = x[:m] + 1j * x[m:]
+        c = c / np.linalg.norm(c)
+        return top_u @ c, top_v @ c
+
+    def fit(x: np.ndarray) -> float:
+        u, v = vectors(x)
+        return sum(_procrustes(u[i * n:(i + 1) * n], v[i * n:(i + 1) * n])[1] for i in range(2))
+
+    eye = np.eye(m)
+    starts = [eye[j] + z * eye[l] for j in range(m) for l in range(j + 1, m) for z in (1.0, -1.0, 1j, -1j)]
+    starts = [np.concatenate([c.real, c.imag]) for c in list(eye.astype(complex)) + starts]
+    x = max(starts, key=fit)
+    if m > 1:
+        import scipy.optimize   # here: only a margin's search needs it
+        out = scipy.optimize.minimize(lambda y: -fit(y), x, method="Nelder-Mead",
+                                      options={"xatol": 1e-10, "fatol": 1e-14, "maxfev": 400})
+        x = out.x if -out.fun > fit(x) else x
+    u, v = vectors(x)
+    Qe, Qf = (_procrustes(u[i * n:(i + 1) * n], v[i * n:(i + 1) * n])[0] for i in range(2))
+    # Dt = diag(E / (k delta_e), -F / (k delta_f)) closes the loop with the certificate's sign
+    return certificate.sign * Qe, -certificate.sign * Qf, omega
+
+
+def _cayley(p: np.ndarray, n: int) -> np.ndarray:
+    """The rotation ``(I - S)^-1 (I + S)`` of the skew-symmetric ``S`` whose upper triangle is ``p``."""
+    if n == 2:  # the same matrix in closed form: the search evaluates it thousands of times
+        return np.array([[1.0 - p[0] ** 2, 2.0 * p[0]], [-2.0 * p[0], 1.0 - p[0] ** 2]]) / (1.0 + p[0] ** 2)
+    S = np.zeros((n, n))
+    S[np.triu_indices(n, 1)] = p
+    S -= S.T
+    return np.linalg.solve(np.eye(n) - S, np.eye(n) + S)
+
+
+def _violation(condition: str, K, spec: PoleClusteringSpec, E: np.ndarray, F: np.ndarray, log_w: float) -> float:
+    """How far ``(E, F)`` goes past ``condition`` (> 0: past it): ``max Re s + alpha1``, ``-alpha2 - min Re s``
+    (rad/s) or ``sigma_max(T_xw(j w)) / delta - 1`` at ``w = exp(log_w)``."""
+    Ac = closed_loop_matrix(K, E, F)
+    if condition == "hinf":
+        B = error_dynamics(spec.n_joints)[1]
+        try:
+            response = np.linalg.solve(1j * np.exp(log_w) * np.eye(len(Ac)) - Ac, B)
+        except np.linalg.LinAlgError:  # a pole at j w exactly: the loop is not stable, the worst there is
+            return float("inf")
+        return float(np.linalg.norm(response, 2)) / spec.delta - 1.0
+    real = eigvals(Ac).real
+    return float(real.max()) + spec.alpha1 if condition == "right edge" else -spec.alpha2 - float(real.min())
+
+
+@dataclass(frozen=True)
+class _Member:
+    """A scaled orthogonal perturbation direction ``(U, V)``, the frequency its H-inf ascent looks at, its violation."""
+
+    U: np.ndarray
+    V: np.ndarray
+    log_w: float
+    value: float = -np.inf
+
+
+def _ascend(condition: str, K, spec: PoleClusteringSpec, ratio: float, start: _Member) -> _Member:
+    """Nelder-Mead ascent of the violation of ``condition`` over ``E = ratio delta_e U0 cay(p)``,
+    ``F = ratio delta_f V0 cay(q)`` (and ``log w`` for the H-inf bound) from ``start``."""
+    n, hinf = spec.n_joints, condition == "hinf"
+    m = n * (n - 1) // 2
+
+    def member(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+        return (start.U @ _cayley(x[:m], n), start.V @ _cayley(x[m:2 * m], n), float(x[-1]) if hinf else start.log_w)
+
+    def value(x: np.ndarray) -> float:
+        U, V, log_w = member(x)
+        return _violation(condition, K, spec, ratio * spec.delta_e * U, ratio * spec.delta_f * V, log_w)
+
+    x = np.zeros(2 * m + hinf)
+    if hinf:
+        x[-1] = start.log_w
+    if len(x):
+        import scipy.optimize   # here: only a margin's search needs it
+        simplex = np.vstack([x, x + _STEP * np.eye(len(x))])
+        out = scipy.optimize.minimize(lambda y: -value(y), x, method="Nelder-Mead",
+                                      options={"initial_simplex": simplex, "maxfev": _ASCENT,
+                                               "xatol": 1e-10, "fatol": 1e-14})
+        x = out.x
+    U, V, log_w = member(x)
+    return _Member(U, V, log_w, value(x))
+
+
+def _coarse(n: int, seed: int) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The scalar corners ``(+-I, +-I)`` and ``_RANDOM_PAIRS`` seeded Haar-random orthogonal pairs."""
+    rng, eye = np.random.default_rng(seed), np.eye(n)
+    pairs = [(se * eye, sf * eye) for se in (1.0, -1.0) for sf in (-1.0, 1.0)]
+    for _ in range(_RANDOM_PAIRS):
+        Q = []
+        for _ in range(2):
+            q, r = np.linalg.qr(rng.standard_normal((n, n)))
+            Q.append(q * np.sign(np.diag(r)))
+        pairs.append((Q[0], Q[1]))
+    return pairs
+
+
+@dataclass(frozen=True)
+class _Structure:
+    """What the structured search starts from: per condition the aligned member (if certified) and the coarse set."""
+
+    aligned: dict
+    coarse: list
+    log_w: float
+
+
+def _structure(K, spec: PoleClusteringSpec, certificates: dict[str, _Certificate], seed: int) -> _Structure:
+    aligned = {}
+    for condition, certificate in certificates.items():
+        if certificate.system is not None:
+            U, V, omega = _aligned(certificate, spec.n_joints)
+            aligned[condition] = _Member(U, V, float(np.log(max(omega, 1e-6))))
+    A0 = _loop_parts(K, spec)[0]
+    log_w = aligned["hinf"].log_w if "hinf" in aligned else float(np.mean(np.log(np.abs(np.linalg.eigvals(A0)))))
+    return _Structure(aligned, _coarse(spec.n_joints, seed), log_w)
+
+
+def _structured_at(K, spec: PoleClusteringSpec, k: float, structure: _Structure, warm: dict):
+    """The structured ascents at scale ``k``, one per condition, from the warm member, the aligned one and the best
+    coarse ones: a MarginPoint, the breaking ``(E, F, condition, ratio)`` if any, and the members reached."""
+    ratio, found, reached, ends = ON_BOUND * k, None, {}, []
+    for condition in CONDITIONS:
+        starts = [m for m in (warm.get(condition), structure.aligned.get(condition)) if m is not None]
+        if condition not in warm:  # the first scale: the best coarse starts too (later, the best member so far)
+            scored = [_Member(U, V, structure.log_w,
+                              _violation(condition, K, spec, ratio * spec.delta_e * U, ratio * spec.delta_f * V,
+                                         structure.log_w)) for U, V in structure.coarse]
+            starts += sorted(scored, key=lambda m: -m.value)[:_COARSE_ASCENTS]
+        best = max((_ascend(condition, K, spec, ratio, start) for start in starts), key=lambda m: m.value)
+        reached[condition] = best
+        E, F = ratio * spec.delta_e * best.U, ratio * spec.delta_f * best.V
+        ends.append(closed_loop_matrix(K, E, F))
+        broken = breaks(K, spec, E, F)
+        if broken is not None and (found is None or _ratio(E, F, spec) < found[3]):
+            found = (E, F, broken, _ratio(E, F, spec))
+    B = error_dynamics(spec.n_joints)[1]
+    real = np.concatenate([eigvals(Ac).real for Ac in ends])
+    point = MarginPoint(k=float(k), max_real_part=float(real.max()), min_real_part=float(real.min()),
+                        hinf_norm=max(hinf_norm(Ac, B) for Ac in ends), broken=found is not None)
+    return point, found, reached
+
+
+# --- the generic adversarial search, where the structured one leaves a gap --------------------
 
 
 def _search_at(K, spec, k, seed, starts, evaluations, hinf_evaluations, warm):
@@ -315,6 +639,68 @@ def _search_at(K, spec, k, seed, starts, evaluations, hinf_evaluations, warm):
     return point, found
 
 
+def _structured_bracket(K, spec: PoleClusteringSpec, certificates: dict[str, _Certificate], lower: float,
+                        worst: tuple, steps: int, seed: int, points: list) -> tuple:
+    """The structured search: at ``k = 1`` (below the lower bound: the design's own bounds, for the figure) and at
+    the lower bound, then up the ladder ``lower (1 + 1e-5 10^j)`` to the first scale that breaks, then ``steps``
+    bisections down to ``1e-5`` relative. Returns the smallest breaking ``(E, F, condition, ratio)`` found, or
+    ``worst``; appends a MarginPoint per scale searched to ``points``."""
+    structure, warm = _structure(K, spec, certificates, seed), {}
+
+    def search(k: float):
+        nonlocal warm
+        point, found, warm = _structured_at(K, spec, k, structure, warm)
+        points.append(point)
+        return found
+
+    lo = lower
+    for k in sorted({1.0, lower}):
+        if not (0.0 < k <= lower and k < worst[3]):
+            continue
+        found = search(k)  # at a certified scale nothing breaks; a break found would be kept (and show it unsound)
+        if found is None:
+            lo = max(lo, k)
+        elif found[3] < worst[3]:
+            worst = found
+    base = lower if lower > 0 else worst[3]
+    k = lower + _RESOLUTION * base
+    while k < worst[3]:
+        found = search(k)
+        if found is not None:
+            worst = found
+            break
+        lo, k = k, lower + _LADDER * (k - lower)
+    for _ in range(steps):
+        if worst[3] <= lo * (1.0 + _RESOLUTION):
+            break
+        k = 0.5 * (lo + worst[3])
+        found = search(k)
+        if found is None:
+            lo = k
+        elif found[3] < worst[3]:
+            worst = found
+    return worst
+
+
+def _generic_bracket(K, spec: PoleClusteringSpec, lower: float, worst: tuple, steps: int, seed: int,
+                     budget: tuple[int, int, int], points: list) -> tuple:
+    """``steps`` bisections of :func:`robustarm.analysis.perturbations.adversarial_search` between the lower bound
+    and the smallest breaking scale found, warm-started from the breaking perturbation; search ``i`` of the ``j``-th
+    scale uses ``seed + 3 j + i``. Returns the smallest breaking ``(E, F, condition, ratio)``."""
+    lo, warm = lower, [(worst[0], worst[1])]
+    for step in range(steps):
+        k = 0.5 * (lo + worst[3])
+        if not 0.0 < k < worst[3]:
+            break
+        point, found = _search_at(K, spec, k, seed + 3 * step, *budget, warm)
+        points.append(point)
+        if found is not None and found[3] < worst[3]:
+            worst, warm = found, [(found[0], found[1])]
+        elif found is None:
+            lo = k
+    return worst
+
+
 def _nominal_point(K, spec) -> MarginPoint:
     A0, B, _ = _loop_parts(K, spec)
     real = np.linalg.eigvals(A0).real
@@ -329,23 +715,27 @@ def guaranteed_margin(design: PoleClusteringDesign, *, seed: int = 0, steps: int
 
     The lower bound is certified (structured small gain on the loops shifted to
     the strip edges, and a contractive-LFT bound for ``||T_xw||_inf``); the
-    upper bound comes with a perturbation that breaks the guarantee, found by a
-    bisection of the adversarial search between the lower bound and
-    ``1 / delta_f`` (where ``F = -I`` breaks it). See the module docstring.
+    upper bound comes with a perturbation that breaks the guarantee, found by
+    ascents over scaled orthogonal perturbations aligned with the worst
+    frequency and singular vectors of the lower bound's small-gain systems, at
+    scales climbing from the lower bound and then bisected, and by the generic
+    adversarial search where that leaves a gap (``F = -I`` at ``1 / delta_f``
+    otherwise). See the module docstring.
 
     Parameters
     ----------
     design : PoleClusteringDesign
         Its ``K`` and ``spec`` (``delta_e``, ``delta_f``, ``delta``, ``alpha1``, ``alpha2``).
     seed : int
-        Seed of the searches, >= 0; search ``i`` at the ``j``-th scale searched uses ``seed + 3 j + i``.
+        Seed of the searches, >= 0: of the structured search's random starts, and of the
+        generic searches (search ``i`` at the ``j``-th scale of their bisection uses ``seed + 3 j + i``).
     steps : int
-        Bisection steps of the upper bound after the searches at ``k = 1`` (if below the
-        lower bound) and at the lower bound, >= 0.
+        Bisection steps of the structured search after its first breaking scale, and of
+        the generic search where it runs, >= 0.
     starts : int
-        Starting points of each adversarial search, >= 1.
+        Starting points of each generic adversarial search, >= 1.
     max_evaluations, hinf_evaluations : int
-        Evaluations of each strip-edge search / of each H-inf search, >= ``starts``.
+        Evaluations of each generic strip-edge search / of each generic H-inf search, >= ``starts``.
 
     Returns
     -------
@@ -360,7 +750,8 @@ def guaranteed_margin(design: PoleClusteringDesign, *, seed: int = 0, steps: int
     hinf_evaluations = _validate.integer("hinf_evaluations", hinf_evaluations, starts)
     spec, K = design.spec, _gain(design.K, design.spec)
     n = spec.n_joints
-    conditions = lower_bounds(K, spec)
+    certificates = _certificates(K, spec)
+    conditions = {condition: certificate.scale for condition, certificate in certificates.items()}
     lower = min(conditions.values())
     # The cap: F = -I, admissible for every k > 1/delta_f, puts every pole at 0.
     worst = (np.zeros((n, n)), -np.eye(n), "right edge", 1.0 / spec.delta_f)
@@ -369,24 +760,17 @@ def guaranteed_margin(design: PoleClusteringDesign, *, seed: int = 0, steps: int
         zero = np.zeros((n, n))
         worst = (zero, zero, breaks(K, spec, zero, zero), 0.0)
     else:
-        lo, warm = lower, []
-        probes = [1.0] if 0.0 < 1.0 < lower else []  # the design's own bounds, for the figure
-        for step in range(len(probes) + steps + 1):
-            k = probes[step] if step < len(probes) else lo if step == len(probes) else 0.5 * (lo + worst[3])
-            if not 0.0 < k < worst[3]:  # k = 0 has nothing to search; at the cap F = -I already breaks it
-                continue
-            point, found = _search_at(K, spec, k, seed + 3 * step, starts, max_evaluations, hinf_evaluations, warm)
-            points.append(point)
-            if found is not None and found[3] < worst[3]:
-                worst, warm = found, [(found[0], found[1])]
-            elif found is None:
-                lo = max(lo, k)
+        worst = _structured_bracket(K, spec, certificates, lower, worst, steps, seed, points)
+        if worst[3] > lower * (1.0 + _GAP):
+            worst = _generic_bracket(K, spec, lower, worst, steps, seed, (starts, max_evaluations, hinf_evaluations),
+                                     points)
     points.sort(key=lambda p: p.k)
     method = ("lower: D-scaled small gain on the loops shifted to each strip edge and a contractive-LFT bound "
               "on ||T_xw||_inf (H-inf norms inflated by 1e-6 over a Hamiltonian bisection and a frequency "
               "sweep); upper: the smallest max(||E||/delta_e, ||F||/delta_f) of a perturbation found to "
-              f"break the guarantee ({steps} bisection steps of the adversarial search, seed {seed}; F = -I "
-              "at 1/delta_f otherwise)")
+              "break the guarantee (ascents over scaled orthogonal E, F aligned with the small-gain peaks, at "
+              f"scales climbing from the lower bound, {steps} bisection steps; the generic adversarial search "
+              f"where a gap of more than {_GAP:g} remains; seed {seed}; F = -I at 1/delta_f otherwise)")
     return GuaranteedMargin(lower=float(lower), upper=float(worst[3]), worst_E=worst[0], worst_F=worst[1],
                             broken_condition=worst[2], lower_conditions=conditions, points=tuple(points),
                             delta_e=float(spec.delta_e), delta_f=float(spec.delta_f), delta=float(spec.delta),
