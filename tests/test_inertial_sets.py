@@ -13,7 +13,10 @@ import re
 import numpy as np
 import pytest
 
-from conftest import SCENARIOS, run_cli, write_scenario
+from conftest import ROOT, run_cli, write_scenario
+
+BODIES_SCENARIO = ROOT / "tests" / "data" / "ur5_circle_bodies.toml"
+"""Per-link boxes on the UR5's circle: test data, not shipped, until the bounds enclose a chain's body sets."""
 from robustarm import DhChain, DhLink, PinocchioArm, PlanarArm, SeedTwoLinkArm, UncertainArm
 from robustarm.analysis.arm_enclosures import SerialTerms, inertial_parameters
 from robustarm.analysis.intervals import Ball
@@ -490,7 +493,7 @@ def test_the_basis_refuses_joints_the_arm_has_not():
 def _bodies_scenario(tmp_path, change: tuple[str, str] = ("", "")):
     """The shipped ``ur5_circle_bodies.toml`` holding still (a constant reference: no path to solve) with given
     bounds (nothing derived), ``change`` made to its text."""
-    text = (SCENARIOS / "ur5_circle_bodies.toml").read_text()
+    text = (BODIES_SCENARIO).read_text()
     text = re.sub(r"(?ms)^\[reference\].*?(?=^\[initial\])",
                   '[reference]\ntype = "constant"\nvalue = [0.0, -1.2, 1.5, -1.9, -1.57, 0.0]\n\n', text)
     text = re.sub(r'(?m)^bounds = "from_uncertainty".*$', "delta_f = 0.5\ndelta_e = 40.0", text)
@@ -540,7 +543,7 @@ def test_the_shipped_bodies_scenario_holds_each_moving_links_box():
     from robustarm.scenario._tables import Table
     from robustarm.scenario.uncertainty import parse_uncertainty
 
-    document = tomllib.loads((SCENARIOS / "ur5_circle_bodies.toml").read_text())
+    document = tomllib.loads((BODIES_SCENARIO).read_text())
     arm = PinocchioArm.from_robot("ur5")
     settings = parse_uncertainty(Table("ur5_circle_bodies.toml", "uncertainty", document["uncertainty"]), arm)
     family = settings.family

@@ -499,3 +499,178 @@ class SerialTerms:
         return tuple(Ball(np.concatenate([p[i].c for p in parts]), np.concatenate([p[i].r for p in parts])).moveaxis(1, 0)
                      for i in range(3))
 
+
+# --- the terms with their first derivatives, for the centred form ------------------------------------
+
+
+class TermJets:
+    """An arm's terms and their first derivatives over cells (balls), and the terms at the cells' centres.
+
+    ``M`` (K, n, n), ``Mq`` (K, l, n, n) = dM/dq_l; ``C`` (K, n, n) over the cell's rates, ``Cq`` (K, l, n, n)
+    = dC/dq_l, ``Cqd`` (K, i, n, n) = dC/dqdot_i; ``N`` (K, n), ``Nq`` (K, l, n) = dN/dq_l. ``Mc``, ``Cc``
+    (K, n, n) and ``Nc`` (K, n) are the terms at the centres ``(Q.c, QD.c)`` (exact but for rounding).
+    Every field is linear in the bodies' parameters, so terms of two body sets add.
+    """
+
+    __slots__ = ("M", "Mq", "C", "Cq", "Cqd", "N", "Nq", "Mc", "Cc", "Nc")
+
+    def __init__(self, M, Mq, C, Cq, Cqd, N, Nq, Mc, Cc, Nc):
+        self.M, self.Mq, self.C, self.Cq, self.Cqd, self.N, self.Nq = M, Mq, C, Cq, Cqd, N, Nq
+        self.Mc, self.Cc, self.Nc = Mc, Cc, Nc
+
+    def scaled(self, theta: Ball) -> "TermJets":
+        """These terms times a scalar per cell ``theta`` (a ball of shape (K,)): the balls enclose every
+        product, the centres are at ``theta.c``."""
+        out = []
+        for name in self.__slots__:
+            x = getattr(self, name)
+            k = (x.c if isinstance(x, Ball) else x).ndim - 1
+            t = Ball(theta.c.reshape((-1,) + (1,) * k), theta.r.reshape((-1,) + (1,) * k))
+            out.append(t * x if isinstance(x, Ball) else x * t.c)
+        return TermJets(*out)
+
+    def __add__(self, other: "TermJets") -> "TermJets":
+        return TermJets(*(getattr(self, k) + getattr(other, k) for k in self.__slots__))
+
+    def chunk(self, rows) -> "TermJets":
+        return TermJets(*(getattr(self, k)[rows] for k in self.__slots__))
+
+
+def christoffel_symbols(dm: Ball) -> Ball:
+    """``Gamma[..., k, i, j] = 1/2 (dM_kj/dq_i + dM_ki/dq_j - dM_ij/dq_k)`` from ``dm[..., l, i, j]`` = dM_ij/dq_l:
+    ``C_kj = sum_i Gamma_kij qdot_i``."""
+    t1 = Ball(np.swapaxes(dm.c, -3, -2), np.swapaxes(dm.r, -3, -2))
+    t2 = Ball(np.moveaxis(dm.c, -3, -1), np.moveaxis(dm.r, -3, -1))
+    return Ball(0.5 * (t1.c + t2.c - dm.c), 0.5 * (t1.r + t2.r + dm.r))
+
+
+def _christoffel_jets(M, dM, d2M, N, dN, QD: Ball, Mc, dMc, Nc, qd_c) -> TermJets:
+    """:class:`TermJets` from ``M``, ``dM`` (K, l, i, j), ``d2M`` (K, l, m, i, j), ``N``, ``dN`` (K, l, i) over a
+    cell and ``Mc``, ``dMc`` (K, l, i, j), ``Nc`` at its centre (rates ``qd_c``): ``C`` the Christoffel matrix."""
+    gamma = christoffel_symbols(dM)                                            # (K, k, i, j)
+    C = product("...kij,...i->...kj", gamma, QD)
+    gq = christoffel_symbols(d2M.moveaxis(1, -3))                              # (K, m, k, i, j) for dq_m
+    Cq = product("...mkij,...i->...mkj", gq, QD)
+    Cqd = gamma.moveaxis(-2, -3)                                               # (K, i, k, j)
+    g_c = christoffel_symbols(Ball(dMc)).c
+    Cc = np.einsum("...kij,...i->...kj", g_c, qd_c)
+    return TermJets(M, dM, C, Cq, Cqd, N, dN, Mc, Cc, Nc)
+
+
+def _planar_raw(arm: PlanarArm, Q: Ball, masses: Ball, armature: bool):
+    """``M``, ``dM`` (K, l, i, j), ``d2M`` (K, l, m, i, j), ``N``, ``dN`` (K, l, i) of a planar arm, enclosed."""
+    n = arm.n_joints
+    lengths = np.asarray(arm.lengths)
+    lower = np.tril(np.ones((n, n)))
+    idx = np.arange(n)
+    mu = linear("ak,...k->...a", lower.T, masses)
+    pick = (np.maximum.outer(idx, idx)[..., None] == idx).astype(float)
+    scale = linear("abk,...k->...ab", pick * np.outer(lengths, lengths)[..., None], mu)
+    diff_map = (lower[:, None, :] - lower[None, :, :])                       # (a, b, l)
+    diff = linear("abk,...k->...ab", diff_map, Q)
+    w_cos, w_sin = scale * cos(diff), scale * sin(diff)
+
+    def sandwich(W: Ball) -> Ball:   # lower^T W lower over the last two axes
+        return linear("bj,...ib->...ij", lower, linear("ai,...ab->...ib", lower, W))
+
+    g = np.moveaxis(diff_map, -1, 0)                                          # (l, a, b)
+    M = sandwich(w_cos)
+    if armature and arm.armature:
+        M = M + np.diag(arm.armature)
+    dM = sandwich(Ball(w_sin.c[..., None, :, :], w_sin.r[..., None, :, :]) * (-g))
+    gg = g[:, None] * g[None, :]                                               # (l, m, a, b)
+    d2M = sandwich(Ball(w_cos.c[..., None, None, :, :], w_cos.r[..., None, None, :, :]) * (-gg))
+    phi = linear("ak,...k->...a", lower, Q)
+    weights = linear("a,...a->...a", lengths * arm.gravity_acceleration, mu)
+    N = linear("ai,...a->...i", lower, weights * cos(phi))
+    s = weights * sin(phi)                                                     # (K, a)
+    dN = linear("ai,...al->...li", -lower, Ball(s.c[..., None], s.r[..., None]) * lower)
+    return M, dM, d2M, N, dN
+
+
+def planar_jets(arm: PlanarArm, Q: Ball, QD: Ball, masses: Ball, armature: bool = False) -> TermJets:
+    """:class:`TermJets` of ``arm``'s geometry with tip masses ``masses`` (K, n) (linear in them); with
+    ``armature``, the arm's rotor inertias on ``M``'s diagonal."""
+    M, dM, d2M, N, dN = _planar_raw(arm, Q, masses, armature)
+    Mc, dMc, _, Nc, _ = _planar_raw(arm, Ball(Q.c), Ball(masses.c), armature)
+    return _christoffel_jets(M, dM, d2M, N, dN, QD, Mc.c, dMc.c, Nc.c, QD.c)
+
+
+def seed_jets(arm: SeedTwoLinkArm, Q: Ball, QD: Ball) -> TermJets:
+    """:class:`TermJets` of the dissertation's printed matrices (eq. 4.21), with their printed ``V0``."""
+    def raw(Q, QD):
+        c2, s2 = cos(Q[..., 1]), sin(Q[..., 1])
+        c1, s1 = cos(Q[..., 0]), sin(Q[..., 0])
+        c12, s12 = cos(Q[..., 0] + Q[..., 1]), sin(Q[..., 0] + Q[..., 1])
+        zero = Ball(np.zeros_like(c2.c))
+        one = np.ones_like(c2.c)
+
+        def mat(rows):
+            return Ball(np.stack([np.stack([x.c for x in row], -1) for row in rows], -2),
+                        np.stack([np.stack([np.broadcast_to(x.r, one.shape) for x in row], -1) for row in rows], -2))
+
+        def vec(items):
+            return Ball(np.stack([x.c for x in items], -1), np.stack([np.broadcast_to(x.r, one.shape) for x in items], -1))
+
+        arm_diag = np.asarray(arm.armature) if arm.armature else np.zeros(2)
+        M = mat([[22.0 * one + 20.0 * c2 + arm_diag[0], 10.0 * one + 10.0 * c2],
+                 [10.0 * one + 10.0 * c2, Ball(10.0 * one + arm_diag[1])]])
+        dM2 = mat([[-20.0 * s2, -10.0 * s2], [-10.0 * s2, zero]])
+        Mq = Ball(np.stack([np.zeros_like(dM2.c), dM2.c], -3), np.stack([np.zeros_like(dM2.r), dM2.r], -3))
+        P = np.array([[2.0, 1.0], [1.0, 0.0]])
+        v = -10.0 * (s2 * QD[..., 1])
+        C = Ball(v.c[..., None, None] * P, v.r[..., None, None] * P)
+        u = -10.0 * (c2 * QD[..., 1])
+        dq2 = Ball(u.c[..., None, None] * P, u.r[..., None, None] * P)
+        Cq = Ball(np.stack([np.zeros_like(dq2.c), dq2.c], -3), np.stack([np.zeros_like(dq2.r), dq2.r], -3))
+        w = -10.0 * s2
+        dr2 = Ball(w.c[..., None, None] * P, w.r[..., None, None] * P)
+        Cqd = Ball(np.stack([np.zeros_like(dr2.c), dr2.c], -3), np.stack([np.zeros_like(dr2.r), dr2.r], -3))
+        g = arm.gravity_acceleration
+        N = vec([g * (12.0 * c1 + 10.0 * c12), g * (10.0 * c12)])
+        n1 = vec([g * (-12.0 * s1 - 10.0 * s12), g * (-10.0 * s12)])
+        n2 = vec([g * (-10.0 * s12), g * (-10.0 * s12)])
+        Nq = Ball(np.stack([n1.c, n2.c], -2), np.stack([n1.r, n2.r], -2))
+        return M, Mq, C, Cq, Cqd, N, Nq
+
+    M, Mq, C, Cq, Cqd, N, Nq = raw(Q, QD)
+    Mc, _, Cc, _, _, Nc, _ = raw(Ball(Q.c), Ball(QD.c))
+    return TermJets(M, Mq, C, Cq, Cqd, N, Nq, Mc.c, Cc.c, Nc.c)
+
+
+def serial_jets(serial: SerialTerms, Q: Ball, QD: Ball, payload: bool = False) -> list[TermJets]:
+    """``[TermJets]`` of a DH/URDF arm over the cells' balls, for its own bodies and, with ``payload``, for 1 kg at
+    its end-effector frame alone: each term the intersection of its direct and Taylor enclosures, as
+    :meth:`SerialTerms.terms` encloses them, with ``d2M`` and ``dN`` the jets' Hessians."""
+    sets = [serial._nominal] + ([serial._unit_payload()] if payload else [])
+    parts = [[] for _ in sets]
+    n = serial.n
+    for start in range(0, Q.shape[0], CHUNK):
+        rows = slice(start, start + CHUNK)
+        q, qd = Q[rows], QD[rows]
+        over = serial._kinematics(q)
+        centres = serial._centres(q.c, payload)
+        step = Ball(np.zeros_like(q.c.T), q.r.T)
+        r = q.r.T
+        square = Ball(0.5 * np.eye(n)[..., None] * r[:, None] * r[None, :],
+                      np.where(np.eye(n, dtype=bool)[..., None], 0.5, 1.0) * r[:, None] * r[None, :])
+        for k, bodies in enumerate(sets):
+            Mb, Vb = serial._energy(over, bodies)
+            Mc, dMc, Nc = centres[k]
+            first = Ball(np.zeros_like(Mc), (np.abs(dMc) * r[..., None, None]).sum(0))
+            taylor = Mc + first + (Mb.h * square[..., None, None]).sum((0, 1)) * 0.5
+            M = intersect(intersect(Mb.v, Mc + (Mb.g * step[..., None, None]).sum(0)), taylor)
+            dM = intersect(Mb.g, dMc + (Mb.h * step[None, :, :, None, None]).sum(1)).moveaxis(0, 1)
+            N = intersect(Vb.g, Nc.T + (Vb.h * step[None]).sum(1)).moveaxis(0, -1)
+            d2M = Mb.h.moveaxis(2, 0)                                        # (K, l, m, i, j)
+            dN = Vb.h.moveaxis(2, 0)                                         # (K, l, i): symmetric
+            parts[k].append(_christoffel_jets(M, dM, d2M, N, dN, qd, Mc, np.moveaxis(dMc, 0, 1), Nc, qd.c))
+    out = []
+    for part in parts:
+        fields = []
+        for name in TermJets.__slots__:
+            xs = [getattr(p, name) for p in part]
+            fields.append(Ball(np.concatenate([x.c for x in xs]), np.concatenate([x.r for x in xs]))
+                          if isinstance(xs[0], Ball) else np.concatenate(xs))
+        out.append(TermJets(*fields))
+    return out

@@ -52,11 +52,15 @@ Each bound is a pair. ``upper`` is sound (every plant and state satisfies it):
   directed-rounded). A tube of at least pi rad holds every angle, and the
   cells' angles are then absolute (the terms of revolute joints are 2 pi-periodic).
 
-``lower`` is the largest value found by search (cell centres, random points of
-the box and a bounded local maximisation), each evaluated by
-``_perturbation_terms`` on the plant itself; its parameters and state are
-``worst``. When ``delta_f`` reaches 1 no design of this family can be certified
-(the certificate needs ``||F|| < 1``).
+``lower`` is the largest value found by search, each point evaluated by ``_perturbation_terms`` on the plant
+itself (a value attained; its parameters and state are ``worst``): a screening of the box (a quarter uniform,
+the rest on its boundary: time on a grid, the tube's corners, the parameters' vertices), then, before each
+bound's branch and bound, a multi-start ascent from the best screened points (:mod:`.worst_case`): the
+relative errors and friction at the vertices of their box (the norms are convex in each), the rates too where
+the norm is convex in them, the tube's corners first and then time, the state, payload and tip masses by
+L-BFGS-B; a cell centre of the branch and bound that beats it is ascended too. An upper bound the branch and
+bound could not make finite is ``inf``, "not closed" (:attr:`BoundPair.closed`). When ``delta_f`` reaches 1
+no design of this family can be certified (the certificate needs ``||F|| < 1``).
 
 The state tube's references are the closed-form joint references (cosine,
 constant, quintic) and a Cartesian path's joint reference (its piecewise quintics,
@@ -85,10 +89,12 @@ from ..models.planar import PlanarArm
 from ..models.seed import SeedTwoLinkArm
 from ..references.joint import ConstantReference, CosineReference, QuinticReference
 from ..references.task_space import TaskSpaceReference
-from .arm_enclosures import SerialTerms, planar_terms, seed_terms
-from .intervals import Ball, cos, matvec, monotone, sin
+from .arm_enclosures import SerialTerms, planar_jets, planar_terms, seed_jets, seed_terms, serial_jets
+from .centered import centred_bound, quotient_bound
+from .intervals import Ball, cos, matmul, matvec, monotone, sin
 from .perturbations import _finite
 from .verification import _perturbation_terms
+from .worst_case import SearchSpace, boundary_points, worst_case
 
 __all__ = ["ROUNDING", "TIME_LIMIT", "BoundPair", "TubeUse", "UncertainArm", "UncertaintyBounds", "WorstPoint", "tube_use",
            "uncertainty_bounds", "UNCERTIFIABLE"]
@@ -142,6 +148,19 @@ class UncertainArm:
         N m s/rad and N m, >= 0: each joint's coefficient anywhere in the range, independently.
     masses : sequence of (float, float) or None
         Planar arms only: each link's tip mass, kg (> 0), replacing the nominal's.
+    bodies : sequence of BodyBox (or mappings of its fields)
+        Per-body boxes of inertial parameters (:class:`~robustarm.models.inertial.BodyBox`: mass, centre of
+        mass in the body's frame, scale of the inertia about it), on a DH or URDF arm (a body is a URDF link, or
+        a DH link by its 1-based index) or a planar arm (its 1-based link index; only ``mass``, which is that
+        link's entry of ``masses``: the boxes are stored as ``masses``, and ``bodies`` is then empty).
+    ellipsoid : InertialEllipsoid (or a mapping of its fields) or None
+        DH or URDF arms: an ellipsoid of some bodies' standard parameters
+        (:class:`~robustarm.models.inertial.InertialEllipsoid`), its whitened coordinates the parameters.
+
+    The parameters (:attr:`parameter_names`, :attr:`lower`, :attr:`upper`) are ``mass``, ``coriolis``,
+    ``gravity``, ``payload``, ``viscous[i]``, ``coulomb[i]``, ``masses[i]`` (planar), then the inertial set's
+    (:attr:`inertial`: ``"{body}.mass"``, ``.com_x``, ``.com_y``, ``.com_z``, ``.inertia`` per box, then
+    ``"ellipsoid.u{k}"`` in ``[-r, r]``), at :attr:`inertial_slice`.
     """
 
     nominal: ArmModel
@@ -152,8 +171,11 @@ class UncertainArm:
     viscous: tuple[float, float] = (0.0, 0.0)
     coulomb: tuple[float, float] = (0.0, 0.0)
     masses: tuple[tuple[float, float], ...] | None = None
+    bodies: tuple = ()
+    ellipsoid: object = None
     _lower: np.ndarray = field(init=False, repr=False, compare=False)
     _upper: np.ndarray = field(init=False, repr=False, compare=False)
+    _inertial: object = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         validate_arm("nominal", self.nominal)
@@ -185,10 +207,69 @@ class UncertainArm:
             from ..simulation.compiled.serial import end_effector_point  # numba: only for a serial arm
 
             end_effector_point(self.nominal)   # refuses an end effector fixed to the base, naming payload
+        inertial = self._inertial_set(planar, serial)
+        object.__setattr__(self, "_inertial", inertial)
         ranges = [self.mass, self.coriolis, self.gravity, self.payload] + [self.viscous] * n + [self.coulomb] * n
         ranges += list(self.masses or ())
-        object.__setattr__(self, "_lower", np.array([r[0] for r in ranges]))
-        object.__setattr__(self, "_upper", np.array([r[1] for r in ranges]))
+        lower, upper = [r[0] for r in ranges], [r[1] for r in ranges]
+        if inertial is not None:
+            lower, upper = lower + inertial.lower.tolist(), upper + inertial.upper.tolist()
+        object.__setattr__(self, "_lower", np.array(lower))
+        object.__setattr__(self, "_upper", np.array(upper))
+
+    def _inertial_set(self, planar: bool, serial: bool):
+        """``bodies`` and ``ellipsoid`` checked against the nominal arm: a planar arm's body masses become its
+        ``masses`` (one code path) and None is returned; a DH/URDF arm's set is resolved
+        (:class:`~robustarm.models.inertial.InertialSet`); any other arm refuses them, naming the key."""
+        from ..models.inertial import InertialSet, body_boxes, inertial_ellipsoid
+
+        bodies, ellipsoid = body_boxes(self.bodies), inertial_ellipsoid(self.ellipsoid)
+        object.__setattr__(self, "bodies", bodies)
+        object.__setattr__(self, "ellipsoid", ellipsoid)
+        if not bodies and ellipsoid is None:
+            return None
+        key = "body" if bodies else "ellipsoid"
+        if isinstance(self.nominal, SeedTwoLinkArm):
+            raise InputError(f"{key}: the seed 2-link model has printed matrices, not bodies with inertial "
+                             "parameters; use a planar arm of its geometry (model = \"planar\", masses and lengths) "
+                             "and its links' mass ranges")
+        if planar:
+            if ellipsoid is not None:
+                raise InputError("ellipsoid: a planar arm's links are point masses at their tips, one parameter each "
+                                 "(the mass), not bodies of 10 standard parameters; give the links' mass ranges "
+                                 "(masses, or body mass)")
+            object.__setattr__(self, "masses", self._planar_masses(bodies))
+            object.__setattr__(self, "bodies", ())
+            return None
+        if not serial:
+            raise InputError(f"{key}: inertial-parameter sets need the bodies of a planar, DH or URDF arm; a "
+                             f"{type(self.nominal).__name__} takes only mass = [lo, hi] (relative)")
+        return InertialSet(self.nominal, bodies, ellipsoid)
+
+    def _planar_masses(self, bodies) -> tuple[tuple[float, float], ...] | None:
+        """A planar arm's ``masses`` with its body boxes' masses (link ``i``'s box is ``masses[i - 1]``; the links
+        without one keep their nominal mass, ``lo == hi``); ``com`` and ``inertia`` refused (point masses)."""
+        names = [str(i + 1) for i in range(self.n_joints)]
+        masses = list(self.masses) if self.masses is not None else [(m, m) for m in self.nominal.masses]
+        seen: dict[str, int] = {}
+        for i, box in enumerate(bodies):
+            if box.name not in names:
+                raise InputError(f"body[{i}].name: expected one of the planar arm's links {', '.join(names)} (the "
+                                 f"1-based link index, as an integer or a string), got {box.name!r}")
+            if box.name in seen:
+                raise InputError(f"body[{i}].name: link {box.name!r} is listed twice (also as body[{seen[box.name]}])")
+            seen[box.name] = i
+            for key, what in (("com", "no centre of mass to move"), ("inertia", "no rotational inertia to scale")):
+                if getattr(box, key) is not None:
+                    raise InputError(f"body[{i}].{key}: a planar arm's links are point masses at their tips ({what}); "
+                                     "only mass applies")
+            if box.mass is not None:
+                if self.masses is not None:
+                    raise InputError(f"body[{i}].mass: link {box.name}'s mass range is also given by masses; give it "
+                                     "once (masses, or body mass)")
+                masses[int(box.name) - 1] = _range(f"body[{i}].mass", box.mass, above=0.0, physical=(*MASS_KG, "kg"))
+        given = self.masses is not None or any(box.mass is not None for box in bodies)
+        return tuple(masses) if given else None
 
     @property
     def n_joints(self) -> int:
@@ -199,7 +280,8 @@ class UncertainArm:
         n = self.n_joints
         names = ["mass", "coriolis", "gravity", "payload"] + [f"viscous[{i}]" for i in range(n)]
         names += [f"coulomb[{i}]" for i in range(n)]
-        return tuple(names + ([f"masses[{i}]" for i in range(n)] if self.masses is not None else []))
+        names += [f"masses[{i}]" for i in range(n)] if self.masses is not None else []
+        return tuple(names + list(self._inertial.names if self._inertial is not None else ()))
 
     @property
     def lower(self) -> np.ndarray:
@@ -210,30 +292,66 @@ class UncertainArm:
         return self._upper.copy()
 
     @property
+    def inertial(self):
+        """The DH/URDF arm's inertial set (:class:`~robustarm.models.inertial.InertialSet`: its body boxes and
+        ellipsoid resolved against the nominal's bodies), or None (none given, or a planar arm's: ``masses``)."""
+        return self._inertial
+
+    @property
+    def inertial_slice(self) -> slice:
+        """Where :attr:`inertial`'s coordinates are in the parameters (empty without one)."""
+        size = 0 if self._inertial is None else len(self._inertial.names)
+        return slice(len(self._lower) - size, len(self._lower))
+
+    @property
+    def notes(self) -> tuple[str, ...]:
+        """What the output of bounds over this box must say: an ellipsoid that may hold non-physical members."""
+        return () if self._inertial is None or self._inertial.note is None else (self._inertial.note,)
+
+    def _enclosable(self) -> None:
+        """Refuse the branch and bound of a DH/URDF arm's inertial set until its enclosure takes one (its plants
+        are built by :meth:`plant`; ``arm_enclosures.inertial_parameters`` and ``SerialTerms.basis_terms`` are
+        its parts), rather than derive bounds that leave the bodies' ranges out."""
+        if self._inertial is not None:
+            key = "body" if self.bodies else "ellipsoid"
+            raise InputError(f"{key}: sound bounds over a DH/URDF arm's inertial-parameter set are not derived yet "
+                             "(the branch and bound does not enclose the bodies' ranges); the set is read and its "
+                             "plants built, but robustarm bounds cannot use it: give relative ranges (mass, "
+                             "coriolis, gravity) instead")
+
+    @property
     def mass_only(self) -> bool:
         """True when the relative mass is the only range: ``E = 0`` and ``w = m/(1+m) q''_d`` (closed forms)."""
+        self._enclosable()
         return self.masses is None and all(getattr(self, k) == (0.0, 0.0)
                                            for k in ("coriolis", "gravity", "payload", "viscous", "coulomb"))
 
     @property
     def scaled_only(self) -> bool:
-        """True when ``M = (1 + m) M0`` for every plant (no per-link mass, no payload): F has a closed form."""
-        return self.masses is None and self.payload == (0.0, 0.0)
+        """True when ``M = (1 + m) M0`` for every plant (no per-link mass, no payload, no inertial set): F has a
+        closed form."""
+        return self.masses is None and self.payload == (0.0, 0.0) and self._inertial is None
 
     def plant(self, parameters) -> ScaledArm:
-        """The true plant at ``parameters`` (in the order of :attr:`parameter_names`)."""
+        """The true plant at ``parameters`` (in the order of :attr:`parameter_names`): a DH/URDF arm's bodies those
+        of :attr:`inertial`'s member there (:meth:`~robustarm.models.inertial.InertialSet.body_parameters`)."""
         p = _validate.finite_vector("parameters", parameters, len(self._lower))
         n = self.n_joints
         base = self.nominal
         if self.masses is not None:
             base = PlanarArm(masses=tuple(p[4 + 2 * n:].tolist()), lengths=base.lengths,
                              gravity_acceleration=base.gravity_acceleration)
+        if self._inertial is not None:
+            base = base.with_body_parameters(self._inertial.body_parameters(p[self.inertial_slice]))
         return ScaledArm(base, mass_error=p[0], coriolis_error=p[1], gravity_error=p[2], payload=float(p[3]),
                          viscous=tuple(p[4:4 + n].tolist()), coulomb=tuple(p[4 + n:4 + 2 * n].tolist()))
 
     def as_dict(self) -> dict:
         out = {k: list(getattr(self, k)) for k in ("mass", "coriolis", "gravity", "payload", "viscous", "coulomb")}
-        return out | {"masses": None if self.masses is None else [list(r) for r in self.masses]}
+        out |= {"masses": None if self.masses is None else [list(r) for r in self.masses]}
+        if self._inertial is not None:   # the boxes, the ellipsoid and its note
+            out |= self._inertial.as_dict()
+        return out
 
 
 def _reference_terms(reference, T: Ball, n: int) -> tuple[Ball, Ball, Ball]:
@@ -379,8 +497,8 @@ def _vertices(*ranges):
     return sorted({tuple(x) for x in np.array(np.meshgrid(*ranges, indexing="ij")).reshape(len(ranges), -1).T})
 
 
-LOCAL_STARTS = 3
-"""Local maximisations per quantity for the lower bound."""
+LOCAL_STARTS = 8
+"""Starts of a bound's worst-case search at most: the best points of the screening (:func:`_search`)."""
 
 VERTEX_PARAMETERS = 3
 """The first parameters (mass, coriolis, gravity) are enumerated at their box's corners, never split."""
@@ -435,12 +553,14 @@ class _Problem:
         payload = p[:, 3]
         viscous, coulomb = p[:, 4:4 + n], p[:, 4 + n:4 + 2 * n]
         nominal = fam.nominal
+        jets = None
         if isinstance(nominal, SeedTwoLinkArm):
             M0, C0, N0 = seed_terms(nominal, Q, QD)
             dML = dCL = dNL = None
         elif self.serial is not None:
             loaded = fam.payload != (0.0, 0.0)
-            terms = self.serial.terms(Q, QD, payload=loaded)
+            jets = self._generators(z, Q, QD)           # one enclosure of the chain's terms serves both forms
+            terms = [(j.M, j.C, j.N) for j in [jets[0]] + [g for g, _ in jets[1]]]
             M0, C0, N0 = terms[0]
             dML = dCL = dNL = None
             if loaded:   # the terms are linear in the payload's mass: 1 kg's alone, times the mass
@@ -469,7 +589,146 @@ class _Problem:
             for k in which:
                 bounds[:, k], margin = _inverse_bound(ML, (DM, DC, x_w)[k])
             out = np.maximum(out, bounds / (1.0 + m))   # M^-1 X = ML^-1 X / (1 + m), the scalar exactly
-        return np.column_stack([out, margin])
+        # the centred form (its excess shrinks with the cell's square): both are sound, the smaller is kept
+        if self.serial is not None:   # a chain's centred form costs more than the cells it saves, so far
+            return np.column_stack([out, margin])
+        centred, structured = self._centred(z, Q, QD, qd_d, qdd_d, which, jets)
+        out[:, list(which)] = np.minimum(out[:, list(which)], centred)
+        return np.column_stack([out, np.maximum(margin, structured)])
+
+    def _generators(self, z: Ball, Q: Ball, QD: Ball):
+        """The nominal arm's :class:`TermJets` over the cells and ``[(TermJets, theta)]`` of each physical parameter
+        the terms are linear in (a tip mass's or the payload's kg, ``theta`` its offset from the nominal's, a ball
+        of shape (K,)): the loaded arm's terms are the nominal's plus the sum of ``theta`` times these."""
+        n, fam, nominal = self.n, self.family, self.family.nominal
+        p = z[:, 1 + 2 * n:]
+        payload = p[:, 3]
+        loaded = fam.payload != (0.0, 0.0)
+        if isinstance(nominal, SeedTwoLinkArm):
+            return seed_jets(nominal, Q, QD), []
+        if self.serial is not None:
+            jets = serial_jets(self.serial, Q, QD, payload=loaded)
+            return jets[0], ([(jets[1], payload)] if loaded else [])
+        K = Q.shape[0]
+        theta0 = np.asarray(nominal.masses, dtype=float)
+        base = planar_jets(nominal, Q, QD, Ball(np.broadcast_to(theta0, (K, n))), armature=True)
+        out = []
+        eye = np.eye(n)
+        unit = {}
+        for i in range(n):
+            if (fam.masses is not None and fam.masses[i][0] < fam.masses[i][1]) or (i == n - 1 and loaded):
+                unit[i] = planar_jets(nominal, Q, QD, Ball(np.broadcast_to(eye[i], (K, n))))
+        if fam.masses is not None:
+            for i, (a, b) in enumerate(fam.masses):
+                offset = p[:, 4 + 2 * n + i] - theta0[i]
+                if a < b:
+                    out.append((unit[i], offset))
+                elif b != theta0[i]:   # a fixed mass other than the nominal's: part of the loaded arm, exactly
+                    base = base + planar_jets(nominal, Q, QD, Ball(np.broadcast_to(eye[i] * (b - theta0[i]), (K, n))))
+        if loaded:
+            out.append((unit[n - 1], payload))
+        return base, out
+
+    def _centred(self, z: Ball, Q: Ball, QD: Ball, qd_d: Ball, qdd_d: Ball, which, jets=None) -> np.ndarray:
+        """Upper bounds of the quantities ``which`` over each cell by the centred form (:mod:`.centered`), (K, |which|),
+        and ``1 - kappa`` (K,), the structured regularity margin of ``M`` over the cell (> 0: regular)."""
+        n, fam = self.n, self.family
+        K = Q.shape[0]
+        p = z[:, 1 + 2 * n:]
+        viscous, coulomb = p[:, 4:4 + n], p[:, 4 + n:4 + 2 * n]
+        T0, gens = self._generators(z, Q, QD) if jets is None else jets
+        D = None            # the parameters' part of the loaded arm's terms: TL = T0 + D
+        for jets, theta in gens:
+            D = jets.scaled(theta) if D is None else D + jets.scaled(theta)
+        TL = T0 if D is None else T0 + D
+
+        def delta(name: str, s: float):
+            """``(1 + s) TL - T0 = s T0 + (1 + s) D`` of a field: so written, T0's ball is not subtracted from
+            itself (ball arithmetic would add the radii, not cancel them)."""
+            x = s * getattr(T0, name)
+            return x if D is None else x + (1.0 + s) * getattr(D, name)
+        # sup ||M_c^-1 (M - M_c)|| over the cell by the same centred form (M's derivatives in q and the parameters)
+        inv_c = np.linalg.inv(TL.Mc)
+        dM_all = [TL.Mq[:, l] for l in range(n)] + [jets.M for jets, _ in gens]
+        kappa = centred_bound(np.zeros_like(TL.Mc), np.stack([inv_c @ d.c for d in dM_all], 1),
+                              np.stack([np.abs(inv_c) @ d.r for d in dM_all], 1),
+                              np.stack([Q.r[:, l] for l in range(n)] + [theta.r for _, theta in gens], 1))
+        kappa = kappa * (1.0 + ROUNDING)
+        S = monotone(np.tanh, Ball(QD.c / COULOMB_SMOOTHING, QD.r / COULOMB_SMOOTHING))
+        eye = np.eye(n)
+        col = (lambda b: Ball(b.c[..., None], b.r[..., None]))            # vector (K, n) -> (K, n, 1)
+        e = [Ball(np.broadcast_to(eye[:, i:i + 1], (K, n, 1))) for i in range(n)]
+        Mq = [TL.Mq[:, l] for l in range(n)]
+        eigs = np.abs(np.linalg.eigvalsh(0.5 * (TL.Mc + np.swapaxes(TL.Mc, -1, -2))))
+        condition = eigs.max(axis=-1) / np.maximum(eigs.min(axis=-1), 1e-300)
+        inflation = 1.0 + ROUNDING + 64.0 * n * np.finfo(float).eps * condition
+        out = np.zeros((K, len(which)))
+        vertices = VERTICES if n <= 3 else SERIAL_VERTICES
+        # ||F|| depends on the relative mass error only, ||E|| on it and the Coriolis one: their corners alone
+        corners = {0: _vertices(fam.mass, [0.0], [0.0]), 1: _vertices(fam.mass, fam.coriolis, [0.0]),
+                   2: _vertices(fam.mass, fam.coriolis, fam.gravity)}
+        for column, k in enumerate(which):
+            for m, c, g in corners[k]:
+                dM_ = delta("M", m)
+                dMc = delta("Mc", m)
+                if k == 0:
+                    X, Xc = dM_, dMc
+                    dX = [delta("Mq", m)[:, l] for l in range(n)]
+                    dM = list(Mq)
+                    radii = [Q.r[:, l] for l in range(n)]
+                    for jets, theta in gens:
+                        dX.append((1.0 + m) * jets.M)
+                        dM.append(jets.M)
+                        radii.append(theta.r)
+                elif k == 1:
+                    X, Xc = delta("C", c), delta("Cc", c)
+                    dX = [delta("Cq", c)[:, l] for l in range(n)]
+                    dX += [delta("Cqd", c)[:, i] for i in range(n)]
+                    dM = list(Mq) + [None] * n
+                    radii = [Q.r[:, l] for l in range(n)] + [QD.r[:, i] for i in range(n)]
+                    for jets, theta in gens:
+                        dX.append((1.0 + c) * jets.C)
+                        dM.append(jets.M)
+                        radii.append(theta.r)
+                else:
+                    dC_ = delta("C", c)
+                    dN_ = delta("N", g)
+                    X = col(dN_) + matmul(dM_, col(qdd_d)) + matmul(dC_, col(qd_d)) + col(viscous * QD + coulomb * S)
+                    dCc = delta("Cc", c)
+                    dNc = delta("Nc", g)
+                    Xc = (dNc + np.einsum("kij,kj->ki", dMc, qdd_d.c) + np.einsum("kij,kj->ki", dCc, qd_d.c)
+                          + viscous.c * QD.c + coulomb.c * S.c)[..., None]
+                    dX, dM, radii = [], [], []
+                    for l in range(n):
+                        dX.append(col(delta("Nq", g)[:, l])
+                                  + matmul(delta("Mq", m)[:, l], col(qdd_d))
+                                  + matmul(delta("Cq", c)[:, l], col(qd_d)))
+                        dM.append(Mq[l])
+                        radii.append(Q.r[:, l])
+                    for i in range(n):
+                        dX.append(matmul(delta("Cqd", c)[:, i], col(qd_d))
+                                  + e[i] * Ball(viscous.c[:, i, None, None], viscous.r[:, i, None, None]))
+                        dM.append(None)
+                        radii.append(QD.r[:, i])
+                    for i in range(n):
+                        dX += [dC_[:, :, i:i + 1], dM_[:, :, i:i + 1]]
+                        dM += [None, None]
+                        radii += [qd_d.r[:, i], qdd_d.r[:, i]]
+                    for i in range(n):
+                        for coefficient, factor in ((coulomb, S), (viscous, QD)):
+                            dX += [e[i] * Ball(coefficient.c[:, i, None, None], coefficient.r[:, i, None, None]),
+                                   e[i] * Ball(factor.c[:, i, None, None], factor.r[:, i, None, None])]
+                            dM += [None, None]
+                            radii += [factor.r[:, i] if factor is S else np.zeros(K), coefficient.r[:, i]]
+                    for jets, theta in gens:
+                        dX.append(col((1.0 + g) * jets.N) + matmul((1.0 + m) * jets.M, col(qdd_d))
+                                  + matmul((1.0 + c) * jets.C, col(qd_d)))
+                        dM.append(jets.M)
+                        radii.append(theta.r)
+                Gc = inv_c @ Xc
+                bound = quotient_bound(inv_c, Gc, dX, dM, np.stack(radii, 1), kappa, vertices) * inflation
+                out[:, column] = np.maximum(out[:, column], np.where(np.isfinite(bound), bound, np.inf) / (1.0 + m))
+        return out, 1.0 - kappa
 
     def split(self, z: np.ndarray) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """A point ``z`` as ``t``, ``q``, ``qdot``, ``q'_d``, ``q''_d`` and the parameters."""
@@ -491,11 +750,21 @@ class _Problem:
 
 @dataclass(frozen=True)
 class BoundPair:
-    """A sound ``upper`` bound, the best ``lower`` bound found, and how the upper one was obtained."""
+    """A sound ``upper`` bound, the best ``lower`` bound found (a value attained), and how they were obtained.
+
+    ``cells`` the branch and bound enclosed for it (0 for a closed form), ``seconds`` of wall time its search and
+    branch and bound took (the shared screening of the box before them not counted), ``status`` how its branch and
+    bound ended (``success``: the gap within ``rtol``, or a closed form; ``max_evaluations``, ``time_limit``: that
+    budget ran out first). An infinite ``upper`` is a bound the branch and bound could not close (:attr:`closed`
+    False): no finite number was proved, which says nothing of the quantity itself.
+    """
 
     upper: float
     lower: float
     method: str
+    cells: int = 0
+    seconds: float = 0.0
+    status: Status = Status.SUCCESS
 
     def __post_init__(self) -> None:
         # an overflow (inf - inf) in an enclosure or an evaluation is no number: an upper bound that proves
@@ -504,15 +773,46 @@ class BoundPair:
             object.__setattr__(self, "upper", np.inf)
         if np.isnan(self.lower):
             object.__setattr__(self, "lower", 0.0)
+        object.__setattr__(self, "cells", _validate.integer("cells", self.cells, 0))
+        object.__setattr__(self, "seconds", _validate.positive_number("seconds", self.seconds, allow_zero=True))
+        if not isinstance(self.status, Status):
+            raise InputTypeError(f"status: expected a robustarm.Status, got {_validate.shown(self.status)}")
+
+    @property
+    def closed(self) -> bool:
+        """True when the upper bound is a finite number (the branch and bound closed it, or a closed form)."""
+        return bool(np.isfinite(self.upper))
 
     @property
     def gap(self) -> float:
-        """``(upper - lower) / upper`` (0 for an exact bound)."""
-        return 0.0 if self.upper == self.lower else float((self.upper - self.lower) / self.upper)
+        """``(upper - lower) / upper`` (0 for an exact bound; 1, its limit, for a bound not closed)."""
+        return _gap(self.lower, self.upper)
+
+    def upper_text(self, unit: str = "") -> str:
+        """The upper bound as text: the number (6 significant digits) and ``unit``, or ``inf (not closed)``."""
+        return f"{self.upper:.6g}{unit}" if self.closed else "inf (not closed)"
 
     def as_dict(self) -> dict:
+        """The pair as JSON: ``upper`` a number, or null with ``closed`` false and ``note`` saying why."""
         return {"upper": _finite(self.upper), "lower": _finite(self.lower), "method": self.method,
-                "gap": _finite(self.gap)}
+                "gap": _finite(self.gap), "closed": self.closed, "note": None if self.closed else NOT_CLOSED,
+                "cells": self.cells, "seconds": self.seconds, "status": str(self.status)}
+
+
+NOT_CLOSED = "the branch and bound could not close the bound (no finite upper bound: infinite upper)"
+"""The note of a bound whose upper bound is infinite."""
+
+
+def _gap(lower: float, upper: float) -> float:
+    """The relative gap ``(upper - lower) / upper`` of a bound: 0 when they agree, 1 for an infinite upper."""
+    if upper == lower:
+        return 0.0
+    return 1.0 if np.isinf(upper) else float((upper - lower) / upper)
+
+
+def _interval(name: str, lower: float, upper: float) -> str:
+    """A bound's progress: its name, ``[lower, upper]`` and the relative gap in %."""
+    return f"{name} in [{lower:.6g}, {upper:.6g}] (gap {100.0 * _gap(lower, upper):.3g} %)"
 
 
 @dataclass(frozen=True)
@@ -616,24 +916,55 @@ def _worst(problem: _Problem, z: np.ndarray, value: float) -> WorstPoint:
                       parameters={k: float(v) for k, v in zip(names, p)})
 
 
-def _local_max(problem: _Problem, k: int, z0: np.ndarray, lo: np.ndarray, hi: np.ndarray,
-               evaluations: int) -> tuple[float, np.ndarray]:
-    free = hi > lo
-    if not free.any():
-        return float(problem.exact(z0)[k]), z0
+def _search_space(problem: _Problem, k: int) -> SearchSpace:
+    """The shape of quantity ``k`` over the root box (:attr:`_Problem.root`'s layout), for its worst-case search.
 
-    def objective(x):
-        z = z0.copy()
-        z[free] = np.clip(x, lo[free], hi[free])
-        return -problem.exact(z)[k]
+    At a fixed state and loaded arm, ``F``, ``E``, ``w`` are affine in ``1/(1+m)``, ``E`` and ``w`` in ``c``, ``w``
+    in ``g`` and in each joint's friction torque, whose extremes are its viscous and Coulomb coefficients both
+    low or both high (both torques have the sign of the joint's rate): the norms are convex in each, so their
+    maxima are at the vertices of those ranges, which the search enumerates. ``C(q, q')`` is linear in the rates,
+    so ``||E||`` is convex in the rate offsets, and so is ``||w||`` when no Coulomb friction (``tanh``) enters:
+    vertices too. Time, the angle offsets (corners first: the worst state is usually on the tube's boundary,
+    unless the tube holds every angle), the payload and the tip masses (``M^-1`` is not affine in them: a
+    maximum may be inside their ranges) are ascended; the coordinates the quantity does not depend on (``F``: the
+    rates, ``c``, ``g``, friction; ``E``: ``g``, friction) are left as the start has them."""
+    n, family = problem.n, problem.family
+    lo, hi = problem.root
+    first = 1 + 2 * n                                         # the parameters' first index
+    angles, rates = list(range(1, 1 + n)), list(range(1 + n, first))
+    groups = [(first,)] + ([(first + 1,)] if k >= 1 else [])
+    if k == 2:
+        groups += [(first + 2,)] + [(first + 4 + i, first + 4 + n + i) for i in range(n)]
+    continuous, corners = [0] + angles, ([] if problem.wraps else list(angles))
+    if k == 1 or (k == 2 and family.coulomb[1] == 0.0):
+        groups += [(i,) for i in rates]
+    elif k == 2:
+        continuous, corners = continuous + rates, corners + rates
+    continuous += [first + 3] + list(range(first + 4 + 2 * n, len(lo)))    # the payload and the tip masses
+    return SearchSpace(lo, hi, tuple(groups), tuple(continuous), tuple(corners))
 
-    from scipy.optimize import minimize   # here: only a derivation of bounds searches
 
-    res = minimize(objective, z0[free], method="Powell", bounds=list(zip(lo[free], hi[free])),
-                   options={"maxfev": evaluations, "xtol": 1e-6, "ftol": 1e-10})
-    z = z0.copy()
-    z[free] = np.clip(res.x, lo[free], hi[free])
-    return float(problem.exact(z)[k]), z
+SEARCH_SHARE = 0.3
+"""The part of a bound's share of ``time_limit`` its worst-case search may take before its branch and bound (and
+the part of a third of ``time_limit`` the shared screening of the box may take)."""
+
+SEARCH_EVALUATIONS = 3000
+"""Evaluations of eq. (4.6) a bound's worst-case search may make at most (about a millisecond each: the UR5
+circle's bounds take about 100 to 1200, the seed arm's about 100)."""
+
+PATIENCE = 3
+"""A bound's search stops after this many starts in a row that did not raise its best value."""
+
+
+def _search(problem: _Problem, k: int, starts: np.ndarray, deadline: float, evaluations: int,
+            report: Callable[[float, int, int], None] | None = None) -> tuple[float, np.ndarray]:
+    """The worst case of quantity ``k`` found by :func:`~.worst_case.worst_case` from ``starts`` (best first), each
+    point evaluated by :meth:`_Problem.exact`: its value and point."""
+    value, z, _ = worst_case(lambda x: problem.exact(x)[k], _search_space(problem, k), starts,
+                             evaluations=evaluations, deadline=deadline, patience=PATIENCE, report=report)
+    if value == -np.inf:   # no time for a single evaluation: the best start, as it is
+        value = float(problem.exact(z)[k])
+    return value, z
 
 
 def _best_split(problem: _Problem, k: int, lo: np.ndarray, hi: np.ndarray, free: np.ndarray, width: np.ndarray,
@@ -656,19 +987,44 @@ def _best_split(problem: _Problem, k: int, lo: np.ndarray, hi: np.ndarray, free:
         report(i + len(both[-1]))
     both = np.concatenate(both)
     ups = both[:, k].reshape(len(free), 2, count)
-    margin = both[:, 3].reshape(len(free), 2, count).max(axis=1)
-    parent = problem.enclose(lo, hi, (k,))[:, 3]
+    halves = both[:, 3].reshape(len(free), 2, count)
+    margin, worse = halves.max(axis=1), halves.min(axis=1)
+    whole = problem.enclose(lo, hi, (k,))
+    parent, parent_up = whole[:, 3], whole[:, k]
     score = ups.max(axis=1)                                                  # (dims, cells)
     relative = ((hi - lo)[:, free] / width[free]).T
     helps = margin > parent + 1e-9 * np.abs(parent)                         # the sides M depends on
     unbounded = np.argmax(np.where(helps.any(axis=0), np.where(helps, relative, -1.0), relative), axis=0)
-    choice = np.where(np.isfinite(score).any(axis=0), np.argmin(score, axis=0), unbounded)
+    # the side whose halving raises the margin of both halves most, when one does (an ill-conditioned M whose
+    # heavy link's mass is uncertain needs the right side split, not merely a wide one)
+    gain = worse - parent
+    raises = gain > 1e-6 * np.maximum(np.abs(parent), 1e-3)
+    unbounded = np.where(raises.any(axis=0), np.argmax(np.where(raises, gain, -np.inf), axis=0), unbounded)
+    # a split that barely lowers the larger half (< STALL of the bound) is myopic: the excess then comes from
+    # several sides at once, and the relatively widest side the bound depends on is halved instead
+    with np.errstate(invalid="ignore"):
+        lowered = np.where(np.isfinite(parent_up), parent_up, np.inf) - score
+    depends = ups.min(axis=1) < parent_up * (1.0 - 1e-6)                    # (not by rounding alone)
+    stalled = np.isfinite(parent_up) & (np.max(np.where(np.isfinite(lowered), lowered, 0.0), axis=0)
+                                          < STALL * parent_up)
+    widest = np.argmax(np.where(depends, relative, -1.0), axis=0)
+    choice = np.where(np.isfinite(score).any(axis=0), np.where(stalled, widest, np.argmin(score, axis=0)),
+                      unbounded)
     dim = free[choice]
     left_hi, right_lo = hi.copy(), lo.copy()
     left_hi[rows, dim], right_lo[rows, dim] = mids[rows, dim], mids[rows, dim]
     new_ups = np.concatenate([ups[choice, 0, rows], ups[choice, 1, rows]])
     return np.concatenate([lo, right_lo]), np.concatenate([left_hi, hi]), new_ups
 
+
+VERTICES = 7
+"""Variables whose vertices the centred form enumerates per cell for a planar or seed arm (2^7 = 128 norms)."""
+
+SERIAL_VERTICES = 4
+"""The same for a DH/URDF arm (2^4 = 16 norms of n x n matrices a cell: the rest by norm bounds)."""
+
+STALL = 0.02
+"""A split lowering a cell's bound by less than this fraction of it is not taken for its own sake (see _best_split)."""
 
 PIECE = 256
 """Cells enclosed at a time in a round of the branch and bound (its progress is reported between pieces)."""
@@ -702,7 +1058,7 @@ def _branch_and_bound(problem: _Problem, k: int, *, time_cells: int, batch: int,
     status, per_cell, started = Status.MAX_EVALUATIONS, (time.monotonic() - started) / cells, time.monotonic()
     while True:
         upper = float(ups.max())
-        work.update(offset + min(cells, max_cells), lambda: f"{name} in [{best:.6g}, {upper:.6g}]{clock()}")
+        work.update(offset + min(cells, max_cells), lambda: _interval(name, best, upper) + clock())
         if upper <= best * (1.0 + rtol) or upper == 0.0:
             status = Status.SUCCESS
             break
@@ -721,7 +1077,7 @@ def _branch_and_bound(problem: _Problem, k: int, *, time_cells: int, batch: int,
         new_lo, new_hi, new_ups = _best_split(
             problem, k, lo[take], hi[take], free, root_hi - root_lo,
             lambda halves: work.update(offset + min(cells + halves, max_cells),
-                                       lambda: f"{name} in [{best:.6g}, {upper:.6g}]{clock()}"))
+                                       lambda: _interval(name, best, upper) + clock()))
         keep = np.ones(len(lo), dtype=bool)
         keep[take] = False
         lo, hi = np.concatenate([lo[keep], new_lo]), np.concatenate([hi[keep], new_hi])
@@ -756,7 +1112,8 @@ def uncertainty_bounds(family: UncertainArm, reference, t_final: float, *, tube_
     tube_q, tube_qdot : float
         rad and rad/s, >= 0: how far each joint's angle and rate may be from the reference's.
     samples, seed : int
-        Random points of the box for the lower bound.
+        Points of the box screened for the lower bounds' search (a quarter uniform, the rest on its boundary),
+        drawn from ``seed``.
     rtol : float
         The branch and bound stops when ``upper <= lower (1 + rtol)``.
     max_cells : int or None
@@ -771,11 +1128,13 @@ def uncertainty_bounds(family: UncertainArm, reference, t_final: float, *, tube_
         Cells split per round.
     time_limit : float or None
         s of wall time, > 0 (default :data:`TIME_LIMIT`; None: no limit): the derivation stops splitting when it
-        runs out, each bound's branch and bound given an equal share of the time left when it starts (status
-        ``time_limit``; the upper bounds are sound, only looser, as when ``max_cells`` runs out).
+        runs out, each bound given an equal share of the time left when it starts (its worst-case search at most
+        :data:`SEARCH_SHARE` of it, its branch and bound the rest; status ``time_limit``; the upper bounds are
+        sound, only looser, as when ``max_cells`` runs out). Each bound's ``cells``, ``seconds`` and ``status``
+        are on its :class:`BoundPair`.
     progress : callable(str) or None
         Where its progress goes (one line every :data:`robustarm.progress.INTERVAL` s: cells enclosed of
-        ``3 max_cells``, the current bound's interval); None: the sink of the enclosing
+        ``3 max_cells``, the current bound's ``[lower, upper]`` and relative gap in %); None: the sink of the enclosing
         :func:`robustarm.progress.reporting` block, if any.
 
     Returns
@@ -824,50 +1183,65 @@ def _derive(family, reference, t_final, tube_q, tube_qdot, samples, seed, rtol, 
     if interval:
         _reference_terms(reference, Ball(np.zeros(1)), n)  # refuses a reference with no enclosure, up front
     if time_cells is None:
-        time_cells = _time_cells(problem, max_cells) if problem.serial is not None else TIME_CELLS
+        time_cells = _time_cells(problem, max_cells)
     lo, hi = problem.root
     rng = np.random.default_rng(seed)
-    points = lo + (hi - lo) * rng.random((samples, len(lo)))
-    corners = np.array([np.where(rng.random(len(lo)) < 0.5, lo, hi) for _ in range(min(samples, 64))])
-    points = np.concatenate([points, corners])
+    # the screening, shared by the three bounds: a quarter of the points uniform in the box, the rest on its
+    # boundary, where worst cases are (time on a grid, the tube's corners, the parameters' vertices)
+    boundary = (3 * samples) // 4
+    points = np.concatenate([lo + (hi - lo) * rng.random((samples - boundary, len(lo))),
+                             boundary_points(_search_space(problem, 2), boundary, rng)])
+    screened = start + SEARCH_SHARE * (end - start) / 3.0
     values = []
     for z in points:
         values.append(problem.exact(z))
         work.update(0, lambda: f"sampling the box for the lower bounds: {len(values)} of {len(points)} points"
                     f"{clock()}")
-    values = np.array(values)
+        if time.monotonic() >= screened:
+            break   # out of its share of the time: the starts are the best of fewer points
+    points, values = points[:len(values)], np.array(values)
     names = {0: "delta_f", 1: "delta_e", 2: "delta_w"}
     pairs, worst, cells, statuses = {}, {}, 0, []
     a, b = family.mass
     closed_f = max(abs(a) / (1.0 + a), abs(b) / (1.0 + b))
     for k, name in names.items():
+        begun = time.monotonic()
         if family.scaled_only and k == 0:   # F = -m/(1+m) I, attained at the end of [a, b] farthest from 0
             m = a if abs(a) / (1.0 + a) >= abs(b) / (1.0 + b) else b
             z = points[int(np.argmax(values[:, 0]))].copy()
             z[1 + 2 * n] = m
             pairs[name] = BoundPair(closed_f * (1.0 + ROUNDING), float(problem.exact(z)[0]),
-                                    "closed form max(|a|/(1+a), |b|/(1+b))")
+                                    "closed form max(|a|/(1+a), |b|/(1+b))", seconds=time.monotonic() - begun)
             worst[name] = _worst(problem, z, pairs[name].lower)
             continue
-        if family.mass_only and not isinstance(family.nominal, (PlanarArm, SeedTwoLinkArm)):
-            # any other arm with the relative mass its only range: E = 0, w = m/(1+m) q''_d
-            upper, lower, z, method = _mass_only_closed_form(problem, k, closed_f, points, values)
-            pairs[name] = BoundPair(upper, lower, method)
-            worst[name] = _worst(problem, z, lower)
+        mass_only = family.mass_only and not isinstance(family.nominal, (PlanarArm, SeedTwoLinkArm))
+        if mass_only and k == 1:   # E = 0
+            upper, best, z, method = _mass_only_closed_form(problem, k, closed_f, points, values)
+            pairs[name] = BoundPair(upper, best, method, seconds=time.monotonic() - begun)
+            worst[name] = _worst(problem, z, best)
             continue
         now = time.monotonic()   # this bound's share of the time left: the bounds still to derive get theirs
         deadline = now + (end - now) / (len(names) - k)
-        upper, best, z, used, status = _branch_and_bound(
-            problem, k, time_cells=time_cells, batch=batch, max_cells=max_cells, rtol=rtol, samples=points,
-            sample_values=values, deadline=deadline, work=work, offset=k * max_cells, name=name, clock=clock)
-        starts = [z] + [points[i] for i in np.argsort(-values[:, k], kind="stable")[:LOCAL_STARTS - 1]]
-        for begin in starts:   # the branch and bound's best point and the best random points, each refined
-            if time.monotonic() >= deadline and begin is not z:
-                break   # out of time: the lower bound only gets looser
-            found, at = _local_max(problem, k, begin, lo, hi, 300)
-            if found > best:
-                best, z = found, at
-            work.update(k * max_cells + min(used, max_cells), f"{name}: refining the lower bound {best:.6g}{clock()}")
+        # the worst case first: multi-start ascent from the best screened points (its lower bound may close the
+        # gap early, and the branch and bound starts from it)
+        best, z = _search(problem, k, points[np.argsort(-values[:, k], kind="stable")[:LOCAL_STARTS]],
+                          now + SEARCH_SHARE * (deadline - now), SEARCH_EVALUATIONS,
+                          lambda found, i, of: work.update(k * max_cells, lambda: (
+                              f"{name}: searching for the worst case, start {i} of {of}: found {found:.6g}{clock()}")))
+        if mass_only:   # any other arm with the relative mass its only range: w = m/(1+m) q''_d
+            upper, _, _, method = _mass_only_closed_form(problem, k, closed_f, points, values)
+            pairs[name] = BoundPair(max(upper, best), best, method, seconds=time.monotonic() - begun)
+            worst[name] = _worst(problem, z, best)
+            continue
+        upper, found, at, used, status = _branch_and_bound(
+            problem, k, time_cells=time_cells, batch=batch, max_cells=max_cells, rtol=rtol,
+            samples=np.vstack([points, z]), sample_values=np.vstack([values, problem.exact(z)]), deadline=deadline,
+            work=work, offset=k * max_cells, name=name, clock=clock)
+        if found > best:   # a cell's centre beat the search: ascend from it (to the parameters' vertices)
+            polished, point = _search(problem, k, at[None], deadline, SEARCH_EVALUATIONS // LOCAL_STARTS)
+            best, z = (polished, point) if polished > found else (found, at)
+            work.update(k * max_cells + min(used, max_cells),
+                        lambda: "refined the lower bound: " + _interval(name, best, upper) + clock())
         cells += used
         statuses.append(status)
         method = "interval branch and bound (midpoint-radius balls, Weyl bound of M^-1)"
@@ -875,7 +1249,8 @@ def _derive(family, reference, t_final, tube_q, tube_qdot, samples, seed, rtol, 
             method += f"; stopped at the time limit ({time_limit:g} s) after {used} cells, the gap still open"
         elif status == Status.MAX_EVALUATIONS:
             method += f"; stopped at max_cells = {max_cells}, the gap still open"
-        pairs[name] = BoundPair(max(upper, best), best, method)
+        pairs[name] = BoundPair(max(upper, best), best, method, cells=used, seconds=time.monotonic() - begun,
+                                status=status)
         worst[name] = _worst(problem, z, best)
     status = next((s for s in (Status.TIME_LIMIT, Status.MAX_EVALUATIONS) if s in statuses), Status.SUCCESS)
     certifiable = pairs["delta_f"].upper < 1.0
@@ -888,7 +1263,7 @@ def _derive(family, reference, t_final, tube_q, tube_qdot, samples, seed, rtol, 
 TIME_CELLS = 8
 """Initial cells along time for a planar or seed arm."""
 
-MAX_CELLS = 40000
+MAX_CELLS = 15000
 """Default cell budget per bound of a planar or seed arm."""
 
 SERIAL_MAX_CELLS = 4000
@@ -935,15 +1310,19 @@ def _mass_only_closed_form(problem: _Problem, k: int, closed_f: float, points, v
 def _verdict(pairs, certifiable, status, tube_q, tube_qdot, t_final, time_limit) -> str:
     f, e, w = pairs["delta_f"], pairs["delta_e"], pairs["delta_w"]
     text = (f"over the box and the tube (|q - q_d| <= {tube_q:g} rad, |q' - q'_d| <= {tube_qdot:g} rad/s, "
-            f"0 <= t <= {t_final:g} s): ||F|| <= {f.upper:.6g} (found {f.lower:.6g}), ||E|| <= {e.upper:.6g} 1/s "
-            f"(found {e.lower:.6g}), ||w|| <= {w.upper:.6g} rad/s^2 (found {w.lower:.6g})")
+            f"0 <= t <= {t_final:g} s): ||F|| <= {f.upper_text()} (found {f.lower:.6g}), ||E|| <= "
+            f"{e.upper_text(' 1/s')} (found {e.lower:.6g}), ||w|| <= {w.upper_text(' rad/s^2')} (found {w.lower:.6g})")
     if status == Status.TIME_LIMIT:
         text += (f"; the time limit ({time_limit:g} s) ran out before the gaps closed (the upper bounds are sound, "
-                 "only looser; [uncertainty] time_limit)")
+                 "only looser; [uncertainty] time_limit, or robustarm bounds --time-limit)")
     elif status != Status.SUCCESS:
         text += "; the cell budget ran out before the gaps closed (the upper bounds are sound, only looser)"
     if f.lower >= 1.0:
         return f"delta_f >= 1: {UNCERTIFIABLE} (a plant of the box has ||F|| = {f.lower:.6g}; {text})"
+    if not f.closed:
+        return (f"delta_f's bound could not be closed: the branch and bound proved no finite upper bound of ||F|| "
+                f"(the largest ||F|| found is {f.lower:.6g} < 1; a finer bound, a smaller tube, or more time "
+                f"(time_limit, max_cells) may close it; {text})")
     if not certifiable:
         return (f"delta_f's sound upper bound reaches 1: no design can be certified from these bounds (the largest "
                 f"||F|| found is {f.lower:.6g} < 1, so a finer bound or a smaller tube may bring it under 1; {text})")

@@ -456,7 +456,7 @@ _UNCERTAINTY = (
        "reference's, >= 0.", None, default="the initial error's size (the largest entry of |q0 - q_d(0)| and "
        "|q̇0 - q̇_d(0)|, both)", kind=(list,)),
     _k("max_cells", "integer", "The branch and bound's budget per bound (cells enclosed); a smaller budget gives "
-       "looser upper bounds, never unsound ones.", None, default="40000 (planar, seed); 4000 (DH, URDF)",
+       "looser upper bounds, never unsound ones.", None, default="15000 (planar, seed); 4000 (DH, URDF)",
        kind=(int,)),
     _k("time_limit", "number", "s of wall time for the whole derivation, > 0: when it runs out the bounds are "
        "sound, only looser (status ``time_limit``); ``robustarm bounds --time-limit`` overrides it.",

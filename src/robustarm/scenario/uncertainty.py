@@ -8,7 +8,7 @@ Keys (every one optional):
 * ``viscous = [lo, hi]`` (N m s/rad), ``coulomb = [lo, hi]`` (N m) — each joint's coefficient, >= 0;
 * ``state_tube = [rad, rad/s]`` — how far each joint's angle and rate may be from the reference's; default
   the size of the initial error (the largest entry of ``|q0 - q_d(0)|`` and ``|qdot0 - qdot_d(0)|``, both);
-* ``max_cells`` — the branch and bound's budget per bound (cells enclosed); default 40000 for a planar or
+* ``max_cells`` — the branch and bound's budget per bound (cells enclosed); default 15000 for a planar or
   seed arm, 4000 for a DH/URDF arm (each of whose cells costs about a hundred times more). A smaller budget
   gives looser upper bounds, never unsound ones;
 * ``[[uncertainty.body]]`` (``body``) — per-body boxes of inertial parameters: ``name`` (a URDF link's name, or a
