@@ -30,7 +30,7 @@ from robustarm import (
 )
 from robustarm.analysis.intervals import Ball
 from robustarm.analysis.arm_enclosures import planar_terms, seed_terms
-from robustarm.analysis.uncertainty import ROUNDING, UNCERTIFIABLE, _Problem, _reference_terms
+from robustarm.analysis.uncertainty import MAX_CELLS, ROUNDING, UNCERTIFIABLE, _Problem, _reference_terms
 from robustarm.analysis.verification import _perturbation_terms
 from robustarm.errors import InputError, ScenarioError
 from robustarm.scenario.arm import BOUNDS_MARGIN
@@ -363,7 +363,7 @@ def test_bounds_json_prints_each_bound_with_upper_lower_and_worst(tmp_path, caps
         assert set(data["worst"][name]) == {"value", "t", "q", "qdot", "parameters"}
     assert data["delta_f"]["upper"] == pytest.approx(0.4 / 1.4, rel=2 * ROUNDING)
     assert data["certifiable"] is True and "provenance" in data
-    assert re.search(r"^robustarm: bounds: \d+ of 120000 cells \(\d+ %\); delta_\w in \[", err, re.M), err
+    assert re.search(rf"^robustarm: bounds: \d+ of {3 * MAX_CELLS} cells \(\d+ %\); delta_\w in \[", err, re.M), err
 
 
 def test_bounds_without_an_uncertainty_table_is_exit_2(tmp_path, capsys):
