@@ -415,13 +415,31 @@ def test_an_arm_without_bodies_refuses_a_set():
         UncertainArm(SlotineLiTwoLinkArm(), bodies=[{"name": 1, "mass": [1, 2]}])
 
 
-def test_the_bounds_refuse_a_serial_set_until_the_branch_and_bound_encloses_it():
-    """Until the enclosure takes the set, a derivation would leave the bodies' ranges out: refused, not unsound."""
+def test_the_bounds_of_a_chains_body_boxes_are_never_exceeded_by_dense_sampling():
+    """A URDF arm with one link's mass, centre of mass and inertia in a box: finite bounds, and no sampled plant and
+    state of the box and the tube (interior points, corners) exceeds them (eq. 4.6 evaluated on each plant,
+    built by ``UncertainArm.plant`` through Pinocchio)."""
     from robustarm import QuinticReference, uncertainty_bounds
+    from robustarm.analysis.uncertainty import _Problem
 
-    family = UncertainArm(_urdf_arm(), bodies=[{"name": "link2", "mass": [1.8, 2.2]}])
-    with pytest.raises(InputError, match=r"^body: sound bounds over a DH/URDF arm's inertial-parameter set"):
-        uncertainty_bounds(family, QuinticReference((0.0, 0.0), (0.1, 0.1), 1.0), 1.0, tube_q=0.01, tube_qdot=0.01)
+    family = UncertainArm(_urdf_arm(), bodies=[{"name": "link2", "mass": [1.8, 2.2],
+                                                 "com": [[-0.01, 0.01], [-0.01, 0.01], [-0.01, 0.01]],
+                                                 "inertia": [0.9, 1.1]}])
+    reference = QuinticReference((0.0, 0.0), (0.3, 0.2), 1.0)
+    bounds = uncertainty_bounds(family, reference, 1.0, tube_q=0.02, tube_qdot=0.05, max_cells=400, time_limit=None,
+                                samples=50)
+    problem = _Problem(family, reference, 1.0, 0.02, 0.05)
+    lo, hi = problem.root
+    rng = np.random.default_rng(7)
+    points = [lo + (hi - lo) * rng.random(len(lo)) for _ in range(150)]
+    points += [np.where(rng.random(len(lo)) < 0.5, lo, hi) for _ in range(150)]
+    found = np.max([problem.exact(z) for z in points], axis=0)
+    for k, name in enumerate(("delta_f", "delta_e", "delta_w")):
+        pair = getattr(bounds, name)
+        assert np.isfinite(pair.upper), name
+        assert found[k] <= pair.upper and pair.lower <= pair.upper, (name, found[k], pair)
+    # the body's range is felt: a heavier link's F is not zero
+    assert bounds.delta_f.lower > 0.0
 
 
 # --- the basis terms (part 5 c) ----------------------------------------------------------------------------------

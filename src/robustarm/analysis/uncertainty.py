@@ -89,9 +89,10 @@ from ..models.planar import PlanarArm
 from ..models.seed import SeedTwoLinkArm
 from ..references.joint import ConstantReference, CosineReference, QuinticReference
 from ..references.task_space import TaskSpaceReference
-from .arm_enclosures import SerialTerms, planar_jets, planar_terms, seed_jets, seed_terms, serial_jets
+from .arm_enclosures import (SerialTerms, inertial_parameters, planar_jets, planar_terms, seed_jets, seed_terms,
+                             serial_jets)
 from .centered import centred_bound, quotient_bound
-from .intervals import Ball, cos, matmul, matvec, monotone, sin
+from .intervals import Ball, cos, matmul, matvec, monotone, product, sin
 from .perturbations import _finite
 from .verification import _perturbation_terms
 from .worst_case import SearchSpace, boundary_points, worst_case
@@ -109,6 +110,9 @@ QUANTITIES = ("delta_f", "delta_e", "delta_w")
 
 PHYSICAL = {"payload": (MASS_KG[1], "kg"), "viscous": (FRICTION, "N m s/rad"), "coulomb": (FRICTION, "N m")}
 """The largest ``payload``, ``viscous``, ``coulomb`` of a box (:mod:`robustarm.limits`), and their units."""
+
+ENCLOSURES = ("centred", "first_order")
+"""The enclosures :func:`uncertainty_bounds` takes (its ``enclosure``)."""
 
 TIME_LIMIT = 60.0
 """s of wall time: the default budget of a whole derivation (all three bounds; ``[uncertainty] time_limit``)."""
@@ -308,22 +312,10 @@ class UncertainArm:
         """What the output of bounds over this box must say: an ellipsoid that may hold non-physical members."""
         return () if self._inertial is None or self._inertial.note is None else (self._inertial.note,)
 
-    def _enclosable(self) -> None:
-        """Refuse the branch and bound of a DH/URDF arm's inertial set until its enclosure takes one (its plants
-        are built by :meth:`plant`; ``arm_enclosures.inertial_parameters`` and ``SerialTerms.basis_terms`` are
-        its parts), rather than derive bounds that leave the bodies' ranges out."""
-        if self._inertial is not None:
-            key = "body" if self.bodies else "ellipsoid"
-            raise InputError(f"{key}: sound bounds over a DH/URDF arm's inertial-parameter set are not derived yet "
-                             "(the branch and bound does not enclose the bodies' ranges); the set is read and its "
-                             "plants built, but robustarm bounds cannot use it: give relative ranges (mass, "
-                             "coriolis, gravity) instead")
-
     @property
     def mass_only(self) -> bool:
         """True when the relative mass is the only range: ``E = 0`` and ``w = m/(1+m) q''_d`` (closed forms)."""
-        self._enclosable()
-        return self.masses is None and all(getattr(self, k) == (0.0, 0.0)
+        return self.masses is None and self._inertial is None and all(getattr(self, k) == (0.0, 0.0)
                                            for k in ("coriolis", "gravity", "payload", "viscous", "coulomb"))
 
     @property
@@ -514,6 +506,8 @@ class _Problem:
     t_final: float
     tube_q: float
     tube_qdot: float
+    centred: bool = True
+    """Take the centred form beside the first-order one (planar and seed arms), the smaller kept."""
     serial: SerialTerms | None = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -559,13 +553,22 @@ class _Problem:
             dML = dCL = dNL = None
         elif self.serial is not None:
             loaded = fam.payload != (0.0, 0.0)
-            jets = self._generators(z, Q, QD)           # one enclosure of the chain's terms serves both forms
-            terms = [(j.M, j.C, j.N) for j in [jets[0]] + [g for g, _ in jets[1]]]
+            terms = self.serial.terms(Q, QD, payload=loaded)
             M0, C0, N0 = terms[0]
             dML = dCL = dNL = None
             if loaded:   # the terms are linear in the payload's mass: 1 kg's alone, times the mass
                 dML, dCL, dNL = (x * Ball(payload.c.reshape((-1,) + (1,) * (x.c.ndim - 1)),
                                           payload.r.reshape((-1,) + (1,) * (x.c.ndim - 1))) for x in terms[1])
+            if fam.inertial is not None:
+                # the terms are linear in the bodies' standard parameters: the unit bodies' terms times the
+                # parameters' offsets from the nominal's, enclosed over the cell's box of the set's coordinates
+                first = 1 + 2 * n + fam.inertial_slice.start
+                columns = slice(first, first + len(fam.inertial.names))
+                offset = inertial_parameters(fam.inertial, lo[:, columns], hi[:, columns]) - fam.inertial.nominal
+                offset = offset.reshape(offset.shape[0], -1)                       # (K, B)
+                basis = self.serial.basis_terms(Q, QD, fam.inertial.joints)
+                bodies = [product("kb,bk...->k...", offset, x) for x in basis]
+                dML, dCL, dNL = bodies if dML is None else (a + b for a, b in zip((dML, dCL, dNL), bodies))
         else:
             theta0 = np.broadcast_to(np.asarray(nominal.masses), (lo.shape[0], n))
             M0, C0, N0 = planar_terms(nominal, Q, QD, Ball(theta0))
@@ -590,7 +593,7 @@ class _Problem:
                 bounds[:, k], margin = _inverse_bound(ML, (DM, DC, x_w)[k])
             out = np.maximum(out, bounds / (1.0 + m))   # M^-1 X = ML^-1 X / (1 + m), the scalar exactly
         # the centred form (its excess shrinks with the cell's square): both are sound, the smaller is kept
-        if self.serial is not None:   # a chain's centred form costs more than the cells it saves, so far
+        if self.serial is not None or not self.centred:   # a chain's centred form costs more than it saves, so far
             return np.column_stack([out, margin])
         centred, structured = self._centred(z, Q, QD, qd_d, qdd_d, which, jets)
         out[:, list(which)] = np.minimum(out[:, list(which)], centred)
@@ -1097,7 +1100,8 @@ def _branch_and_bound(problem: _Problem, k: int, *, time_cells: int, batch: int,
 def uncertainty_bounds(family: UncertainArm, reference, t_final: float, *, tube_q: float, tube_qdot: float,
                        samples: int = 400, seed: int = 0, rtol: float = 0.02, max_cells: int | None = None,
                        time_cells: int | None = None, batch: int = 32, time_limit: float | None = TIME_LIMIT,
-                       progress: Callable[[str], None] | None = None) -> UncertaintyBounds:
+                       progress: Callable[[str], None] | None = None,
+                       enclosure: str = "centred") -> UncertaintyBounds:
     """Sound and searched bounds on ``||F||``, ``||E||``, ``||w||`` of eq. (4.6) over a box of plants and a tube.
 
     Parameters
@@ -1137,10 +1141,17 @@ def uncertainty_bounds(family: UncertainArm, reference, t_final: float, *, tube_
         ``3 max_cells``, the current bound's ``[lower, upper]`` and relative gap in %); None: the sink of the enclosing
         :func:`robustarm.progress.reporting` block, if any.
 
+    enclosure : {"centred", "first_order"}
+        ``"centred"`` (default): on a planar or seed arm each cell's bound is the smaller of the first-order
+        enclosure and the centred form (:mod:`.centered`); ``"first_order"``: the first-order enclosure alone (the
+        bounds of earlier versions, for comparison). A DH/URDF arm takes the first-order form either way.
+
     Returns
     -------
     UncertaintyBounds
     """
+    if enclosure not in ENCLOSURES:
+        raise InputError(f"enclosure: expected one of {', '.join(ENCLOSURES)}, got {_validate.shown(enclosure)}")
     if not isinstance(family, UncertainArm):
         raise InputTypeError(f"family: expected an UncertainArm, got {type(family).__name__}")
     n = family.n_joints
@@ -1165,11 +1176,11 @@ def uncertainty_bounds(family: UncertainArm, reference, t_final: float, *, tube_
         raise InputTypeError(f"progress: expected a callable taking a str, or None, got {progress!r}")
     with reporting(progress) if progress is not None else contextlib.nullcontext():
         return _derive(family, reference, t_final, tube_q, tube_qdot, samples, seed, rtol, max_cells, time_cells,
-                       batch, time_limit)
+                       batch, time_limit, enclosure == "centred")
 
 
 def _derive(family, reference, t_final, tube_q, tube_qdot, samples, seed, rtol, max_cells, time_cells, batch,
-            time_limit) -> UncertaintyBounds:
+            time_limit, centred=True) -> UncertaintyBounds:
     """:func:`uncertainty_bounds` on checked arguments."""
     n = family.n_joints
     start = time.monotonic()
@@ -1178,7 +1189,7 @@ def _derive(family, reference, t_final, tube_q, tube_qdot, samples, seed, rtol, 
 
     def clock() -> str:
         return "" if time_limit is None else f" ({time.monotonic() - start:.0f} s of time_limit {time_limit:g} s)"
-    problem = _Problem(family, reference, t_final, tube_q, tube_qdot)
+    problem = _Problem(family, reference, t_final, tube_q, tube_qdot, centred)
     interval = isinstance(family.nominal, (PlanarArm, SeedTwoLinkArm, PinocchioArm))
     if interval:
         _reference_terms(reference, Ball(np.zeros(1)), n)  # refuses a reference with no enclosure, up front
@@ -1244,7 +1255,8 @@ def _derive(family, reference, t_final, tube_q, tube_qdot, samples, seed, rtol, 
                         lambda: "refined the lower bound: " + _interval(name, best, upper) + clock())
         cells += used
         statuses.append(status)
-        method = "interval branch and bound (midpoint-radius balls, Weyl bound of M^-1)"
+        method = ("interval branch and bound (midpoint-radius balls, Weyl bound of M^-1"
+                  + (", and the centred form)" if problem.centred and problem.serial is None else ")"))
         if status == Status.TIME_LIMIT:
             method += f"; stopped at the time limit ({time_limit:g} s) after {used} cells, the gap still open"
         elif status == Status.MAX_EVALUATIONS:

@@ -125,6 +125,23 @@ def _bounds_rows(r: RobustnessResults) -> tuple[tuple[str, ...], ...]:
     return tuple(rows)
 
 
+def _enclosure_rows(r: RobustnessResults) -> tuple[tuple[str, ...], ...]:
+    """The first-order enclosure's bounds and the centred form's, each with the design it gives, on one plant."""
+    rows = []
+    for label, bounds, run, use in (("the first-order enclosure alone", r.first_order, r.from_first_order,
+                                     r.enclosure_uses[0]),
+                                    ("with the centred form (now)", r.bounds, r.from_bounds, r.enclosure_uses[1])):
+        design = run.design
+        K = np.asarray(design.K)
+        n = K.shape[0]
+        rows.append((label, f"{bounds.delta_e.upper:.4g}", f"{bounds.delta_w.upper:.4g}", f"{design.spec.delta_e:.4g}",
+                     f"({np.mean(np.diag(K[:, :n])):.4g}, {np.mean(np.diag(K[:, n:])):.4g})",
+                     "yes" if design.certificate.holds else "no", f"{max(run.metrics.peak_torque):.4g}",
+                     f"{max(run.metrics.max_error_after_settle):.3g}",
+                     f"{use.max_E_ratio:.3g}, {use.max_F_ratio:.3g}"))
+    return tuple(rows)
+
+
 def _bounds_text(r: RobustnessResults) -> tuple[str, ...]:
     b, spec, design = r.bounds, r.scenario.spec, r.from_bounds.design
     fam = b.family.as_dict()
@@ -146,6 +163,12 @@ def _bounds_text(r: RobustnessResults) -> tuple[str, ...]:
         + f"; peak |τ| {max(r.from_bounds.metrics.peak_torque):.4g} N m against the dissertation design's "
         f"{max(r.seed.metrics.peak_torque):.4g} N m on the same manoeuvre and plant, max |e| after settling "
         f"{max(r.from_bounds.metrics.max_error_after_settle):.3g} rad.",
+        f"The second table puts the same box's bounds by the first-order enclosure alone (the one earlier versions "
+        f"used; with the same budget of {r.first_order.delta_e.cells} cells a bound, δ_e ≤ "
+        f"{r.first_order.delta_e.upper:.4g}, δ_w ≤ {r.first_order.delta_w.upper:.4g}) beside the bounds with the "
+        f"centred form (δ_e ≤ {r.bounds.delta_e.upper:.4g}, "
+        f"δ_w ≤ {r.bounds.delta_w.upper:.4g}): each design, for its bounds × {r.from_bounds.scenario.bounds_margin:g}, "
+        "run on the same plant and the same manoeuvre. K is the mean of the position and velocity gains' diagonals.",
     )
 
 
@@ -214,7 +237,10 @@ def robustness(results: RobustnessResults) -> tuple[list[html.Section], list[htm
             "Beyond the dissertation — the bounds from what a user knows",
             _bounds_text(r),
             (html.Table(("bound", "dissertation assumes", "sound upper bound", "largest found", "method",
-                         "where found"), _bounds_rows(r)),),
+                         "where found"), _bounds_rows(r)),
+             html.Table(("upper bounds by", "δ_e (1/s)", "δ_w (rad/s²)", "design's δ_e", "K (position, velocity)",
+                         "certified", "peak |τ| (N m)", "max |e| after settling (rad)",
+                         "plant: max ||E|| / δ_e, ||F|| / δ_f"), _enclosure_rows(r))),
         ),
         html.Section(
             "Beyond the dissertation — the bounds of a 6-joint arm from what its user knows",
@@ -239,6 +265,9 @@ def robustness(results: RobustnessResults) -> tuple[list[html.Section], list[htm
         "plant_bound_use": use.as_dict(),
         "margin": r.margin.as_dict(),
         "bounds_from_uncertainty": r.bounds.as_dict() | {"design": r.from_bounds_summary},
+        "bounds_from_uncertainty_first_order": r.first_order.as_dict() | {
+            "design": r.first_order_summary,
+            "peak_torque": list(r.from_first_order.metrics.peak_torque)},
         "bounds_from_uncertainty_ur5": r.chain.scenario.bounds.as_dict() | {
             "design": r.chain_summary, "peak_torque": list(r.chain.metrics.peak_torque),
             "plant_bound_use": r.chain_use.as_dict(), "tube": r.chain_tube.as_dict()},

@@ -9,7 +9,7 @@ import numpy as np
 
 from ...analysis import verification
 from ...analysis.margin import GuaranteedMargin
-from ...analysis.uncertainty import TubeUse, UncertaintyBounds
+from ...analysis.uncertainty import TubeUse, UncertaintyBounds, uncertainty_bounds
 from ...analysis.verification import PlantBoundUse, VerificationResult
 from ...design.pole_clustering import design_pole_clustering
 from ...pipeline.arm import ScenarioRun, design_summary, run_scenario
@@ -51,6 +51,13 @@ class RobustnessResults:
         That scenario's design for the derived bounds (``bounds = "from_uncertainty"``) and its run.
     from_bounds_summary : dict
         Its design's summary for ``results.json``.
+    first_order, from_first_order, first_order_summary : UncertaintyBounds, ScenarioRun, dict
+        The same box's bounds by the first-order enclosure alone (the bounds earlier versions derived, with the
+        same budget), the design for them run on the same plant (the tighter bounds' design beside it), and its
+        design's summary.
+    enclosure_uses : tuple of PlantBoundUse
+        How much of its own bounds each of the two designs' plant uses along its run: the first-order's, then
+        ``from_bounds``'s.
     chain, chain_summary : ScenarioRun, dict
         :data:`CHAIN_UNCERTAINTY_SCENARIO` (a UR5 with every range of ``[uncertainty]``), designed for the bounds
         derived from it, its run and its design's summary; ``chain.scenario.bounds`` holds the bounds.
@@ -77,6 +84,10 @@ class RobustnessResults:
     bounds: UncertaintyBounds
     from_bounds: ScenarioRun
     from_bounds_summary: dict
+    first_order: UncertaintyBounds
+    from_first_order: ScenarioRun
+    first_order_summary: dict
+    enclosure_uses: tuple[PlantBoundUse, PlantBoundUse]
     chain: ScenarioRun
     chain_summary: dict
     chain_use: PlantBoundUse
@@ -104,6 +115,18 @@ def _pareto_points(scenario: Scenario) -> tuple[tuple[float, float, float], ...]
     return tuple(points)
 
 
+def _first_order(physical: Scenario) -> tuple[UncertaintyBounds, ScenarioRun]:
+    """``physical``'s box bounded by the first-order enclosure alone (its budget, its tube), and the design for
+    those bounds (x the scenario's ``bounds_margin``) run on its plant."""
+    u = physical.uncertainty
+    bounds = uncertainty_bounds(u.family, physical.reference, physical.options.t_final, tube_q=u.tube_q,
+                                tube_qdot=u.tube_qdot, max_cells=u.max_cells, time_limit=u.time_limit,
+                                enclosure="first_order")
+    spec = dataclasses.replace(physical.spec, delta_f=bounds.delta_f.upper * physical.bounds_margin,
+                               delta_e=bounds.delta_e.upper * physical.bounds_margin)
+    return bounds, run_scenario(physical, design_pole_clustering(spec))
+
+
 def robustness(*, progress=print) -> RobustnessResults:
     """Verify the dissertation's design, optimise the strip and the LMI design, and sweep the decay.
 
@@ -123,6 +146,7 @@ def robustness(*, progress=print) -> RobustnessResults:
     progress("robustness: perturbation bounds from the physical ranges")
     physical = uncertainty_scenario()   # its bounds are derived as it is read (bounds = "from_uncertainty")
     from_bounds = run_scenario(physical)
+    first_order, from_first_order = _first_order(physical)
     progress("robustness: a UR5's bounds from its physical ranges")
     chain = run_scenario(packaged_scenario(CHAIN_UNCERTAINTY_SCENARIO))
     chain_use, chain_tube = check_run(chain.scenario, chain)   # against the derived delta_w, and the tube
@@ -146,6 +170,11 @@ def robustness(*, progress=print) -> RobustnessResults:
     return RobustnessResults(scenario=scenario, seed=seed, check=check, use=use, margin=verified.margin,
                              bounds=physical.bounds, from_bounds=from_bounds,
                              from_bounds_summary=design_summary(from_bounds.design),
+                             first_order=first_order, from_first_order=from_first_order,
+                             first_order_summary=design_summary(from_first_order.design),
+                             enclosure_uses=tuple(verification.plant_bound_use(
+                                 physical.plant, physical.nominal, run.result, physical.reference, run.design.spec)
+                                 for run in (from_first_order, from_bounds)),
                              chain=chain, chain_summary=design_summary(chain.design), chain_use=chain_use,
                              chain_tube=chain_tube,
                              gentle=gentle, fast=fast, lmi=lmi,
