@@ -960,10 +960,18 @@ PATIENCE = 3
 
 
 def _search(problem: _Problem, k: int, starts: np.ndarray, deadline: float, evaluations: int,
-            report: Callable[[float, int, int], None] | None = None) -> tuple[float, np.ndarray]:
+            report: Callable[[float, int, int], None] | None = None,
+            tick: Callable[[], None] | None = None) -> tuple[float, np.ndarray]:
     """The worst case of quantity ``k`` found by :func:`~.worst_case.worst_case` from ``starts`` (best first), each
-    point evaluated by :meth:`_Problem.exact`: its value and point."""
-    value, z, _ = worst_case(lambda x: problem.exact(x)[k], _search_space(problem, k), starts,
+    point evaluated by :meth:`_Problem.exact`: its value and point. ``tick()`` after every evaluation (a progress
+    task's update, which reports only when one is due: a long ascent is not silent)."""
+    def evaluate(x):
+        value = problem.exact(x)[k]
+        if tick is not None:
+            tick()
+        return value
+
+    value, z, _ = worst_case(evaluate, _search_space(problem, k), starts,
                              evaluations=evaluations, deadline=deadline, patience=PATIENCE, report=report)
     if value == -np.inf:   # no time for a single evaluation: the best start, as it is
         value = float(problem.exact(z)[k])
@@ -1238,7 +1246,8 @@ def _derive(family, reference, t_final, tube_q, tube_qdot, samples, seed, rtol, 
         best, z = _search(problem, k, points[np.argsort(-values[:, k], kind="stable")[:LOCAL_STARTS]],
                           now + SEARCH_SHARE * (deadline - now), SEARCH_EVALUATIONS,
                           lambda found, i, of: work.update(k * max_cells, lambda: (
-                              f"{name}: searching for the worst case, start {i} of {of}: found {found:.6g}{clock()}")))
+                              f"{name}: searching for the worst case, start {i} of {of}: found {found:.6g}{clock()}")),
+                          lambda: work.update(k * max_cells, lambda: f"{name}: searching for the worst case{clock()}"))
         if mass_only:   # any other arm with the relative mass its only range: w = m/(1+m) q''_d
             upper, _, _, method = _mass_only_closed_form(problem, k, closed_f, points, values)
             pairs[name] = BoundPair(max(upper, best), best, method, seconds=time.monotonic() - begun)
