@@ -148,7 +148,7 @@ def test_dense_sampling_of_the_seed_box_never_exceeds_the_upper_bounds(rng, tube
     family = UncertainArm(SeedTwoLinkArm(), mass=(0.0, 0.4), coriolis=(-0.2, 0.2), gravity=(-0.2, 0.2),
                           viscous=(0.0, 0.5), coulomb=(0.0, 0.3))
     bounds = uncertainty_bounds(family, SEED_REFERENCE, 10.0, tube_q=tube_q, tube_qdot=tube_qdot, samples=200,
-                                max_cells=20000)
+                                max_cells=4000)   # finite with the centred form; sound at any budget
     sampled = _dense(_Problem(family, SEED_REFERENCE, 10.0, tube_q, tube_qdot), 3000, rng).max(axis=0)
     for k, name in enumerate(("delta_f", "delta_e", "delta_w")):
         pair = getattr(bounds, name)

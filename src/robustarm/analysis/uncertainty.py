@@ -111,6 +111,9 @@ QUANTITIES = ("delta_f", "delta_e", "delta_w")
 PHYSICAL = {"payload": (MASS_KG[1], "kg"), "viscous": (FRICTION, "N m s/rad"), "coulomb": (FRICTION, "N m")}
 """The largest ``payload``, ``viscous``, ``coulomb`` of a box (:mod:`robustarm.limits`), and their units."""
 
+PLANTS = 256
+"""True plants a derivation keeps built (by their parameters) for its exact evaluations."""
+
 ENCLOSURES = ("centred", "first_order")
 """The enclosures :func:`uncertainty_bounds` takes (its ``enclosure``)."""
 
@@ -514,6 +517,7 @@ class _Problem:
         nominal = self.family.nominal
         chain = isinstance(nominal, PinocchioArm) and not self.family.mass_only   # mass only: closed forms
         object.__setattr__(self, "serial", SerialTerms(nominal) if chain else None)
+        object.__setattr__(self, "_plants", {})
 
     @property
     def n(self) -> int:
@@ -744,8 +748,20 @@ class _Problem:
     def exact(self, z: np.ndarray) -> np.ndarray:
         """``||F||``, ``||E||``, ``||w||`` at the point ``z``, by eq. (4.6)'s one definition."""
         _, q, qdot, qd_d, qdd_d, p = self.split(z)
-        E, F, w = _perturbation_terms(self.family.plant(p), self.family.nominal, q, qdot, qd_d, qdd_d)
+        E, F, w = _perturbation_terms(self._plant(p), self.family.nominal, q, qdot, qd_d, qdd_d)
         return np.array([F, E, w])
+
+    def _plant(self, p: np.ndarray):
+        """``family.plant(p)``, the last :data:`PLANTS` built kept: a search moves the state far more often than the
+        parameters (those at their vertices), and building a plant costs as much as evaluating it."""
+        key = p.tobytes()
+        cache = self._plants
+        plant = cache.get(key)
+        if plant is None:
+            if len(cache) >= PLANTS:
+                cache.pop(next(iter(cache)))
+            plant = cache[key] = self.family.plant(p)
+        return plant
 
 
 # --- results ------------------------------------------------------------------------------------
