@@ -179,3 +179,13 @@ def test_a_finite_upper_bound_reaching_1_keeps_its_verdict():
     assert finite.startswith("delta_f's sound upper bound reaches 1: no design can be certified from these bounds")
     found = _verdict(pairs | {"delta_f": BoundPair(np.inf, 1.5, "m")}, False, Status.SUCCESS, 0.1, 0.1, 1.0, 60.0)
     assert found.startswith(f"delta_f >= 1: {UNCERTIFIABLE}")
+
+
+def test_a_design_from_an_unclosed_delta_f_says_the_bound_could_not_be_closed(tmp_path, capsys):
+    """bounds = "from_uncertainty" whose delta_f bound stays inf (not closed) while the largest ||F|| found is below
+    1: `design` refuses the file (exit 2, one line) saying the bound could not be closed, not that no design of
+    this family can be certified."""
+    text = UNCLOSED_SCENARIO.replace("delta_f = 0.5\ndelta_e = 40.0\n", 'bounds = "from_uncertainty"\n')
+    code, _, err = run_cli(capsys, "design", write_scenario(tmp_path, text))
+    assert code == 2 and err.count("\n") == 1, err
+    assert "could not be closed" in err and "no design of this family" not in err, err

@@ -143,6 +143,15 @@ def test_the_uncertainty_scenario_has_an_uncertainty_group_and_no_derived_contro
     assert "from_uncertainty" in json.loads(session.results_json())["design"]
 
 
+def test_an_array_of_body_tables_gets_no_control_of_its_own():
+    """[[uncertainty.body]] (an array of tables) is edited in the file, not by one control; the keys beside it are."""
+    document = _document("planar_three_link_uncertainty.toml")
+    document["uncertainty"].pop("masses", None)
+    document["uncertainty"]["body"] = [{"name": 2, "mass": [1.8, 2.2]}]
+    controls = {c.key for c in Session(document, "bodies.toml").controls()["uncertainty"]}
+    assert "body" not in controls and "state_tube" in controls
+
+
 def test_the_single_joint_pid_scenario_builds():
     session = _session("seed_one_link_pid.toml")
     assert session.kind == "pid"

@@ -121,8 +121,13 @@ def _bounds_rows(r: RobustnessResults) -> tuple[tuple[str, ...], ...]:
         where = "" if worst is None else (f"t = {worst.t:.3g} s, q = ({', '.join(f'{v:.3g}' for v in worst.q)}), "
                                           + ", ".join(f"{k} = {v:.3g}" for k, v in worst.parameters.items()
                                                      if k.split("[")[0] not in fixed))
-        rows.append((name, assumed, f"{pair.upper:.4g}{unit}", f"{pair.lower:.4g}{unit}", pair.method, where))
+        rows.append((name, assumed, _upper(pair, unit), f"{pair.lower:.4g}{unit}", pair.method, where))
     return tuple(rows)
+
+
+def _upper(pair, unit: str = "") -> str:
+    """A bound's sound upper end as the tables show it: 4 significant digits, or ``inf (not closed)``."""
+    return f"{pair.upper:.4g}{unit}" if pair.closed else "inf (not closed)"
 
 
 def _enclosure_rows(r: RobustnessResults) -> tuple[tuple[str, ...], ...]:
@@ -134,7 +139,7 @@ def _enclosure_rows(r: RobustnessResults) -> tuple[tuple[str, ...], ...]:
         design = run.design
         K = np.asarray(design.K)
         n = K.shape[0]
-        rows.append((label, f"{bounds.delta_e.upper:.4g}", f"{bounds.delta_w.upper:.4g}", f"{design.spec.delta_e:.4g}",
+        rows.append((label, _upper(bounds.delta_e), _upper(bounds.delta_w), f"{design.spec.delta_e:.4g}",
                      f"({np.mean(np.diag(K[:, :n])):.4g}, {np.mean(np.diag(K[:, n:])):.4g})",
                      "yes" if design.certificate.holds else "no", f"{max(run.metrics.peak_torque):.4g}",
                      f"{max(run.metrics.max_error_after_settle):.3g}",
@@ -196,7 +201,7 @@ def _chain_rows(r: RobustnessResults) -> tuple[tuple[str, ...], ...]:
     rows = []
     for name, key, unit in (("δ_f", "delta_f", ""), ("δ_e", "delta_e", " 1/s"), ("δ_w", "delta_w", " rad/s²")):
         pair = getattr(b, key)
-        rows.append((name, f"{pair.upper:.4g}{unit}", f"{pair.lower:.4g}{unit}", f"{pair.gap:.0%}", pair.method))
+        rows.append((name, _upper(pair, unit), f"{pair.lower:.4g}{unit}", f"{pair.gap:.0%}", pair.method))
     return tuple(rows)
 
 

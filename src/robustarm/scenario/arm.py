@@ -287,6 +287,12 @@ def _spec_from_uncertainty(table: Table, n: int, uncertainty: UncertaintySetting
     uncertain = Table(table.source, "uncertainty", {})   # the derivation's errors name [uncertainty]'s keys
     bounds = uncertain.build(uncertainty.bounds, reference=reference, t_final=t_final)
     delta_f = margin * bounds.delta_f.upper
+    if not bounds.delta_f.closed and bounds.delta_f.lower < 1.0:   # the bound could not be made finite, not >= 1
+        budget = "the default max_cells" if uncertainty.max_cells is None else f"max_cells = {uncertainty.max_cells}"
+        raise UncertifiableBounds(_derived_error(table, "delta_f", uncertainty.keys, (
+            f"delta_f's sound upper bound could not be closed (inf, not closed, within {budget} cells per bound and "
+            f"the time limit; the largest ||F|| found is {bounds.delta_f.lower:.6g} < 1); a larger max_cells or "
+            "time_limit, a smaller state_tube or narrower ranges may close it")), bounds)
     if delta_f >= 1.0:
         raise UncertifiableBounds(str(table.error(f"delta_f from [uncertainty] is {bounds.delta_f.upper:.6g} (x "
                                                   f"bounds_margin {margin:g} = {delta_f:.6g}) >= 1: {UNCERTIFIABLE}",
@@ -300,7 +306,7 @@ def _spec_from_uncertainty(table: Table, n: int, uncertainty: UncertaintySetting
     if not np.isfinite(delta_e):
         budget = "the default max_cells" if uncertainty.max_cells is None else f"max_cells = {uncertainty.max_cells}"
         raise UncertifiableBounds(_derived_error(table, "delta_e", uncertainty.keys, (
-            f"delta_e derived from them is {bounds.delta_e.upper:.6g} 1/s (sup ||E||: no finite sound bound was "
+            f"delta_e derived from them is {bounds.delta_e.upper_text(' 1/s')} (sup ||E||: no finite sound bound was "
             f"found within {budget} cells per bound over the tube and the ranges); a larger max_cells, a smaller "
             "state_tube or narrower ranges")), bounds)
     deltas = {"delta_f": delta_f, "delta_e": max(delta_e, DELTA_E_FLOOR)}

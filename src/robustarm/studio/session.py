@@ -42,6 +42,11 @@ OPTIONAL = {"epsilon1", "epsilon2", "r", "Q", "payload", "viscous", "coulomb", "
 """Keys a blank control removes from the document (the rule, or the default, chooses them)."""
 
 
+def _tables_array(value) -> bool:
+    """True for an array of tables (``[[uncertainty.body]]``): no one control edits it."""
+    return isinstance(value, list) and bool(value) and all(isinstance(v, dict) for v in value)
+
+
 @dataclass(frozen=True)
 class Control:
     """One editable key: its table (dotted, as in the file), its key, and whether a blank removes it."""
@@ -174,6 +179,7 @@ class Session:
                 keys = DRIVE_KEYS if table == "actuators" else tuple(values)
                 groups[table] = tuple(Control(table, k) for k in keys
                                       if (k in values or k in OPTIONAL) and not isinstance(values.get(k), dict)
+                                      and not _tables_array(values.get(k))   # [[uncertainty.body]]: edited as a file
                                       and (not isinstance(values.get(k), str) or k == "drive"))
         return groups
 
