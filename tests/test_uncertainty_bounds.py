@@ -499,7 +499,7 @@ def _uncertainty(body: str) -> str:
     ("max_cells = 50\n", r"mass, masses, payload \(none given\)", "delta_f derived from them is 0"),
     ("coulomb = [0.0, 1.0]\nmax_cells = 50\n", r"mass, masses, payload \(none given\)", "delta_f derived from them is 0"),
     ("mass = [0.0, 0.4]\ncoriolis = [-0.2, 0.2]\nstate_tube = [0.5, 2.0]\nmax_cells = 1\n",
-     "mass, coriolis, state_tube, max_cells", "delta_e derived from them is inf 1/s"),
+     "mass, coriolis, state_tube, max_cells", r"delta_e derived from them is inf \(not closed\)"),
 ])
 def test_a_derived_bound_no_design_can_use_names_its_uncertainty_keys(tmp_path, capsys, body, keys, derived):
     """delta_f = 0 (no range of M) and delta_e = inf (a budget of one cell) name the [uncertainty] keys they came

@@ -1072,6 +1072,10 @@ def _branch_and_bound(problem: _Problem, k: int, *, time_cells: int, batch: int,
     free = free[(free < first + 4) | (free >= first + 4 + 2 * problem.n)]
     if k == 0:
         free = free[(free < 1 + problem.n) | (free >= first)]
+    if k in (0, 1):
+        # M and C do not depend on the first joint's coordinate (it moves every body rigidly, for any arm on a
+        # fixed base): its offset is not split for ||F|| or ||E|| (not splitting a side is always sound)
+        free = free[free != 1]
     edges = np.linspace(root_lo[0], root_hi[0], time_cells + 1)
     lo = np.repeat(root_lo[None], time_cells, axis=0)
     hi = np.repeat(root_hi[None], time_cells, axis=0)
