@@ -114,6 +114,13 @@ CASES = {
         U.UncertainArm(PlanarArm(masses=(2.0, 10.0), lengths=(1.0, 0.8)), masses=((1.8, 2.3), (9.0, 11.5)),
                        payload=(0.0, 0.5), viscous=(0.0, 0.3), coulomb=(0.0, 0.5), coriolis=(-0.1, 0.1)),
         CosineReference((1.5, 1.0), (1.0, 1.0), (0.5, 1.0)), 10.0, 0.5, 2.0),
+    "planar with rotor inertias, masses and payload": lambda: _problem(
+        U.UncertainArm(PlanarArm(masses=(2.0, 1.0), lengths=(0.8, 0.6)).with_armature((0.4, 0.1)),
+                       masses=((1.8, 2.2), (0.8, 1.2)), payload=(0.0, 0.3), mass=(0.0, 0.2)),
+        CosineReference((0.5, 0.3), (1.0, 2.0), (0.2, 0.9)), 3.0, 0.2, 0.5),
+    "seed with rotor inertias": lambda: _problem(
+        U.UncertainArm(SeedTwoLinkArm().with_armature((1.0, 0.5)), mass=(0.0, 0.4), coriolis=(-0.2, 0.2)),
+        CosineReference((1.5, 1.0), (1.0, 1.0), (0.5, 1.0)), 10.0, 0.5, 2.0),
     "planar three links, wrapping tube": lambda: _problem(
         U.UncertainArm(PlanarArm(masses=(1.0, 2.0, 0.5), lengths=(0.5, 0.4, 0.3)), mass=(-0.1, 0.2),
                        masses=((0.9, 1.1), (1.8, 2.2), (0.4, 0.6))),
@@ -180,3 +187,13 @@ def test_dissertation_box_bounds_are_tighter_than_the_first_order_enclosure():
                              time_limit=None, samples=100)
     assert b.delta_e.lower <= b.delta_e.upper <= 2.5
     assert b.delta_w.lower <= b.delta_w.upper <= 20.0
+
+
+def test_a_planar_plant_with_link_masses_keeps_the_rotor_inertias():
+    """The true plant at a point of a per-link mass box is the planar arm of those masses with the nominal's rotor
+    inertias (the enclosures put them on M's diagonal: the plant must too)."""
+    family = U.UncertainArm(PlanarArm((2.0, 1.0), (0.8, 0.6)).with_armature((0.4, 0.1)),
+                            masses=((1.8, 2.2), (0.8, 1.2)))
+    q = np.array([0.3, 0.7])
+    expected = PlanarArm((1.8, 0.8), (0.8, 0.6)).with_armature((0.4, 0.1)).mass_matrix(q)
+    np.testing.assert_allclose(family.plant(family.lower).mass_matrix(q), expected, rtol=1e-12)

@@ -334,8 +334,8 @@ class UncertainArm:
         n = self.n_joints
         base = self.nominal
         if self.masses is not None:
-            base = PlanarArm(masses=tuple(p[4 + 2 * n:].tolist()), lengths=base.lengths,
-                             gravity_acceleration=base.gravity_acceleration)
+            base = PlanarArm(masses=tuple(p[4 + 2 * n:4 + 3 * n].tolist()), lengths=base.lengths,
+                             gravity_acceleration=base.gravity_acceleration, armature=base.armature)
         if self._inertial is not None:
             base = base.with_body_parameters(self._inertial.body_parameters(p[self.inertial_slice]))
         return ScaledArm(base, mass_error=p[0], coriolis_error=p[1], gravity_error=p[2], payload=float(p[3]),
@@ -376,6 +376,12 @@ def _reference_terms(reference, T: Ball, n: int) -> tuple[Ball, Ball, Ball]:
         return _piecewise(reference).enclose(T)
     raise InputError(f"reference: the state tube needs a joint reference of closed form (cosine, constant, "
                      f"quintic) or a task-space path's, not a {type(reference).__name__}")
+
+
+def _armature(arm) -> np.ndarray:
+    """A planar or seed arm's rotor inertias on ``M``'s diagonal (kg m^2; zeros without): the closed-form terms
+    are the links' alone."""
+    return np.diag(arm.armature) if arm.armature else np.zeros((arm.n_joints, arm.n_joints))
 
 
 PIECE_SPLITS = 4
@@ -554,6 +560,7 @@ class _Problem:
         jets = None
         if isinstance(nominal, SeedTwoLinkArm):
             M0, C0, N0 = seed_terms(nominal, Q, QD)
+            M0 = M0 + _armature(nominal)
             dML = dCL = dNL = None
         elif self.serial is not None:
             loaded = fam.payload != (0.0, 0.0)
@@ -576,6 +583,7 @@ class _Problem:
         else:
             theta0 = np.broadcast_to(np.asarray(nominal.masses), (lo.shape[0], n))
             M0, C0, N0 = planar_terms(nominal, Q, QD, Ball(theta0))
+            M0 = M0 + _armature(nominal)
             delta = (p[:, 4 + 2 * n:] - theta0) if fam.masses is not None else Ball(np.zeros((lo.shape[0], n)))
             last = np.zeros(n)
             last[-1] = 1.0
