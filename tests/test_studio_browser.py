@@ -263,7 +263,10 @@ def test_a_heavy_upload_freezes_no_other_page_stops_at_the_budget_and_sigterm_st
         again.write_text(heavy.read_text() + "# again\n")
         first.locator("input[type=file]").set_input_files(str(again))   # computing again, then SIGTERM
         expect(first.locator(".ra-status")).to_contain_text("computing", timeout=WAIT)
-        children = children_of(server.process.pid)
+        children, waited = children_of(server.process.pid), time.monotonic() + 4.0
+        while not children and time.monotonic() < waited:   # "computing" shows as the process starts: under the
+            time.sleep(0.05)                                  # suite's load its fork may come a moment later
+            children = children_of(server.process.pid)
         assert children   # the computation's process
         start = time.monotonic()
         server.process.send_signal(signal.SIGTERM)
