@@ -255,6 +255,47 @@ def derived_bounds_once(monkeypatch):
     monkeypatch.setattr(UncertaintySettings, "bounds", bounds)
 
 
+def closed_loop_by_hand(K, E, F):
+    """``A - B K + B [0 E] - B F K`` (eq. 4.14) and ``B``, built by hand (not through ``closed_loop_matrix``)."""
+    n = K.shape[0]
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [np.zeros((n, n)), np.zeros((n, n))]])
+    B = np.vstack([np.zeros((n, n)), np.eye(n)])
+    return A - B @ K + B @ np.hstack([np.zeros((n, n)), E]) - B @ F @ K, B
+
+
+def sampled_hinf_peak(Ac, B) -> float:
+    """``max_w ||(jw - Ac)^-1 B||_2`` on a dense grid (0 and 20,000 log-spaced frequencies in [1e-4, 1e5] rad/s),
+    refined around the best sample: a lower bound on the H-inf norm, independent of ``robustarm.lti``."""
+    import scipy.optimize
+
+    def gain(w: float) -> float:
+        return float(np.linalg.norm(np.linalg.solve(1j * w * np.eye(len(Ac)) - Ac, B), 2))
+
+    w = np.concatenate([[0.0], np.logspace(-4, 5, 20000)])
+    values = [gain(x) for x in w]
+    i = int(np.argmax(values))
+    out = scipy.optimize.minimize_scalar(lambda x: -gain(x), bounds=(w[max(i - 1, 0)], w[min(i + 1, len(w) - 1)]),
+                                         method="bounded", options={"xatol": 1e-10})
+    return max(values[i], -out.fun)
+
+
+def broken_independently(K, spec, E, F) -> str | None:
+    """What ``(E, F)`` breaks of the guarantee, checked without the library's check: SciPy's eigenvalues of the
+    hand-built closed loop against the strip, then the sampled H-inf peak against ``delta`` (past the library's
+    ``NORM_INFLATION``, as its own check requires); None if neither."""
+    import scipy.linalg
+
+    from robustarm.analysis.margin import NORM_INFLATION
+
+    Ac, B = closed_loop_by_hand(K, E, F)
+    real = scipy.linalg.eigvals(Ac).real
+    if np.any(real >= -spec.alpha1):
+        return "right edge"
+    if np.any(real <= -spec.alpha2):
+        return "left edge"
+    return "hinf" if sampled_hinf_peak(Ac, B) > spec.delta * (1.0 + NORM_INFLATION) else None
+
+
 def children_of(pid: int) -> list[int]:
     """The processes whose parent is ``pid`` (Linux: /proc)."""
     found = []

@@ -8,10 +8,10 @@ import json
 import numpy as np
 import pytest
 import scipy.linalg
-import scipy.optimize
 
+from conftest import broken_independently, closed_loop_by_hand
 from robustarm import GuaranteedMargin, PoleClusteringSpec, design_pole_clustering, guaranteed_margin
-from robustarm.analysis.margin import NORM_INFLATION, lower_bounds
+from robustarm.analysis.margin import lower_bounds
 from robustarm.analysis.perturbations import ON_BOUND, default_families, sample_perturbations
 from robustarm.errors import InputError, InputTypeError
 from robustarm.lti.hinf import hinf_norm
@@ -42,39 +42,8 @@ def seed_margin(seed_design):
     return guaranteed_margin(seed_design, seed=0)
 
 
-def _closed_loop(K, E, F):
-    """``A - B K + B [0 E] - B F K`` built by hand (not through ``closed_loop_matrix``)."""
-    n = K.shape[0]
-    A = np.block([[np.zeros((n, n)), np.eye(n)], [np.zeros((n, n)), np.zeros((n, n))]])
-    B = np.vstack([np.zeros((n, n)), np.eye(n)])
-    return A - B @ K + B @ np.hstack([np.zeros((n, n)), E]) - B @ F @ K, B
-
-
-def _peak_gain(Ac, B) -> float:
-    """A lower bound on ||(sI - Ac)^-1 B||_inf from a dense frequency sweep refined around its peak."""
-    w = np.concatenate([[0.0], np.logspace(-4, 5, 20000)])
-
-    def gain(omega):
-        return float(np.linalg.norm(np.linalg.solve(1j * omega * np.eye(len(Ac)) - Ac, B), 2))
-
-    values = [gain(x) for x in w]
-    i = int(np.argmax(values))
-    lo, hi = w[max(i - 1, 0)], w[min(i + 1, len(w) - 1)]
-    refined = scipy.optimize.minimize_scalar(lambda x: -gain(x), bounds=(lo, hi), method="bounded")
-    return max(values[i], -refined.fun)
-
-
-def _breaks_independently(K, spec, E, F) -> bool:
-    """Whether (E, F) breaks the strip or the H-inf bound: scipy eigenvalues, a frequency sweep (a lower bound)."""
-    Ac, B = _closed_loop(K, E, F)
-    real = scipy.linalg.eigvals(Ac).real
-    if np.any(real >= -spec.alpha1) or np.any(real <= -spec.alpha2):
-        return True
-    return _peak_gain(Ac, B) > spec.delta * (1 + NORM_INFLATION)
-
-
 def _holds(K, spec, E, F) -> bool:
-    Ac, B = _closed_loop(K, E, F)
+    Ac, B = closed_loop_by_hand(K, E, F)
     real = np.linalg.eigvals(Ac).real
     return bool(np.all(real < -spec.alpha1) and np.all(real > -spec.alpha2) and hinf_norm(Ac, B) <= spec.delta)
 
@@ -131,7 +100,7 @@ def test_worst_perturbation_breaks_the_guarantee_at_the_upper_bound(seed_design,
     m, spec = seed_margin, seed_design.spec
     ratio = max(np.linalg.norm(m.worst_E, 2) / spec.delta_e, np.linalg.norm(m.worst_F, 2) / spec.delta_f)
     assert ratio == pytest.approx(m.upper, rel=1e-12)
-    assert _breaks_independently(seed_design.K, spec, m.worst_E, m.worst_F)
+    assert broken_independently(seed_design.K, spec, m.worst_E, m.worst_F) is not None
 
 
 def test_nothing_breaks_the_guarantee_at_the_lower_bound(seed_design, seed_margin):
@@ -179,7 +148,7 @@ def test_one_joint_margin_against_the_closed_form_and_a_dense_grid():
     assert m.lower_conditions["right edge"] <= exact["right edge"]
     assert m.lower_conditions["left edge"] <= exact["left edge"]
     assert m.lower <= m.upper <= min(exact.values()) + (1 / spec.delta_f - m.lower) / 2 ** 3
-    assert _breaks_independently(K, spec, m.worst_E, m.worst_F)
+    assert broken_independently(K, spec, m.worst_E, m.worst_F) is not None
     # A 21 x 21 grid of the open box at the certified scale, edges included at ON_BOUND: nothing breaks.
     k = m.lower
     for e in np.linspace(-1, 1, 21) * ON_BOUND * k * spec.delta_e:
@@ -198,7 +167,7 @@ def test_random_designs_have_ordered_sound_brackets(case):
     design = design_pole_clustering(spec)
     m = guaranteed_margin(design, seed=case, steps=2, max_evaluations=300, hinf_evaluations=60)
     assert 0.0 < m.lower <= m.upper <= 1.0 / delta_f
-    assert _breaks_independently(design.K, spec, m.worst_E, m.worst_F)
+    assert broken_independently(design.K, spec, m.worst_E, m.worst_F) is not None
     samples = sample_perturbations(n, delta_e=m.lower * delta_e, delta_f=m.lower * delta_f, samples=100,
                                    seed=case, families=default_families(n))
     assert all(_holds(design.K, spec, E, F) for E, F, _ in samples)
@@ -219,7 +188,7 @@ def test_beyond_one_over_delta_f_the_guarantee_always_breaks(seed_design):
     # strip the gain keeps easily, the search's cap is that perturbation at k = 1/delta_f at the latest.
     m = guaranteed_margin(seed_design, steps=0)
     assert m.upper <= 1.0 / seed_design.spec.delta_f
-    Ac, _ = _closed_loop(seed_design.K, np.zeros((2, 2)), -np.eye(2))
+    Ac, _ = closed_loop_by_hand(seed_design.K, np.zeros((2, 2)), -np.eye(2))
     assert np.allclose(scipy.linalg.eigvals(Ac), 0.0, atol=0.0)
 
 

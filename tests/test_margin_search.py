@@ -7,12 +7,10 @@ import tomllib
 
 import numpy as np
 import pytest
-import scipy.linalg
 import scipy.optimize
 
-from conftest import SCENARIOS
+from conftest import SCENARIOS, broken_independently
 from robustarm import PoleClusteringSpec, design_pole_clustering, guaranteed_margin, load_scenario
-from robustarm.analysis.margin import NORM_INFLATION
 from robustarm.pipeline.arm import design_scenario
 
 # Tolerances, and why:
@@ -46,38 +44,6 @@ def case(request):
     else:
         design = design_pole_clustering(_uncertainty_spec(float(request.param.rsplit("= ", 1)[1])))
     return design, guaranteed_margin(design)
-
-
-def _closed_loop(K, E, F):
-    """``A - B K + B [0 E] - B F K`` (eq. 4.14) and ``B``, built by hand."""
-    n = K.shape[0]
-    A = np.block([[np.zeros((n, n)), np.eye(n)], [np.zeros((n, n)), np.zeros((n, n))]])
-    B = np.vstack([np.zeros((n, n)), np.eye(n)])
-    return A - B @ K + B @ np.hstack([np.zeros((n, n)), E]) - B @ F @ K, B
-
-
-def _sampled_peak(Ac, B) -> float:
-    """``max_w ||(jw - Ac)^-1 B||_2`` on a dense grid, refined around the best sample: a lower bound on the norm."""
-    def gain(w: float) -> float:
-        return float(np.linalg.norm(np.linalg.solve(1j * w * np.eye(len(Ac)) - Ac, B), 2))
-
-    w = np.concatenate([[0.0], np.logspace(-3, 5, 8001)])
-    values = [gain(x) for x in w]
-    i = int(np.argmax(values))
-    out = scipy.optimize.minimize_scalar(lambda x: -gain(x), bounds=(w[max(i - 1, 0)], w[min(i + 1, len(w) - 1)]),
-                                         method="bounded", options={"xatol": 1e-10})
-    return max(values[i], -out.fun)
-
-
-def _broken_independently(K, spec, E, F) -> str | None:
-    """What ``(E, F)`` breaks: SciPy's eigenvalues against the strip, then the sampled H-inf peak against delta."""
-    Ac, B = _closed_loop(K, E, F)
-    real = scipy.linalg.eigvals(Ac).real
-    if np.any(real >= -spec.alpha1):
-        return "right edge"
-    if np.any(real <= -spec.alpha2):
-        return "left edge"
-    return "hinf" if _sampled_peak(Ac, B) > spec.delta * (1.0 + NORM_INFLATION) else None
 
 
 def _rotation_margin(K, spec) -> float:
@@ -115,7 +81,7 @@ def test_upper_is_within_a_tenth_of_a_percent_of_the_certified_lower_bound(case)
 
 def test_worst_perturbation_breaks_the_guarantee_independently(case):
     design, m = case
-    assert _broken_independently(design.K, design.spec, m.worst_E, m.worst_F) == m.broken_condition
+    assert broken_independently(design.K, design.spec, m.worst_E, m.worst_F) == m.broken_condition
 
 
 def test_worst_perturbation_is_a_scaled_rotation_admitted_from_the_upper_bound(case):
