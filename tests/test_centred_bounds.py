@@ -1,7 +1,7 @@
 """The centred form of the perturbation bounds (analysis/centered.py, arm_enclosures' TermJets).
 
-References independent of the enclosure: the arms' own matrices (PlanarArm, SeedTwoLinkArm, Pinocchio through
-PinocchioArm), central finite differences of them, and eq. (4.6) evaluated at sampled points by
+References independent of the enclosure: the arms' own matrices (PlanarArm, SeedTwoLinkArm), central finite
+differences of them, and eq. (4.6) evaluated at sampled points by
 ``verification._perturbation_terms`` on the true plants (``_Problem.exact``).
 """
 
@@ -12,10 +12,10 @@ import pytest
 
 import robustarm as ra
 from robustarm.analysis import uncertainty as U
-from robustarm.analysis.arm_enclosures import SerialTerms, planar_jets, seed_jets, serial_jets
+from robustarm.analysis.arm_enclosures import planar_jets, seed_jets
 from robustarm.analysis.centered import centred_bound
 from robustarm.analysis.intervals import Ball
-from robustarm.models import PinocchioArm, PlanarArm, SeedTwoLinkArm
+from robustarm.models import PlanarArm, SeedTwoLinkArm
 from robustarm.references import CosineReference
 
 H = 1e-6
@@ -75,14 +75,6 @@ def test_seed_jets_are_the_printed_matrices_and_derivatives():
     rng = np.random.default_rng(2)
     _check_jets_at_points(arm, lambda Q, QD: seed_jets(arm, Q, QD), rng)
     _check_jets_contain(arm, lambda Q, QD: seed_jets(arm, Q, QD), rng)
-
-
-def test_serial_jets_are_pinocchios_terms_and_derivatives():
-    arm = PinocchioArm.from_robot("ur5")
-    serial = SerialTerms(arm)
-    rng = np.random.default_rng(3)
-    _check_jets_at_points(arm, lambda Q, QD: serial_jets(serial, Q, QD)[0], rng)
-    _check_jets_contain(arm, lambda Q, QD: serial_jets(serial, Q, QD)[0], rng, width=0.01)
 
 
 def test_centred_bound_is_the_affine_maximum_plus_the_remainder():

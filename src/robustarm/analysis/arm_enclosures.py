@@ -58,11 +58,7 @@ POSED = 8
 def christoffel_coriolis(dm: Ball, QD: Ball) -> Ball:
     """The Christoffel Coriolis matrix ``C_kj = 1/2 sum_i (dM_kj/dq_i + dM_ki/dq_j - dM_ij/dq_k) qdot_i`` from
     enclosures ``dm[..., l, i, j]`` of ``dM_ij/dq_l`` and ``QD`` of ``qdot`` (shape (..., n))."""
-    t1 = Ball(np.swapaxes(dm.c, -3, -2), np.swapaxes(dm.r, -3, -2))          # [k, i, j] = dM[i]_kj
-    t2 = Ball(np.moveaxis(dm.c, -3, -1), np.moveaxis(dm.r, -3, -1))           # [k, i, j] = dM[j]_ki
-    t3 = dm                                                                     # [k, i, j] = dM[k]_ij
-    christoffel = Ball(0.5 * (t1.c + t2.c - t3.c), 0.5 * (t1.r + t2.r + t3.r))
-    return product("...kij,...i->...kj", christoffel, QD)
+    return product("...kij,...i->...kj", christoffel_symbols(dm), QD)
 
 
 
@@ -532,9 +528,6 @@ class TermJets:
     def __add__(self, other: "TermJets") -> "TermJets":
         return TermJets(*(getattr(self, k) + getattr(other, k) for k in self.__slots__))
 
-    def chunk(self, rows) -> "TermJets":
-        return TermJets(*(getattr(self, k)[rows] for k in self.__slots__))
-
 
 def christoffel_symbols(dm: Ball) -> Ball:
     """``Gamma[..., k, i, j] = 1/2 (dM_kj/dq_i + dM_ki/dq_j - dM_ij/dq_k)`` from ``dm[..., l, i, j]`` = dM_ij/dq_l:
@@ -542,6 +535,12 @@ def christoffel_symbols(dm: Ball) -> Ball:
     t1 = Ball(np.swapaxes(dm.c, -3, -2), np.swapaxes(dm.r, -3, -2))
     t2 = Ball(np.moveaxis(dm.c, -3, -1), np.moveaxis(dm.r, -3, -1))
     return Ball(0.5 * (t1.c + t2.c - dm.c), 0.5 * (t1.r + t2.r + dm.r))
+
+
+def armature_matrix(arm) -> np.ndarray:
+    """A planar or seed arm's rotor inertias on ``M``'s diagonal (kg m^2; zeros without): their closed-form terms
+    are the links' alone."""
+    return np.diag(arm.armature) if arm.armature else np.zeros((arm.n_joints, arm.n_joints))
 
 
 def _christoffel_jets(M, dM, d2M, N, dN, QD: Ball, Mc, dMc, Nc, qd_c) -> TermJets:
@@ -575,8 +574,8 @@ def _planar_raw(arm: PlanarArm, Q: Ball, masses: Ball, armature: bool):
 
     g = np.moveaxis(diff_map, -1, 0)                                          # (l, a, b)
     M = sandwich(w_cos)
-    if armature and arm.armature:
-        M = M + np.diag(arm.armature)
+    if armature:
+        M = M + armature_matrix(arm)
     dM = sandwich(Ball(w_sin.c[..., None, :, :], w_sin.r[..., None, :, :]) * (-g))
     gg = g[:, None] * g[None, :]                                               # (l, m, a, b)
     d2M = sandwich(Ball(w_cos.c[..., None, None, :, :], w_cos.r[..., None, None, :, :]) * (-gg))
@@ -612,9 +611,8 @@ def seed_jets(arm: SeedTwoLinkArm, Q: Ball, QD: Ball) -> TermJets:
         def vec(items):
             return Ball(np.stack([x.c for x in items], -1), np.stack([np.broadcast_to(x.r, one.shape) for x in items], -1))
 
-        arm_diag = np.asarray(arm.armature) if arm.armature else np.zeros(2)
-        M = mat([[22.0 * one + 20.0 * c2 + arm_diag[0], 10.0 * one + 10.0 * c2],
-                 [10.0 * one + 10.0 * c2, Ball(10.0 * one + arm_diag[1])]])
+        M = mat([[22.0 * one + 20.0 * c2, 10.0 * one + 10.0 * c2],
+                 [10.0 * one + 10.0 * c2, Ball(10.0 * one)]]) + armature_matrix(arm)
         dM2 = mat([[-20.0 * s2, -10.0 * s2], [-10.0 * s2, zero]])
         Mq = Ball(np.stack([np.zeros_like(dM2.c), dM2.c], -3), np.stack([np.zeros_like(dM2.r), dM2.r], -3))
         P = np.array([[2.0, 1.0], [1.0, 0.0]])
@@ -636,41 +634,3 @@ def seed_jets(arm: SeedTwoLinkArm, Q: Ball, QD: Ball) -> TermJets:
     M, Mq, C, Cq, Cqd, N, Nq = raw(Q, QD)
     Mc, _, Cc, _, _, Nc, _ = raw(Ball(Q.c), Ball(QD.c))
     return TermJets(M, Mq, C, Cq, Cqd, N, Nq, Mc.c, Cc.c, Nc.c)
-
-
-def serial_jets(serial: SerialTerms, Q: Ball, QD: Ball, payload: bool = False) -> list[TermJets]:
-    """``[TermJets]`` of a DH/URDF arm over the cells' balls, for its own bodies and, with ``payload``, for 1 kg at
-    its end-effector frame alone: each term the intersection of its direct and Taylor enclosures, as
-    :meth:`SerialTerms.terms` encloses them, with ``d2M`` and ``dN`` the jets' Hessians."""
-    sets = [serial._nominal] + ([serial._unit_payload()] if payload else [])
-    parts = [[] for _ in sets]
-    n = serial.n
-    for start in range(0, Q.shape[0], CHUNK):
-        rows = slice(start, start + CHUNK)
-        q, qd = Q[rows], QD[rows]
-        over = serial._kinematics(q)
-        centres = serial._centres(q.c, payload)
-        step = Ball(np.zeros_like(q.c.T), q.r.T)
-        r = q.r.T
-        square = Ball(0.5 * np.eye(n)[..., None] * r[:, None] * r[None, :],
-                      np.where(np.eye(n, dtype=bool)[..., None], 0.5, 1.0) * r[:, None] * r[None, :])
-        for k, bodies in enumerate(sets):
-            Mb, Vb = serial._energy(over, bodies)
-            Mc, dMc, Nc = centres[k]
-            first = Ball(np.zeros_like(Mc), (np.abs(dMc) * r[..., None, None]).sum(0))
-            taylor = Mc + first + (Mb.h * square[..., None, None]).sum((0, 1)) * 0.5
-            M = intersect(intersect(Mb.v, Mc + (Mb.g * step[..., None, None]).sum(0)), taylor)
-            dM = intersect(Mb.g, dMc + (Mb.h * step[None, :, :, None, None]).sum(1)).moveaxis(0, 1)
-            N = intersect(Vb.g, Nc.T + (Vb.h * step[None]).sum(1)).moveaxis(0, -1)
-            d2M = Mb.h.moveaxis(2, 0)                                        # (K, l, m, i, j)
-            dN = Vb.h.moveaxis(2, 0)                                         # (K, l, i): symmetric
-            parts[k].append(_christoffel_jets(M, dM, d2M, N, dN, qd, Mc, np.moveaxis(dMc, 0, 1), Nc, qd.c))
-    out = []
-    for part in parts:
-        fields = []
-        for name in TermJets.__slots__:
-            xs = [getattr(p, name) for p in part]
-            fields.append(Ball(np.concatenate([x.c for x in xs]), np.concatenate([x.r for x in xs]))
-                          if isinstance(xs[0], Ball) else np.concatenate(xs))
-        out.append(TermJets(*fields))
-    return out

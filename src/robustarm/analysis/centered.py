@@ -85,7 +85,7 @@ def _finite_bound(Gc: np.ndarray, J: np.ndarray, R: np.ndarray, radii: np.ndarra
     best = _norm(vertices).max(axis=1)
     if D > k:
         rest = np.take_along_axis(A, order[:, k:, None, None], axis=1)
-        tail = np.minimum(_norm(rest).sum(axis=1), _norm(np.abs(rest).sum(axis=1)))
+        tail = _linear_bound(rest)
         best = best + tail
     return best + remainder
 
@@ -93,9 +93,13 @@ def _finite_bound(Gc: np.ndarray, J: np.ndarray, R: np.ndarray, radii: np.ndarra
 def _norm_bound(J: np.ndarray, R: np.ndarray, radii: np.ndarray) -> np.ndarray:
     """``sup ||sum_d (J_d + E_d) delta_d||`` by the triangle and monotone-norm bounds alone (no vertices): the
     ``kappa`` term's factor, itself of the cell's size, needs no more."""
-    A = J * radii[..., None, None]
-    linear = np.minimum(_norm(A).sum(axis=1), _norm(np.abs(A).sum(axis=1)))
-    return linear + _norm((R * radii[..., None, None]).sum(1))
+    return _linear_bound(J * radii[..., None, None]) + _norm((R * radii[..., None, None]).sum(1))
+
+
+def _linear_bound(A: np.ndarray) -> np.ndarray:
+    """``sup ||sum_d s_d A_d||`` over ``|s_d| <= 1`` (``A`` (K, D, a, b)) without vertices: the smaller of the
+    triangle bound ``sum_d ||A_d||`` and the monotone-norm bound ``|| sum_d |A_d| ||``, both sound."""
+    return np.minimum(_norm(A).sum(axis=1), _norm(np.abs(A).sum(axis=1)))
 
 
 def quotient_bound(inv_c: np.ndarray, Gc: np.ndarray, dX: list[Ball], dM: list[Ball | None], radii: np.ndarray,

@@ -89,8 +89,8 @@ from ..models.planar import PlanarArm
 from ..models.seed import SeedTwoLinkArm
 from ..references.joint import ConstantReference, CosineReference, QuinticReference
 from ..references.task_space import TaskSpaceReference
-from .arm_enclosures import (SerialTerms, inertial_parameters, planar_jets, planar_terms, seed_jets, seed_terms,
-                             serial_jets)
+from .arm_enclosures import (SerialTerms, armature_matrix, inertial_parameters, planar_jets, planar_terms, seed_jets,
+                             seed_terms)
 from .centered import centred_bound, quotient_bound
 from .intervals import Ball, cos, matmul, matvec, monotone, product, sin
 from .perturbations import _finite
@@ -378,12 +378,6 @@ def _reference_terms(reference, T: Ball, n: int) -> tuple[Ball, Ball, Ball]:
                      f"quintic) or a task-space path's, not a {type(reference).__name__}")
 
 
-def _armature(arm) -> np.ndarray:
-    """A planar or seed arm's rotor inertias on ``M``'s diagonal (kg m^2; zeros without): the closed-form terms
-    are the links' alone."""
-    return np.diag(arm.armature) if arm.armature else np.zeros((arm.n_joints, arm.n_joints))
-
-
 PIECE_SPLITS = 4
 """Sub-intervals per polynomial piece of a task-space reference when enclosing it."""
 
@@ -557,10 +551,9 @@ class _Problem:
         payload = p[:, 3]
         viscous, coulomb = p[:, 4:4 + n], p[:, 4 + n:4 + 2 * n]
         nominal = fam.nominal
-        jets = None
         if isinstance(nominal, SeedTwoLinkArm):
             M0, C0, N0 = seed_terms(nominal, Q, QD)
-            M0 = M0 + _armature(nominal)
+            M0 = M0 + armature_matrix(nominal)
             dML = dCL = dNL = None
         elif self.serial is not None:
             loaded = fam.payload != (0.0, 0.0)
@@ -583,7 +576,7 @@ class _Problem:
         else:
             theta0 = np.broadcast_to(np.asarray(nominal.masses), (lo.shape[0], n))
             M0, C0, N0 = planar_terms(nominal, Q, QD, Ball(theta0))
-            M0 = M0 + _armature(nominal)
+            M0 = M0 + armature_matrix(nominal)
             delta = (p[:, 4 + 2 * n:] - theta0) if fam.masses is not None else Ball(np.zeros((lo.shape[0], n)))
             last = np.zeros(n)
             last[-1] = 1.0
@@ -607,23 +600,20 @@ class _Problem:
         # the centred form (its excess shrinks with the cell's square): both are sound, the smaller is kept
         if self.serial is not None or not self.centred:   # a chain's centred form costs more than it saves, so far
             return np.column_stack([out, margin])
-        centred, structured = self._centred(z, Q, QD, qd_d, qdd_d, which, jets)
+        centred, structured = self._centred(z, Q, QD, qd_d, qdd_d, which)
         out[:, list(which)] = np.minimum(out[:, list(which)], centred)
         return np.column_stack([out, np.maximum(margin, structured)])
 
     def _generators(self, z: Ball, Q: Ball, QD: Ball):
-        """The nominal arm's :class:`TermJets` over the cells and ``[(TermJets, theta)]`` of each physical parameter
-        the terms are linear in (a tip mass's or the payload's kg, ``theta`` its offset from the nominal's, a ball
-        of shape (K,)): the loaded arm's terms are the nominal's plus the sum of ``theta`` times these."""
+        """A planar or seed arm's nominal :class:`TermJets` over the cells and ``[(TermJets, theta)]`` of each physical
+        parameter the terms are linear in (a tip mass's or the payload's kg, ``theta`` its offset from the nominal's,
+        a ball of shape (K,)): the loaded arm's terms are the nominal's plus the sum of ``theta`` times these."""
         n, fam, nominal = self.n, self.family, self.family.nominal
         p = z[:, 1 + 2 * n:]
         payload = p[:, 3]
         loaded = fam.payload != (0.0, 0.0)
         if isinstance(nominal, SeedTwoLinkArm):
             return seed_jets(nominal, Q, QD), []
-        if self.serial is not None:
-            jets = serial_jets(self.serial, Q, QD, payload=loaded)
-            return jets[0], ([(jets[1], payload)] if loaded else [])
         K = Q.shape[0]
         theta0 = np.asarray(nominal.masses, dtype=float)
         base = planar_jets(nominal, Q, QD, Ball(np.broadcast_to(theta0, (K, n))), armature=True)
@@ -644,14 +634,14 @@ class _Problem:
             out.append((unit[n - 1], payload))
         return base, out
 
-    def _centred(self, z: Ball, Q: Ball, QD: Ball, qd_d: Ball, qdd_d: Ball, which, jets=None) -> np.ndarray:
+    def _centred(self, z: Ball, Q: Ball, QD: Ball, qd_d: Ball, qdd_d: Ball, which) -> np.ndarray:
         """Upper bounds of the quantities ``which`` over each cell by the centred form (:mod:`.centered`), (K, |which|),
         and ``1 - kappa`` (K,), the structured regularity margin of ``M`` over the cell (> 0: regular)."""
         n, fam = self.n, self.family
         K = Q.shape[0]
         p = z[:, 1 + 2 * n:]
         viscous, coulomb = p[:, 4:4 + n], p[:, 4 + n:4 + 2 * n]
-        T0, gens = self._generators(z, Q, QD) if jets is None else jets
+        T0, gens = self._generators(z, Q, QD)
         D = None            # the parameters' part of the loaded arm's terms: TL = T0 + D
         for jets, theta in gens:
             D = jets.scaled(theta) if D is None else D + jets.scaled(theta)
@@ -684,10 +674,9 @@ class _Problem:
                    2: _vertices(fam.mass, fam.coriolis, fam.gravity)}
         for column, k in enumerate(which):
             for m, c, g in corners[k]:
-                dM_ = delta("M", m)
                 dMc = delta("Mc", m)
                 if k == 0:
-                    X, Xc = dM_, dMc
+                    Xc = dMc
                     dX = [delta("Mq", m)[:, l] for l in range(n)]
                     dM = list(Mq)
                     radii = [Q.r[:, l] for l in range(n)]
@@ -696,7 +685,7 @@ class _Problem:
                         dM.append(jets.M)
                         radii.append(theta.r)
                 elif k == 1:
-                    X, Xc = delta("C", c), delta("Cc", c)
+                    Xc = delta("Cc", c)
                     dX = [delta("Cq", c)[:, l] for l in range(n)]
                     dX += [delta("Cqd", c)[:, i] for i in range(n)]
                     dM = list(Mq) + [None] * n
@@ -706,9 +695,7 @@ class _Problem:
                         dM.append(jets.M)
                         radii.append(theta.r)
                 else:
-                    dC_ = delta("C", c)
-                    dN_ = delta("N", g)
-                    X = col(dN_) + matmul(dM_, col(qdd_d)) + matmul(dC_, col(qd_d)) + col(viscous * QD + coulomb * S)
+                    dC_, dM_ = delta("C", c), delta("M", m)
                     dCc = delta("Cc", c)
                     dNc = delta("Nc", g)
                     Xc = (dNc + np.einsum("kij,kj->ki", dMc, qdd_d.c) + np.einsum("kij,kj->ki", dCc, qd_d.c)
@@ -730,11 +717,11 @@ class _Problem:
                         dM += [None, None]
                         radii += [qd_d.r[:, i], qdd_d.r[:, i]]
                     for i in range(n):
-                        for coefficient, factor in ((coulomb, S), (viscous, QD)):
-                            dX += [e[i] * Ball(coefficient.c[:, i, None, None], coefficient.r[:, i, None, None]),
-                                   e[i] * Ball(factor.c[:, i, None, None], factor.r[:, i, None, None])]
-                            dM += [None, None]
-                            radii += [factor.r[:, i] if factor is S else np.zeros(K), coefficient.r[:, i]]
+                        # coulomb_i s_i (s_i = tanh(qdot_i / eps), a variable of its own) and viscous_i qdot_i (whose
+                        # rate part is the rate's variable's): d/ds_i, d/dcoulomb_i, d/dviscous_i
+                        dX += [e[i] * Ball(x.c[:, i, None, None], x.r[:, i, None, None]) for x in (coulomb, S, QD)]
+                        dM += [None, None, None]
+                        radii += [S.r[:, i], coulomb.r[:, i], viscous.r[:, i]]
                     for jets, theta in gens:
                         dX.append(col((1.0 + g) * jets.N) + matmul((1.0 + m) * jets.M, col(qdd_d))
                                   + matmul((1.0 + c) * jets.C, col(qd_d)))
