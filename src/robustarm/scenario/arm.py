@@ -232,6 +232,12 @@ DELTA_E_FLOOR = 1e-6
 """1/s: ``delta_e`` when the family has no Coriolis error (``E = 0``; the spec needs ``delta_e > 0``)."""
 
 
+def derived_deltas(bounds, margin: float) -> dict[str, float]:
+    """The spec's ``delta_f``, ``delta_e`` from sound bounds (:class:`~robustarm.analysis.uncertainty.UncertaintyBounds`):
+    their upper bounds times ``margin`` (``bounds_margin``), ``delta_e`` at least :data:`DELTA_E_FLOOR`."""
+    return {"delta_f": margin * bounds.delta_f.upper, "delta_e": max(margin * bounds.delta_e.upper, DELTA_E_FLOOR)}
+
+
 def _spec(table: Table, n: int, deltas: dict | None = None) -> PoleClusteringSpec:
     """``[controller]``; ``deltas`` (``delta_f``, ``delta_e``) given when they come from ``[uncertainty]``."""
     table.get("type")   # "pole_clustering", the one choice
@@ -286,9 +292,10 @@ def _spec_from_uncertainty(table: Table, n: int, uncertainty: UncertaintySetting
     """
     uncertain = Table(table.source, "uncertainty", {})   # the derivation's errors name [uncertainty]'s keys
     bounds = uncertain.build(uncertainty.bounds, reference=reference, t_final=t_final)
-    delta_f = margin * bounds.delta_f.upper
+    deltas = derived_deltas(bounds, margin)
+    delta_f = deltas["delta_f"]
+    budget = "the default max_cells" if uncertainty.max_cells is None else f"max_cells = {uncertainty.max_cells}"
     if not bounds.delta_f.closed and bounds.delta_f.lower < 1.0:   # the bound could not be made finite, not >= 1
-        budget = "the default max_cells" if uncertainty.max_cells is None else f"max_cells = {uncertainty.max_cells}"
         raise UncertifiableBounds(_derived_error(table, "delta_f", uncertainty.keys, (
             f"delta_f's sound upper bound could not be closed (inf, not closed, within {budget} cells per bound and "
             f"the time limit; the largest ||F|| found is {bounds.delta_f.lower:.6g} < 1); a larger max_cells or "
@@ -302,14 +309,11 @@ def _spec_from_uncertainty(table: Table, n: int, uncertainty: UncertaintySetting
             f"delta_f derived from them is {bounds.delta_f.upper:.6g} (sup ||F||: M is known exactly), and the "
             "design needs 0 < delta_f < 1; give mass = [lo, hi] the range of M's relative error (or masses, "
             "payload), or [controller] bounds = 'given' with delta_f, delta_e")), bounds)
-    delta_e = margin * bounds.delta_e.upper
-    if not np.isfinite(delta_e):
-        budget = "the default max_cells" if uncertainty.max_cells is None else f"max_cells = {uncertainty.max_cells}"
+    if not np.isfinite(deltas["delta_e"]):
         raise UncertifiableBounds(_derived_error(table, "delta_e", uncertainty.keys, (
             f"delta_e derived from them is {bounds.delta_e.upper_text(' 1/s')} (sup ||E||: no finite sound bound was "
             f"found within {budget} cells per bound over the tube and the ranges); a larger max_cells, a smaller "
             "state_tube or narrower ranges")), bounds)
-    deltas = {"delta_f": delta_f, "delta_e": max(delta_e, DELTA_E_FLOOR)}
     return _spec(table, n, deltas), bounds
 
 

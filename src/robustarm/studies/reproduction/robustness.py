@@ -14,6 +14,7 @@ from ...analysis.verification import PlantBoundUse, VerificationResult
 from ...design.pole_clustering import design_pole_clustering
 from ...pipeline.arm import ScenarioRun, design_summary, run_scenario
 from ...scenario import Scenario
+from ...scenario.arm import derived_deltas
 from ..lmi import LmiRun, lmi_summary, optimize_lmi
 from ..strip import OptimizedDesign, optimize_strip
 from ..verify import check_run, verify_scenario
@@ -122,8 +123,7 @@ def _first_order(physical: Scenario) -> tuple[UncertaintyBounds, ScenarioRun]:
     bounds = uncertainty_bounds(u.family, physical.reference, physical.options.t_final, tube_q=u.tube_q,
                                 tube_qdot=u.tube_qdot, max_cells=u.max_cells, time_limit=u.time_limit,
                                 enclosure="first_order")
-    spec = dataclasses.replace(physical.spec, delta_f=bounds.delta_f.upper * physical.bounds_margin,
-                               delta_e=bounds.delta_e.upper * physical.bounds_margin)
+    spec = dataclasses.replace(physical.spec, **derived_deltas(bounds, physical.bounds_margin))
     return bounds, run_scenario(physical, design_pole_clustering(spec))
 
 
